@@ -1,0 +1,87 @@
+cmake_minimum_required(VERSION 3.16)
+project(clic VERSION 0.1.0 LANGUAGES CXX)
+
+# Release by default; an explicit CMAKE_BUILD_TYPE (Debug, RelWithDebInfo, ...) is respected.
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+
+option(CLIC_WITH_ROS "Build the ROS shell (clic_ros, nodes); needs catkin and the ROS packages" ON)
+option(CLIC_BUILD_TESTS "Build the gtest suite and register it with CTest" ON)
+option(CLIC_BUILD_BENCHMARKS "Build the benchmark executables (google-benchmark)" ON)
+
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(Ceres 2.1 REQUIRED)
+
+# ---------------------------------------------------------------- catkin (the ROS shell only)
+set(CLIC_CATKIN_COMPONENTS roscpp)
+if(CLIC_WITH_ROS)
+  find_package(catkin REQUIRED COMPONENTS ${CLIC_CATKIN_COMPONENTS})
+  catkin_package(
+    INCLUDE_DIRS include
+    LIBRARIES clic_core clic_ros
+    CATKIN_DEPENDS ${CLIC_CATKIN_COMPONENTS}
+  )
+  set(CLIC_BIN_DIR ${CATKIN_DEVEL_PREFIX}/${CATKIN_PACKAGE_BIN_DESTINATION})
+else()
+  enable_testing()
+  set(CLIC_BIN_DIR ${CMAKE_BINARY_DIR}/bin)
+endif()
+
+# Warnings are set per target.
+function(clic_warnings target)
+  target_compile_options(${target} PRIVATE -Wall -Wextra -Wno-unused-parameter)
+endfunction()
+
+# ---------------------------------------------------------------- clic_core: ROS-free
+add_library(clic_core
+  src/core/common/log.cpp
+  src/core/spline/fit.cpp
+)
+target_include_directories(clic_core PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  $<INSTALL_INTERFACE:include>
+)
+target_link_libraries(clic_core PUBLIC Eigen3::Eigen Ceres::ceres)
+target_compile_definitions(clic_core PUBLIC $<$<CONFIG:Debug>:EIGEN_INITIALIZE_MATRICES_BY_NAN>)
+set_target_properties(clic_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
+clic_warnings(clic_core)
+
+# ROS-free tools (each main() short).
+add_executable(clic_spline_demo src/tools/spline_demo.cpp)
+target_link_libraries(clic_spline_demo PRIVATE clic_core)
+set_target_properties(clic_spline_demo PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CLIC_BIN_DIR})
+clic_warnings(clic_spline_demo)
+
+# ---------------------------------------------------------------- clic_ros: the ROS shell
+if(CLIC_WITH_ROS)
+  add_library(clic_ros
+    src/ros/rosconsole_sink.cpp
+  )
+  target_include_directories(clic_ros PUBLIC ${catkin_INCLUDE_DIRS})
+  target_link_libraries(clic_ros PUBLIC clic_core ${catkin_LIBRARIES})
+  clic_warnings(clic_ros)
+endif()
+
+# ---------------------------------------------------------------- tests and benchmarks
+if(CLIC_BUILD_TESTS)
+  add_subdirectory(test)
+endif()
+if(CLIC_BUILD_BENCHMARKS)
+  add_subdirectory(benchmark)
+endif()
+
+# ---------------------------------------------------------------- install
+if(CLIC_WITH_ROS)
+  install(TARGETS clic_core clic_ros
+    ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
+    LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
+    RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+  install(TARGETS clic_spline_demo RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+  install(DIRECTORY include/clic/ DESTINATION ${CATKIN_PACKAGE_INCLUDE_DESTINATION})
+  install(DIRECTORY launch config rviz DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
+endif()
