@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Configures and builds clic (core, ROS shell, tests, benchmarks) into $CLIC_BUILD_DIR (default build/).
+# Configures and builds clic (core, ROS shell, tests, benchmarks) into $CLIC_BUILD_DIR (default _build/).
 #   scripts/build.sh [extra cmake args...]      e.g. -DCMAKE_BUILD_TYPE=Debug
 # Environment: CLIC_BUILD_DIR, CLIC_BUILD_TYPE (default Release), CLIC_JOBS (default: all cores).
 set -euo pipefail

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # THE main-job command: installs what is missing, builds, and runs the main job on the default data.
 # Until the estimator lands, the main job is the spline demo: fit the continuous-time trajectory to
-# a built-in motion, print its queries, write it as TUM to $CLIC_DEMO_OUT (default build/demo/).
+# a built-in motion, print its queries, write it as TUM to $CLIC_DEMO_OUT (default _build/demo/).
 # Environment: CLIC_SKIP_SETUP=1 skips the install step.
 set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"

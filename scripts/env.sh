@@ -1,10 +1,10 @@
 # Source this file (bash): it puts Debian's /usr/bin ahead of pyenv for catkin/ROS tools, picks the
 # Python that sees both ROS modules and evo, and sources the build's devel space if it exists.
 #   source scripts/env.sh        # then: rosrun clic ..., roslaunch clic ..., evo_ape ...
-# Variables: CLIC_ROOT, CLIC_BUILD_DIR (default $CLIC_ROOT/build), CLIC_VENV, CLIC_PYTHON.
+# Variables: CLIC_ROOT, CLIC_BUILD_DIR (default $CLIC_ROOT/_build; rosrun ignores <package>/build/), CLIC_VENV, CLIC_PYTHON.
 CLIC_ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 export CLIC_ROOT
-export CLIC_BUILD_DIR="${CLIC_BUILD_DIR:-$CLIC_ROOT/build}"
+export CLIC_BUILD_DIR="${CLIC_BUILD_DIR:-$CLIC_ROOT/_build}"
 
 # catkin's CMake and the ROS Python tools need Debian's python3, not a pyenv shim.
 case ":$PATH:" in

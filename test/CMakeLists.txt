@@ -40,3 +40,12 @@ set_tests_properties(ros_include_boundary ros_include_boundary_detects_leaks PRO
 add_test(NAME spline_demo_runs COMMAND clic_spline_demo --out ${CMAKE_BINARY_DIR}/spline_demo.tum)
 set_tests_properties(spline_demo_runs PROPERTIES LABELS tool
   PASS_REGULAR_EXPRESSION "wrote .*spline_demo.tum")
+
+# The user's entry point works: rosrun finds the demo after sourcing scripts/env.sh. (rosrun skips
+# executables under <package>/build/, hence the default build directory _build/.)
+if(CLIC_WITH_ROS)
+  add_test(NAME rosrun_finds_demo
+    COMMAND env CLIC_BUILD_DIR=${CMAKE_BINARY_DIR} bash -c
+            "source ${PROJECT_SOURCE_DIR}/scripts/env.sh && rosrun clic clic_spline_demo --dt 0.05")
+  set_tests_properties(rosrun_finds_demo PROPERTIES LABELS tool PASS_REGULAR_EXPRESSION "fit residual")
+endif()
