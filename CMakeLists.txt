@@ -16,14 +16,15 @@ option(CLIC_BUILD_BENCHMARKS "Build the benchmark executables (google-benchmark)
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(Ceres 2.1 REQUIRED)
+find_package(yaml-cpp REQUIRED)
 
 # ---------------------------------------------------------------- catkin (the ROS shell only)
-set(CLIC_CATKIN_COMPONENTS roscpp)
+set(CLIC_CATKIN_COMPONENTS roscpp rosbag std_msgs sensor_msgs geometry_msgs)
 if(CLIC_WITH_ROS)
   find_package(catkin REQUIRED COMPONENTS ${CLIC_CATKIN_COMPONENTS})
   catkin_package(
     INCLUDE_DIRS include
-    LIBRARIES clic_core clic_ros
+    LIBRARIES clic_core clic_sim clic_ros
     CATKIN_DEPENDS ${CLIC_CATKIN_COMPONENTS}
   )
   set(CLIC_BIN_DIR ${CATKIN_DEVEL_PREFIX}/${CATKIN_PACKAGE_BIN_DESTINATION})
@@ -39,8 +40,10 @@ endfunction()
 
 # ---------------------------------------------------------------- clic_core: ROS-free
 add_library(clic_core
+  src/core/common/cli.cpp
   src/core/common/log.cpp
   src/core/spline/fit.cpp
+  src/core/visual/camera_model.cpp
 )
 target_include_directories(clic_core PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
@@ -51,6 +54,24 @@ target_compile_definitions(clic_core PUBLIC $<$<CONFIG:Debug>:EIGEN_INITIALIZE_M
 set_target_properties(clic_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
 clic_warnings(clic_core)
 
+# clic_sim: the dataset simulator (ROS-free; the bag writer is in the ROS shell).
+add_library(clic_sim STATIC
+  src/sim/camera.cpp
+  src/sim/geometry.cpp
+  src/sim/imu.cpp
+  src/sim/layout.cpp
+  src/sim/lidar.cpp
+  src/sim/motion.cpp
+  src/sim/scene.cpp
+  src/sim/simulator.cpp
+  src/sim/texture.cpp
+)
+target_link_libraries(clic_sim PUBLIC clic_core)
+find_package(Threads REQUIRED)
+target_link_libraries(clic_sim PRIVATE Threads::Threads)
+set_target_properties(clic_sim PROPERTIES POSITION_INDEPENDENT_CODE ON)
+clic_warnings(clic_sim)
+
 # ROS-free tools (each main() short).
 add_executable(clic_spline_demo src/tools/spline_demo.cpp)
 target_link_libraries(clic_spline_demo PRIVATE clic_core)
@@ -59,12 +80,19 @@ clic_warnings(clic_spline_demo)
 
 # ---------------------------------------------------------------- clic_ros: the ROS shell
 if(CLIC_WITH_ROS)
+  find_package(OpenCV REQUIRED COMPONENTS core imgcodecs)
   add_library(clic_ros
     src/ros/rosconsole_sink.cpp
+    src/ros/sim_bag_writer.cpp
   )
   target_include_directories(clic_ros PUBLIC ${catkin_INCLUDE_DIRS})
-  target_link_libraries(clic_ros PUBLIC clic_core ${catkin_LIBRARIES})
+  target_link_libraries(clic_ros PUBLIC clic_core clic_sim ${catkin_LIBRARIES} PRIVATE opencv_core opencv_imgcodecs)
   clic_warnings(clic_ros)
+
+  add_executable(clic_simulate src/nodes/simulate_main.cpp)
+  target_link_libraries(clic_simulate PRIVATE clic_ros yaml-cpp)
+  set_target_properties(clic_simulate PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CLIC_BIN_DIR})
+  clic_warnings(clic_simulate)
 endif()
 
 # ---------------------------------------------------------------- tests and benchmarks
@@ -77,11 +105,11 @@ endif()
 
 # ---------------------------------------------------------------- install
 if(CLIC_WITH_ROS)
-  install(TARGETS clic_core clic_ros
+  install(TARGETS clic_core clic_sim clic_ros
     ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
     LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
     RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
-  install(TARGETS clic_spline_demo RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+  install(TARGETS clic_spline_demo clic_simulate RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
   install(DIRECTORY include/clic/ DESTINATION ${CATKIN_PACKAGE_INCLUDE_DESTINATION})
   install(DIRECTORY launch config rviz DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
 endif()

@@ -22,10 +22,17 @@ clic_add_gtest(test_rd_segment spline/test_rd_segment.cpp)
 clic_add_gtest(test_so3_segment spline/test_so3_segment.cpp)
 clic_add_gtest(test_trajectory spline/test_trajectory.cpp)
 clic_add_gtest(test_fit spline/test_fit.cpp)
+clic_add_gtest(test_camera_model visual/test_camera_model.cpp)
+clic_add_gtest(test_sim_scene sim/test_scene.cpp)
+target_link_libraries(test_sim_scene PRIVATE clic_sim)
+clic_add_gtest(test_sim_sensors sim/test_sensors.cpp)
+target_link_libraries(test_sim_sensors PRIVATE clic_sim)
 
 if(CLIC_WITH_ROS)
   clic_add_gtest(test_ros_shell ros/test_ros_shell.cpp)
   target_link_libraries(test_ros_shell PRIVATE clic_ros)
+  clic_add_gtest(test_sim_bag ros/test_sim_bag.cpp)
+  target_link_libraries(test_sim_bag PRIVATE clic_ros opencv_imgcodecs)
 endif()
 
 # The ROS-free core must stay ROS-free.
@@ -48,4 +55,32 @@ if(CLIC_WITH_ROS)
     COMMAND env CLIC_BUILD_DIR=${CMAKE_BINARY_DIR} bash -c
             "source ${PROJECT_SOURCE_DIR}/scripts/env.sh && rosrun clic clic_spline_demo --dt 0.05")
   set_tests_properties(rosrun_finds_demo PROPERTIES LABELS tool PASS_REGULAR_EXPRESSION "fit residual")
+endif()
+
+# Python tools (scripts/evaluate, scripts/benchmark).
+add_subdirectory(scripts)
+
+# OpenCV cross-checks of the camera models (the test only; clic_core does not use OpenCV).
+find_package(OpenCV REQUIRED COMPONENTS core calib3d ccalib)
+target_link_libraries(test_camera_model PRIVATE ${OpenCV_LIBS})
+target_include_directories(test_camera_model SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
+target_compile_definitions(test_camera_model PRIVATE CLIC_TEST_WITH_OPENCV)
+
+# The simulator's command line: help, clear errors, and a complete output folder.
+if(CLIC_WITH_ROS)
+  add_test(NAME simulate_cli_help COMMAND clic_simulate --help)
+  add_test(NAME simulate_cli_rejects_unknown_layout
+    COMMAND clic_simulate --layout kitti --scene hall --motion drone --out ${CMAKE_BINARY_DIR}/sim_bad)
+  add_test(NAME simulate_cli_rejects_missing_option COMMAND clic_simulate --layout lvi --scene hall)
+  add_test(NAME simulate_cli_writes_a_dataset
+    COMMAND env CLIC_BUILD_DIR=${CMAKE_BINARY_DIR} bash -c
+      "rm -rf sim_cli && bash ${PROJECT_SOURCE_DIR}/scripts/simulate --layout lvi --scene open_field --motion vehicle --duration 3 --no-camera --out sim_cli && ls sim_cli && bash ${PROJECT_SOURCE_DIR}/scripts/evaluate sim_cli/ground_truth.tum sim_cli/ground_truth.tum"
+    WORKING_DIRECTORY ${CMAKE_BINARY_DIR})
+  set_tests_properties(simulate_cli_help PROPERTIES LABELS tool PASS_REGULAR_EXPRESSION "--layout VALUE")
+  set_tests_properties(simulate_cli_rejects_unknown_layout PROPERTIES LABELS tool
+    PASS_REGULAR_EXPRESSION "unknown layout 'kitti' \\(expected lvi, viral or ncd\\)")
+  set_tests_properties(simulate_cli_rejects_missing_option PROPERTIES LABELS tool
+    PASS_REGULAR_EXPRESSION "missing required option --motion")
+  set_tests_properties(simulate_cli_writes_a_dataset PROPERTIES LABELS tool
+    PASS_REGULAR_EXPRESSION "calibration.yaml.*ground_truth.tum.*sequence.bag.*simulation.yaml.*translation rmse +0.0000 m")
 endif()

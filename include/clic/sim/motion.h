@@ -1,0 +1,44 @@
+#pragma once
+/// Ground-truth motion for the simulator: smooth platform trajectories (x forward, y left, z up)
+/// that start with a still period, and the replay of a recorded trajectory.
+///
+/// Each generator is an analytic function F(m) of a "motion time" m; the pose at time t is
+/// F(warp(t)) with warp(t) = 0 while standing still and a C2 ramp to warp'(t) = 1 over
+/// `ramp_s` seconds after it, so velocity and acceleration start from zero continuously.
+#include <string>
+#include <vector>
+
+#include "clic/spline/fit.h"
+
+namespace clic::sim {
+
+enum class MotionKind { kVehicle, kHandheld, kDrone, kReplay };
+
+struct MotionOptions {
+  MotionKind kind = MotionKind::kDrone;
+  /// Total duration including the still period (s).
+  double duration_s = 60.0;
+  uint32_t seed = 1;
+  /// Standing still at the start (s), then a smooth start over ramp_s.
+  double still_s = 2.0;
+  double ramp_s = 2.0;
+  /// Cruise speed (m/s); 0 selects the kind's default (vehicle 2.5, handheld 1.3, drone 1.5).
+  double speed = 0.0;
+  /// Handheld: peak amplitude scale of the shaking (1 gives angular rates up to ~3 rad/s).
+  double shake = 1.0;
+  /// Replay: TUM file (t x y z qx qy qz qw) of a body pose with z along gravity.
+  std::string replay_file;
+};
+
+/// Platform poses sampled at `rate_hz` from t = 0 to duration_s (times in ns from 0).
+/// Returns an empty vector and sets *error on failure (unreadable replay file, bad options).
+std::vector<spline::TimedPose> GeneratePlatformMotion(const MotionOptions& options, double rate_hz,
+                                                      std::string* error);
+
+/// Parses "vehicle", "handheld", "drone", "replay:FILE".
+bool ParseMotion(const std::string& text, MotionOptions* options);
+
+/// The C2 start ramp: 0 for t < still, then s'(t) rises smoothly from 0 to 1 over ramp seconds.
+double WarpTime(double t, double still, double ramp);
+
+}  // namespace clic::sim

@@ -1,0 +1,81 @@
+#pragma once
+/// A seeded scene of textured solids over a textured ground plane, with a bounding-volume
+/// hierarchy for ray casting, and the three presets of the simulator.
+#include <string>
+#include <vector>
+
+#include "clic/sim/geometry.h"
+#include "clic/sim/texture.h"
+
+namespace clic::sim {
+
+class Scene {
+ public:
+  /// Adds a material; returns its index.
+  int AddMaterial(const Material& m);
+  /// Adds a solid (its material index must exist). Call Build() after the last one.
+  void Add(const Primitive& p);
+  /// The ground plane z = 0 with a material (-1: no ground).
+  void SetGround(int material) { ground_material_ = material; }
+  /// Builds the bounding-volume hierarchy.
+  void Build();
+
+  /// Nearest surface along the ray with t in (t_min, t_max). `hint` (optional) is the primitive a
+  /// neighbouring ray hit (-1 ground, -2 none): testing it first prunes most of the traversal; on
+  /// return it holds this ray's primitive.
+  bool Intersect(const Ray& ray, double t_min, double t_max, SurfaceHit* hit, int* hint = nullptr) const;
+  /// Nearest surface among the ground and a list of candidate solids sorted by `near` (a lower
+  /// bound of their distance along any ray of the bundle); stops once near exceeds the best hit.
+  bool IntersectCandidates(const Ray& ray, double t_min, double t_max, const std::vector<int>& ids,
+                           const std::vector<double>& near, SurfaceHit* hit) const;
+  /// Bounding sphere of solid i (centre, radius).
+  const Eigen::Vector4d& BoundingSphere(int i) const { return spheres_[i]; }
+
+  /// Albedo of a hit for a footprint (m).
+  double Albedo(const SurfaceHit& hit, double footprint) const;
+  const Material& MaterialOf(const SurfaceHit& hit) const;
+  /// Distance from p to the nearest surface (|signed distance|, ground included); for tests.
+  double DistanceToSurface(const Eigen::Vector3d& p) const;
+
+  size_t NumPrimitives() const { return prims_.size(); }
+  const std::vector<Primitive>& Primitives() const { return prims_; }
+  bool HasGround() const { return ground_material_ >= 0; }
+  std::string Summary() const;
+
+ private:
+  struct Node {
+    double lo[3], hi[3];
+    int left = -1, right = -1;  // children (internal node)
+    int first = 0, count = 0;   // primitive range in order_ (leaf when count > 0)
+  };
+  int BuildNode(int first, int count, int depth);
+
+  std::vector<Material> materials_;
+  std::vector<Primitive> prims_;
+  std::vector<int> order_;
+  std::vector<Node> nodes_;
+  std::vector<Eigen::Vector4d> spheres_;
+  Aabb bounds_;
+  int ground_material_ = -1;
+};
+
+enum class ScenePreset { kHall, kCampus, kOpenField };
+
+struct SceneOptions {
+  ScenePreset preset = ScenePreset::kHall;
+  uint32_t seed = 1;
+  /// Points of the sensor path: no solid comes closer to them than `clearance` (m).
+  std::vector<Eigen::Vector3d> path;
+  double clearance = 2.0;
+  /// Open field only: solids stay at least this far (horizontally) from every path point, so a
+  /// LiDAR with a shorter range sees only ground while the camera sees the solids far away.
+  double open_field_min_distance = 110.0;
+};
+
+/// Builds a preset scene around the path; returns an empty scene and sets *error on bad input.
+Scene BuildScene(const SceneOptions& options, std::string* error);
+
+/// Parses "hall", "campus", "open_field".
+bool ParseScenePreset(const std::string& name, ScenePreset* preset);
+
+}  // namespace clic::sim

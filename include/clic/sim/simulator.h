@@ -1,0 +1,88 @@
+#pragma once
+/// The simulator: motion -> ground-truth spline of the IMU -> scene around the path -> IMU,
+/// LiDAR, camera and prism measurements, handed to a sink in the order a recorder would see them.
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "clic/sim/layout.h"
+#include "clic/sim/motion.h"
+
+namespace clic::sim {
+
+/// A sensor silent over [start_s, start_s + duration_s) of true time (from the sequence start).
+struct Dropout {
+  std::string sensor;  ///< "imu", "camera", "lidar" (all), "lidar0", "lidar1"
+  double start_s = 0.0;
+  double duration_s = 0.0;
+};
+
+struct SimulatorOptions {
+  std::string layout = "viral";
+  ScenePreset scene = ScenePreset::kHall;
+  MotionOptions motion;
+  uint32_t seed = 1;
+  /// LiDARs to simulate: -1 all of the layout's, otherwise the first n.
+  int num_lidars = -1;
+  bool camera = true;
+  /// Off: exact IMU (no noise, zero bias), exact ranges, noiseless images.
+  bool noise = true;
+  /// Scale of the random initial biases (gyro ~3e-3 rad/s, accel ~5e-2 m/s^2 per axis at 1).
+  double bias_scale = 1.0;
+  /// Clock offsets (s): a sensor's header stamps are true time + offset.
+  double imu_time_offset = 0.0;
+  double camera_time_offset = 0.0;
+  double lidar_time_offset = 0.0;
+  std::vector<Dropout> dropouts;
+  /// Header stamp of true time 0 (ns); Unix-like by default.
+  int64_t start_stamp_ns = 1600000000LL * 1000000000LL;
+  /// Knot spacing of the ground-truth spline (s) and rate of ground_truth.tum (Hz).
+  double truth_knot_dt = 0.01;
+  double truth_rate_hz = 200.0;
+  int threads = 2;
+};
+
+/// What the simulator emits. `record_ns` is the bag (receive) time; header stamps are in the
+/// structs' `stamp_ns`.
+class SimSink {
+ public:
+  virtual ~SimSink() = default;
+  virtual void Imu(const ImuSample& s, int64_t stamp_ns, int64_t record_ns) = 0;
+  virtual void Lidar(const LidarScan& scan, int64_t stamp_ns, int64_t record_ns) = 0;
+  virtual void Image(const ImageFrame& frame, int64_t stamp_ns, int64_t record_ns) = 0;
+  virtual void Prism(const Eigen::Vector3d& p_w, int64_t stamp_ns, int64_t record_ns) = 0;
+};
+
+class Simulator {
+ public:
+  /// Builds the motion, the ground truth and the scene; false with *error on bad options.
+  bool Init(const SimulatorOptions& options, std::string* error);
+  /// Generates every measurement in 0.5 s chunks; progress(fraction) after each chunk.
+  void Run(SimSink* sink, const std::function<void(double)>& progress = nullptr);
+
+  const SimulatorOptions& Options() const { return o_; }
+  const DatasetLayout& Layout() const { return layout_; }
+  const Scene& GetScene() const { return scene_; }
+  /// T_w_imu(t), t in true time from 0 (ns).
+  const spline::CubicTrajectory& GroundTruth() const { return *truth_; }
+  const Eigen::Vector3d& InitialGyroBias() const { return gyro_bias_; }
+  const Eigen::Vector3d& InitialAccelBias() const { return accel_bias_; }
+  /// Duration with complete data (s): the ground-truth range.
+  double DurationS() const;
+
+ private:
+  bool Silent(const std::string& sensor, int64_t t_ns) const;
+  void Chunk(int64_t begin_ns, int64_t end_ns, SimSink* sink);
+
+  SimulatorOptions o_;
+  DatasetLayout layout_;
+  Scene scene_;
+  std::optional<spline::CubicTrajectory> truth_;
+  std::unique_ptr<ImuSimulator> imu_;
+  std::unique_ptr<CameraRenderer> camera_;
+  Eigen::Vector3d gyro_bias_ = Eigen::Vector3d::Zero();
+  Eigen::Vector3d accel_bias_ = Eigen::Vector3d::Zero();
+  int64_t next_imu_ = 0;
+};
+
+}  // namespace clic::sim

@@ -1,0 +1,230 @@
+// clic_simulate: writes a simulated dataset (rosbag in a real dataset's layout, ground truth,
+// calibration). See `clic_simulate --help` and scripts/simulate.
+#include <yaml-cpp/yaml.h>
+
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+
+#include "clic/common/cli.h"
+#include "clic/ros/sim_bag_writer.h"
+
+namespace {
+
+using clic::ArgParser;
+using clic::sim::SimulatorOptions;
+
+ArgParser MakeParser() {
+  ArgParser p("clic_simulate", "Simulates a LiDAR-inertial-camera dataset with exact ground truth.");
+  p.Option("layout", "dataset layout: lvi, viral or ncd", {}, true);
+  p.Option("scene", "hall, campus or open_field", {}, true);
+  p.Option("motion", "vehicle, handheld, drone or replay:FILE (TUM)", {}, true);
+  p.Option("out", "output folder (created)", {}, true);
+  p.Option("duration", "seconds, including 2 s standing still at the start", std::string("60"));
+  p.Option("seed", "random seed of scene, motion and noise", std::string("1"));
+  p.Option("lidars", "number of LiDARs (default: all of the layout's)", std::string("-1"));
+  p.Flag("no-camera", "do not render the camera");
+  p.Flag("noise-free", "exact IMU (zero bias), exact ranges, noiseless images");
+  p.Option("bias-scale", "scale of the random initial IMU biases", std::string("1"));
+  p.Option("imu-offset", "IMU clock offset (s): IMU stamps = true time + offset", std::string("0"));
+  p.Option("camera-offset", "camera clock offset (s)", std::string("0"));
+  p.Option("lidar-offset", "LiDAR clock offset (s)", std::string("0"));
+  p.Repeated("dropout", "SENSOR:START:DURATION, sensor imu, camera, lidar, lidar0 or lidar1");
+  p.Option("speed", "cruise speed in m/s (0: the motion's default)", std::string("0"));
+  p.Option("shake", "handheld shaking scale (1: up to ~3 rad/s)", std::string("1"));
+  p.Option("still", "seconds standing still at the start", std::string("2"));
+  p.Option("threads", "worker threads for ray casting", std::string("2"));
+  p.Option("start-stamp", "header stamp (s) of the first instant", std::string("1600000000"));
+  return p;
+}
+
+bool ParseDropout(const std::string& text, clic::sim::Dropout* d) {
+  const size_t a = text.find(':'), b = text.rfind(':');
+  if (a == std::string::npos || a == b) return false;
+  d->sensor = text.substr(0, a);
+  try {
+    d->start_s = std::stod(text.substr(a + 1, b - a - 1));
+    d->duration_s = std::stod(text.substr(b + 1));
+  } catch (const std::exception&) {
+    return false;
+  }
+  return true;
+}
+
+bool ToOptions(const ArgParser& p, SimulatorOptions* o, std::string* error) {
+  o->layout = p.Get("layout");
+  if (!clic::sim::ParseScenePreset(p.Get("scene"), &o->scene)) {
+    *error = "--scene: '" + p.Get("scene") + "' is not hall, campus or open_field";
+    return false;
+  }
+  if (!clic::sim::ParseMotion(p.Get("motion"), &o->motion)) {
+    *error = "--motion: '" + p.Get("motion") + "' is not vehicle, handheld, drone or replay:FILE";
+    return false;
+  }
+  int64_t seed, lidars, threads;
+  double start_stamp;
+  if (!p.GetDouble("duration", &o->motion.duration_s, error) || !p.GetInt("seed", &seed, error) ||
+      !p.GetInt("lidars", &lidars, error) || !p.GetDouble("bias-scale", &o->bias_scale, error) ||
+      !p.GetDouble("imu-offset", &o->imu_time_offset, error) ||
+      !p.GetDouble("camera-offset", &o->camera_time_offset, error) ||
+      !p.GetDouble("lidar-offset", &o->lidar_time_offset, error) || !p.GetDouble("speed", &o->motion.speed, error) ||
+      !p.GetDouble("shake", &o->motion.shake, error) || !p.GetDouble("still", &o->motion.still_s, error) ||
+      !p.GetInt("threads", &threads, error) || !p.GetDouble("start-stamp", &start_stamp, error)) {
+    return false;
+  }
+  o->seed = static_cast<uint32_t>(seed);
+  o->num_lidars = static_cast<int>(lidars);
+  o->threads = static_cast<int>(std::max<int64_t>(1, threads));
+  o->start_stamp_ns = clic::SecToNs(start_stamp);
+  o->camera = !p.FlagSet("no-camera");
+  o->noise = !p.FlagSet("noise-free");
+  for (const std::string& text : p.All("dropout")) {
+    clic::sim::Dropout d;
+    if (!ParseDropout(text, &d)) {
+      *error = "--dropout: '" + text + "' is not SENSOR:START:DURATION";
+      return false;
+    }
+    o->dropouts.push_back(d);
+  }
+  return true;
+}
+
+std::vector<double> RowMajor(const Eigen::Isometry3d& T) {
+  std::vector<double> v;
+  for (int r = 0; r < 4; ++r) {
+    for (int c = 0; c < 4; ++c) v.push_back(T.matrix()(r, c));
+  }
+  return v;
+}
+
+std::vector<double> Vec(const Eigen::Vector3d& x) { return {x.x(), x.y(), x.z()}; }
+
+/// The sensors exactly as simulated (extrinsics T_imu_sensor: sensor -> IMU, 4x4 row-major).
+void WriteCalibration(const clic::sim::Simulator& sim, const std::string& path) {
+  const auto& l = sim.Layout();
+  const auto& o = sim.Options();
+  YAML::Emitter y;
+  y << YAML::BeginMap << YAML::Key << "layout" << YAML::Value << l.name;
+  y << YAML::Key << "gravity" << YAML::Value << YAML::Flow << Vec(clic::sim::Gravity());
+  y << YAML::Key << "T_platform_imu" << YAML::Value << YAML::Flow << RowMajor(l.T_platform_imu);
+  y << YAML::Key << "imu" << YAML::Value << YAML::BeginMap << YAML::Key << "topic" << YAML::Value << l.imu.topic
+    << YAML::Key << "frame_id" << YAML::Value << l.imu.frame_id << YAML::Key << "rate_hz" << YAML::Value << l.imu.rate_hz
+    << YAML::Key << "gyro_noise_density" << YAML::Value << l.imu.gyro_noise << YAML::Key << "gyro_random_walk"
+    << YAML::Value << l.imu.gyro_walk << YAML::Key << "accel_noise_density" << YAML::Value << l.imu.accel_noise
+    << YAML::Key << "accel_random_walk" << YAML::Value << l.imu.accel_walk << YAML::Key << "initial_gyro_bias"
+    << YAML::Value << YAML::Flow << Vec(sim.InitialGyroBias()) << YAML::Key << "initial_accel_bias" << YAML::Value
+    << YAML::Flow << Vec(sim.InitialAccelBias()) << YAML::Key << "time_offset" << YAML::Value << o.imu_time_offset
+    << YAML::Key << "noise" << YAML::Value << o.noise << YAML::EndMap;
+  y << YAML::Key << "lidars" << YAML::Value << YAML::BeginSeq;
+  for (const auto& s : l.lidars) {
+    y << YAML::BeginMap << YAML::Key << "topic" << YAML::Value << s.topic << YAML::Key << "frame_id" << YAML::Value
+      << s.frame_id << YAML::Key << "model" << YAML::Value << clic::sim::LidarModelName(s.model) << YAML::Key
+      << "rate_hz" << YAML::Value << s.rate_hz << YAML::Key << "stamp" << YAML::Value
+      << (s.stamp_at_end ? "scan_end" : "scan_start") << YAML::Key << "T_imu_lidar" << YAML::Value << YAML::Flow
+      << RowMajor(s.T_imu_lidar) << YAML::Key << "range_noise" << YAML::Value << s.range_noise << YAML::Key
+      << "max_range" << YAML::Value << s.max_range << YAML::Key << "time_offset" << YAML::Value << o.lidar_time_offset
+      << YAML::EndMap;
+  }
+  y << YAML::EndSeq;
+  if (o.camera) {
+    const auto& c = l.camera;
+    y << YAML::Key << "camera" << YAML::Value << YAML::BeginMap << YAML::Key << "topic" << YAML::Value << c.topic
+      << YAML::Key << "frame_id" << YAML::Value << c.frame_id << YAML::Key << "model" << YAML::Value << c.params.model
+      << YAML::Key << "width" << YAML::Value << c.params.width << YAML::Key << "height" << YAML::Value
+      << c.params.height << YAML::Key << "intrinsics" << YAML::Value << YAML::Flow << c.params.intrinsics
+      << YAML::Key << "rate_hz" << YAML::Value << c.rate_hz << YAML::Key << "compressed" << YAML::Value
+      << c.compressed << YAML::Key << "T_imu_cam" << YAML::Value << YAML::Flow << RowMajor(c.T_imu_cam) << YAML::Key
+      << "time_offset" << YAML::Value << o.camera_time_offset << YAML::EndMap;
+  }
+  if (l.prism) {
+    y << YAML::Key << "prism" << YAML::Value << YAML::BeginMap << YAML::Key << "topic" << YAML::Value
+      << l.prism->topic << YAML::Key << "lever_arm" << YAML::Value << YAML::Flow << Vec(l.prism->lever_arm)
+      << YAML::EndMap;
+  }
+  y << YAML::EndMap;
+  std::ofstream(path) << y.c_str() << "\n";
+}
+
+/// The IMU pose at truth_rate_hz, stamped in the bag's clock (true time + start stamp).
+void WriteTruth(const clic::sim::Simulator& sim, const std::string& path) {
+  std::FILE* f = std::fopen(path.c_str(), "w");
+  std::fprintf(f, "# timestamp tx ty tz qx qy qz qw  (IMU frame in the world frame, z up)\n");
+  const auto& truth = sim.GroundTruth();
+  const int64_t step = std::llround(1e9 / sim.Options().truth_rate_hz);
+  for (int64_t t = truth.MinTimeNs(); t <= truth.MaxTimeNs(); t += step) {
+    const auto p = *truth.PoseAt(t);
+    const int64_t stamp = sim.Options().start_stamp_ns + t;
+    std::fprintf(f, "%ld.%09ld %.9f %.9f %.9f %.12f %.12f %.12f %.12f\n", stamp / 1000000000, stamp % 1000000000,
+                 p.p_w_b.x(), p.p_w_b.y(), p.p_w_b.z(), p.q_w_b.x(), p.q_w_b.y(), p.q_w_b.z(), p.q_w_b.w());
+  }
+  std::fclose(f);
+}
+
+void WriteSummary(const clic::sim::Simulator& sim, const ArgParser& args, const clic::ros_shell::SimBagWriter& bag,
+                  double seconds, const std::string& path) {
+  YAML::Emitter y;
+  y << YAML::BeginMap << YAML::Key << "command" << YAML::Value << YAML::BeginMap;
+  for (const char* k : {"layout", "scene", "motion", "duration", "seed", "lidars", "bias-scale", "imu-offset",
+                        "camera-offset", "lidar-offset", "speed", "shake", "still", "start-stamp"}) {
+    y << YAML::Key << k << YAML::Value << args.Get(k);
+  }
+  y << YAML::Key << "no-camera" << YAML::Value << args.FlagSet("no-camera") << YAML::Key << "noise-free"
+    << YAML::Value << args.FlagSet("noise-free") << YAML::Key << "dropout" << YAML::Value << YAML::Flow
+    << args.All("dropout") << YAML::EndMap;
+  y << YAML::Key << "scene" << YAML::Value << sim.GetScene().Summary();
+  y << YAML::Key << "duration_s" << YAML::Value << sim.DurationS();
+  y << YAML::Key << "generation_s" << YAML::Value << seconds;
+  y << YAML::Key << "messages" << YAML::Value << YAML::BeginMap;
+  for (const auto& [topic, n] : bag.Counts()) y << YAML::Key << topic << YAML::Value << n;
+  y << YAML::EndMap << YAML::EndMap;
+  std::ofstream(path) << y.c_str() << "\n";
+}
+
+int Run(const ArgParser& args) {
+  SimulatorOptions options;
+  std::string error;
+  if (!ToOptions(args, &options, &error)) {
+    std::cerr << "clic_simulate: " << error << "\n";
+    return 2;
+  }
+  const auto start = std::chrono::steady_clock::now();
+  clic::sim::Simulator sim;
+  if (!sim.Init(options, &error)) {
+    std::cerr << "clic_simulate: " << error << "\n";
+    return 1;
+  }
+  const std::filesystem::path out = args.Get("out");
+  std::filesystem::create_directories(out);
+  std::cerr << "clic_simulate: " << options.layout << ", " << sim.GetScene().Summary() << ", " << sim.DurationS()
+            << " s\n";
+  clic::ros_shell::SimBagWriter bag((out / "sequence.bag").string(), sim.Layout());
+  sim.Run(&bag, [&](double f) {
+    const double el = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    std::fprintf(stderr, "\rclic_simulate: %5.1f %% of %.0f s simulated, %.0f s elapsed", 100.0 * f, sim.DurationS(), el);
+  });
+  bag.Close();
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  std::fprintf(stderr, "\nclic_simulate: wrote %s in %.1f s\n", out.c_str(), seconds);
+  WriteTruth(sim, (out / "ground_truth.tum").string());
+  WriteCalibration(sim, (out / "calibration.yaml").string());
+  WriteSummary(sim, args, bag, seconds, (out / "simulation.yaml").string());
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  ArgParser args = MakeParser();
+  std::string error;
+  if (!args.Parse(argc, argv, &error)) {
+    std::cerr << "clic_simulate: " << error << "\n\n" << args.Usage();
+    return 2;
+  }
+  if (args.HelpRequested()) {
+    std::cout << args.Usage();
+    return 0;
+  }
+  return Run(args);
+}

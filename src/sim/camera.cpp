@@ -1,0 +1,153 @@
+#include <algorithm>
+#include <cmath>
+
+#include "clic/common/assert.h"
+#include "clic/sim/sensors.h"
+
+namespace clic::sim {
+namespace {
+
+const Eigen::Vector3d kSun = Eigen::Vector3d(0.4, 0.3, 0.85).normalized();
+constexpr double kFarClip = 2000.0;
+
+constexpr int kTile = 16;
+
+/// Grey level of a lit surface (or of the sky when there is no hit).
+double ShadeHit(const Scene& scene, bool found, const SurfaceHit& hit, const Ray& ray, double pixel_angle) {
+  if (!found) return 175.0 + 55.0 * std::clamp(ray.dir.z(), 0.0, 1.0);  // a featureless sky
+  const double cos_view = std::max(0.2, std::abs(hit.normal.dot(ray.dir)));
+  const double albedo = scene.Albedo(hit, hit.t * pixel_angle / cos_view);
+  const double light = 0.55 + 0.45 * std::max(0.0, hit.normal.dot(kSun));
+  return 250.0 * albedo * light;
+}
+
+}  // namespace
+
+std::vector<CameraRenderer::Tile> CameraRenderer::MakeTiles(const visual::CameraModel& model,
+                                                            const std::vector<Eigen::Vector3f>& bearing,
+                                                            const std::vector<float>& pixel_angle) {
+  std::vector<Tile> tiles;
+  const int w = model.Width(), h = model.Height();
+  for (int v0 = 0; v0 < h; v0 += kTile) {
+    for (int u0 = 0; u0 < w; u0 += kTile) {
+      Tile t{u0, v0, std::min(w, u0 + kTile), std::min(h, v0 + kTile), Eigen::Vector3d::Zero(), 1.0, 0.0};
+      for (int v = t.v0; v < t.v1; ++v) {
+        for (int u = t.u0; u < t.u1; ++u) {
+          if (pixel_angle[static_cast<size_t>(v) * w + u] > 0.0f) t.axis += bearing[static_cast<size_t>(v) * w + u].cast<double>();
+        }
+      }
+      if (t.axis.norm() < 1e-9) continue;  // fully masked
+      t.axis.normalize();
+      double half = 0.0;
+      for (int v = t.v0; v < t.v1; ++v) {
+        for (int u = t.u0; u < t.u1; ++u) {
+          const size_t i = static_cast<size_t>(v) * w + u;
+          if (pixel_angle[i] <= 0.0f) continue;
+          half = std::max(half, std::acos(std::clamp(t.axis.dot(bearing[i].cast<double>()), -1.0, 1.0)));
+        }
+      }
+      half = std::min(M_PI, half + 1e-3);
+      t.cos_half = std::cos(half);
+      t.sin_half = std::sin(half);
+      tiles.push_back(t);
+    }
+  }
+  return tiles;
+}
+
+std::unique_ptr<CameraRenderer> CameraRenderer::Create(const CameraSpec& spec, std::string* error) {
+  auto r = std::unique_ptr<CameraRenderer>(new CameraRenderer());
+  r->spec_ = spec;
+  r->model_ = visual::MakeCameraModel(spec.params, error);
+  if (!r->model_) return nullptr;
+  const int w = r->model_->Width(), h = r->model_->Height();
+  Eigen::Vector2d center(0.5 * w, 0.5 * h);
+  r->model_->Project(Eigen::Vector3d::UnitZ(), &center);
+  r->bearing_.resize(static_cast<size_t>(w) * h);
+  r->pixel_angle_.assign(static_cast<size_t>(w) * h, 0.0f);
+  for (int v = 0; v < h; ++v) {
+    for (int u = 0; u < w; ++u) {
+      const Eigen::Vector2d uv(u, v);
+      Eigen::Vector3d b, b_next;
+      if (spec.mask_radius > 0.0 && (uv - center).norm() > spec.mask_radius) continue;
+      if (!r->model_->Lift(uv, &b) || !r->model_->Lift(uv + Eigen::Vector2d(1.0, 0.0), &b_next)) continue;
+      const size_t i = static_cast<size_t>(v) * w + u;
+      r->bearing_[i] = b.cast<float>();
+      r->pixel_angle_[i] = static_cast<float>(std::max(1e-6, std::acos(std::clamp(b.dot(b_next), -1.0, 1.0))));
+    }
+  }
+  r->tiles_ = MakeTiles(*r->model_, r->bearing_, r->pixel_angle_);
+  return r;
+}
+
+double CameraRenderer::Shade(const Scene& scene, const Ray& ray, double pixel_angle, double t_max, int* hint) {
+  SurfaceHit hit;
+  const bool found = scene.Intersect(ray, 1e-3, t_max, &hit, hint);
+  return ShadeHit(scene, found, hit, ray, pixel_angle);
+}
+
+void CameraRenderer::RenderTile(const Scene& scene, const Tile& tile, const Eigen::Isometry3d& T_w_c, uint64_t seed,
+                                bool noise, ImageFrame* frame) const {
+  // Candidates: solids whose bounding sphere meets the tile's cone, nearest first.
+  const Eigen::Vector3d o = T_w_c.translation();
+  const Eigen::Vector3d axis = T_w_c.linear() * tile.axis;
+  std::vector<std::pair<double, int>> cand;
+  for (int i = 0; i < static_cast<int>(scene.NumPrimitives()); ++i) {
+    const Eigen::Vector4d& s = scene.BoundingSphere(i);
+    const Eigen::Vector3d c = s.head<3>() - o;
+    const double d = c.norm(), r = s[3];
+    if (d - r > kFarClip) continue;
+    if (d > r) {
+      // Inside the cone grown by the sphere's angular radius b: angle(c, axis) <= half + b.
+      const double sin_b = r / d, cos_b = std::sqrt(1.0 - sin_b * sin_b);
+      const double cos_limit = tile.cos_half * cos_b - tile.sin_half * sin_b;  // cos(half + b)
+      const bool wide = tile.sin_half * cos_b + tile.cos_half * sin_b < 0.0;   // half + b > pi
+      if (!wide && c.dot(axis) < cos_limit * d) continue;
+    }
+    cand.emplace_back(std::max(0.0, d - r), i);
+  }
+  std::sort(cand.begin(), cand.end());
+  std::vector<int> ids(cand.size());
+  std::vector<double> near(cand.size());
+  for (size_t k = 0; k < cand.size(); ++k) {
+    near[k] = cand[k].first;
+    ids[k] = cand[k].second;
+  }
+  std::mt19937_64 rng(seed ^ (static_cast<uint64_t>(frame->index) * 0x9e3779b97f4a7c15ULL) ^
+                      (static_cast<uint64_t>(tile.v0 * 4096 + tile.u0) * 0xbf58476d1ce4e5b9ULL));
+  std::normal_distribution<double> gauss(0.0, spec_.noise_sigma);
+  const int w = frame->width;
+  Ray ray;
+  ray.origin = o;
+  SurfaceHit hit;
+  for (int v = tile.v0; v < tile.v1; ++v) {
+    for (int u = tile.u0; u < tile.u1; ++u) {
+      const size_t i = static_cast<size_t>(v) * w + u;
+      if (pixel_angle_[i] <= 0.0f) continue;  // outside the lens' image circle
+      ray.dir = T_w_c.linear() * bearing_[i].cast<double>();
+      const bool found = scene.IntersectCandidates(ray, 1e-3, kFarClip, ids, near, &hit);
+      double g = ShadeHit(scene, found, hit, ray, pixel_angle_[i]);
+      if (noise) g += gauss(rng);
+      frame->pixels[i] = static_cast<uint8_t>(std::clamp(std::lround(g), 0L, 255L));
+    }
+  }
+}
+
+ImageFrame CameraRenderer::Render(const Scene& scene, const spline::CubicTrajectory& traj, int64_t index,
+                                  int64_t t_ns, uint64_t seed, bool noise, int threads) const {
+  const int w = model_->Width(), h = model_->Height();
+  ImageFrame frame;
+  frame.index = index;
+  frame.t_ns = t_ns;
+  frame.width = w;
+  frame.height = h;
+  frame.pixels.assign(static_cast<size_t>(w) * h, 0);
+  const auto pose = traj.PoseAt(t_ns);
+  CLIC_ASSERT(pose.has_value(), "image time outside the ground-truth trajectory");
+  const Eigen::Isometry3d T_w_c = Eigen::Translation3d(pose->p_w_b) * pose->q_w_b * spec_.T_imu_cam;
+  ParallelFor(static_cast<int>(tiles_.size()), threads,
+              [&](int k) { RenderTile(scene, tiles_[k], T_w_c, seed, noise, &frame); });
+  return frame;
+}
+
+}  // namespace clic::sim

@@ -1,0 +1,317 @@
+#include "clic/sim/motion.h"
+
+#include <cmath>
+#include <fstream>
+#include <functional>
+#include <memory>
+#include <random>
+#include <sstream>
+
+#include "clic/lie/so3.h"
+
+namespace clic::sim {
+namespace {
+
+using spline::TimedPose;
+
+/// warp(t) and its first two derivatives.
+struct Warp {
+  double w, dw, ddw;
+};
+
+Warp WarpDerivatives(double t, double still, double ramp) {
+  const double tau = t - still;
+  if (tau <= 0.0) return {0.0, 0.0, 0.0};
+  if (tau >= ramp) return {0.5 * ramp + (tau - ramp), 1.0, 0.0};
+  const double x = tau / ramp;
+  const double x2 = x * x, x3 = x2 * x;
+  return {ramp * x3 * x * (2.5 - 3.0 * x + x2), x3 * (10.0 - 15.0 * x + 6.0 * x2),
+          (30.0 * x2 - 60.0 * x3 + 30.0 * x3 * x) / ramp};
+}
+
+/// A pose and the world acceleration of an analytic motion at motion time m (for attitude models).
+using PoseFn = std::function<TimedPose(double m, const Warp& warp)>;
+
+Eigen::Quaterniond Rpy(double roll, double pitch, double yaw) {
+  return Eigen::Quaterniond(Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()) *
+                            Eigen::AngleAxisd(pitch, Eigen::Vector3d::UnitY()) *
+                            Eigen::AngleAxisd(roll, Eigen::Vector3d::UnitX()));
+}
+
+/// A smooth closed loop in the plane: P(theta) = r(theta) [cos, e sin], with two harmonics.
+struct Loop {
+  double r0 = 20.0, a2 = 0.1, a3 = 0.05, p2 = 0.0, p3 = 0.0, ecc = 0.8;
+  Eigen::Vector2d P(double th) const {
+    const double r = r0 * (1.0 + a2 * std::cos(2.0 * th + p2) + a3 * std::cos(3.0 * th + p3));
+    return Eigen::Vector2d(r * std::cos(th), ecc * r * std::sin(th)) - Eigen::Vector2d(r0 * (1.0 + a2 * std::cos(p2) + a3 * std::cos(p3)), 0.0);
+  }
+  Eigen::Vector2d dP(double th) const {
+    const double r = r0 * (1.0 + a2 * std::cos(2.0 * th + p2) + a3 * std::cos(3.0 * th + p3));
+    const double dr = -r0 * (2.0 * a2 * std::sin(2.0 * th + p2) + 3.0 * a3 * std::sin(3.0 * th + p3));
+    return Eigen::Vector2d(dr * std::cos(th) - r * std::sin(th), ecc * (dr * std::sin(th) + r * std::cos(th)));
+  }
+  double Length() const {
+    double len = 0.0;
+    for (int i = 0; i < 2000; ++i) len += dP((i + 0.5) * 2.0 * M_PI / 2000.0).norm() * 2.0 * M_PI / 2000.0;
+    return len;
+  }
+};
+
+/// theta(m) along a loop at speed v(m), by RK4 on d theta/dm = v / |P'(theta)| on a fine grid, with
+/// cubic Hermite interpolation (the derivative is known), so the path is smooth in m.
+class LoopProgress {
+ public:
+  LoopProgress(const Loop& loop, std::function<double(double)> speed, double m_max) : loop_(loop), speed_(std::move(speed)) {
+    theta_.push_back(0.0);
+    for (double m = 0.0; m < m_max + 2 * kStep; m += kStep) {
+      const double th = theta_.back();
+      const double k1 = Rate(m, th), k2 = Rate(m + 0.5 * kStep, th + 0.5 * kStep * k1);
+      const double k3 = Rate(m + 0.5 * kStep, th + 0.5 * kStep * k2), k4 = Rate(m + kStep, th + kStep * k3);
+      theta_.push_back(th + kStep / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4));
+    }
+  }
+  double Theta(double m) const {
+    const double x = std::max(0.0, m) / kStep;
+    const size_t i = std::min(static_cast<size_t>(x), theta_.size() - 2);
+    const double s = x - static_cast<double>(i);
+    const double y0 = theta_[i], y1 = theta_[i + 1];
+    const double d0 = Rate(i * kStep, y0) * kStep, d1 = Rate((i + 1) * kStep, y1) * kStep;
+    const double s2 = s * s, s3 = s2 * s;
+    return (2 * s3 - 3 * s2 + 1) * y0 + (s3 - 2 * s2 + s) * d0 + (-2 * s3 + 3 * s2) * y1 + (s3 - s2) * d1;
+  }
+
+ private:
+  static constexpr double kStep = 0.005;
+  double Rate(double m, double th) const { return speed_(m) / loop_.dP(th).norm(); }
+  Loop loop_;
+  std::function<double(double)> speed_;
+  std::vector<double> theta_;
+};
+
+Loop RandomLoop(std::mt19937& rng, double length) {
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  Loop loop;
+  loop.a2 = 0.05 + 0.1 * u(rng);
+  loop.a3 = 0.03 + 0.05 * u(rng);
+  loop.p2 = 2 * M_PI * u(rng);
+  loop.p3 = 2 * M_PI * u(rng);
+  loop.ecc = 0.6 + 0.3 * u(rng);
+  loop.r0 = 1.0;
+  loop.r0 = length / loop.Length();
+  return loop;
+}
+
+/// Sums of sinusoids (angles in rad), faded in after the start.
+struct Shake {
+  double amp[3][3], freq[3][3], phase[3][3];
+  Eigen::Vector3d At(double m) const {
+    Eigen::Vector3d out = Eigen::Vector3d::Zero();
+    for (int axis = 0; axis < 3; ++axis) {
+      for (int k = 0; k < 3; ++k) out[axis] += amp[axis][k] * std::sin(2 * M_PI * freq[axis][k] * m + phase[axis][k]);
+    }
+    return out;
+  }
+};
+
+Shake RandomShake(std::mt19937& rng, double scale, double base_amp, const double (&freqs)[3]) {
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  Shake s;
+  const double amps[3] = {1.0, 0.65, 0.42};
+  for (int axis = 0; axis < 3; ++axis) {
+    for (int k = 0; k < 3; ++k) {
+      s.amp[axis][k] = scale * base_amp * amps[k] * (axis == 2 ? 0.7 : 1.0) * (0.8 + 0.4 * u(rng));
+      s.freq[axis][k] = freqs[k] * (0.8 + 0.4 * u(rng));
+      s.phase[axis][k] = 2 * M_PI * u(rng);
+    }
+  }
+  return s;
+}
+
+double MovingTime(const MotionOptions& o) { return WarpTime(o.duration_s, o.still_s, o.ramp_s); }
+
+PoseFn VehicleMotion(const MotionOptions& o, std::mt19937& rng) {
+  const double v = o.speed > 0 ? o.speed : 2.5;
+  const double m_max = MovingTime(o);
+  const Loop loop = RandomLoop(rng, std::max(60.0, v * m_max));
+  auto progress = std::make_shared<LoopProgress>(loop, [v](double m) { return v * (1.0 + 0.08 * std::sin(2 * M_PI * m / 23.0)); }, m_max);
+  const double f1 = 1.3 + 0.4 * std::uniform_real_distribution<double>(0, 1)(rng);
+  return [loop, progress, f1](double m, const Warp& w) {
+    const double th = progress->Theta(m);
+    const Eigen::Vector2d d = loop.dP(th);
+    const double fade = w.dw;  // suspension vibration only while moving
+    TimedPose p;
+    p.p_w_b = Eigen::Vector3d(loop.P(th).x(), loop.P(th).y(), 0.8 + fade * 0.004 * std::sin(2 * M_PI * 2.3 * m));
+    p.q_w_b = Rpy(fade * 0.006 * std::sin(2 * M_PI * f1 * m), fade * 0.008 * std::sin(2 * M_PI * 0.9 * f1 * m + 1.0),
+                  std::atan2(d.y(), d.x()));
+    return p;
+  };
+}
+
+PoseFn HandheldMotion(const MotionOptions& o, std::mt19937& rng) {
+  const double v = o.speed > 0 ? o.speed : 1.3;
+  const double m_max = MovingTime(o);
+  const Loop loop = RandomLoop(rng, std::max(30.0, v * m_max));
+  auto progress = std::make_shared<LoopProgress>(loop, [v](double m) { return v * (1.0 + 0.1 * std::sin(2 * M_PI * m / 17.0)); }, m_max);
+  const double freqs[3] = {1.3, 2.1, 3.4};
+  const Shake shake = RandomShake(rng, o.shake, 0.12, freqs);
+  const double step_hz = 1.8 + 0.2 * std::uniform_real_distribution<double>(0, 1)(rng);
+  return [loop, progress, shake, step_hz](double m, const Warp& w) {
+    const double th = progress->Theta(m);
+    const Eigen::Vector2d d = loop.dP(th).normalized();
+    const double fade = w.dw;
+    const Eigen::Vector3d a = fade * shake.At(m);
+    const double bob = fade * 0.03 * std::sin(2 * M_PI * step_hz * m);
+    const double sway = fade * 0.025 * std::sin(M_PI * step_hz * m);
+    TimedPose p;
+    p.p_w_b = Eigen::Vector3d(loop.P(th).x() - sway * d.y(), loop.P(th).y() + sway * d.x(), 1.4 + bob);
+    p.q_w_b = Rpy(a.x(), 0.1 + a.y(), std::atan2(d.y(), d.x()) + a.z());
+    return p;
+  };
+}
+
+PoseFn DroneMotion(const MotionOptions& o, std::mt19937& rng) {
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  const double scale = (o.speed > 0 ? o.speed : 1.5) / 1.5;
+  const double ax = 8.0, ay = 5.0, az = 1.0, z0 = 2.2;
+  const double wx = scale * 2 * M_PI / 33.0, wy = scale * 2 * M_PI / 21.0, wz = scale * 2 * M_PI / 13.0;
+  const double py = 2 * M_PI * u(rng), pz = 2 * M_PI * u(rng), yaw_amp = 0.6 + 0.4 * u(rng);
+  return [=](double m, const Warp& w) {
+    const Eigen::Vector3d pos(ax * std::sin(wx * m), ay * std::sin(wy * m + py), z0 + az * std::sin(wz * m + pz));
+    const Eigen::Vector3d vel(ax * wx * std::cos(wx * m), ay * wy * std::cos(wy * m + py), az * wz * std::cos(wz * m + pz));
+    const Eigen::Vector3d acc(-ax * wx * wx * std::sin(wx * m), -ay * wy * wy * std::sin(wy * m + py),
+                              -az * wz * wz * std::sin(wz * m + pz));
+    // World acceleration of F(warp(t)): F'' w'^2 + F' w''.
+    const Eigen::Vector3d a_world = acc * w.dw * w.dw + vel * w.ddw;
+    const double yaw = yaw_amp * std::sin(2 * M_PI * m / 27.0);
+    // A multirotor's thrust axis is along a - g (differential flatness).
+    const Eigen::Vector3d z_b = (a_world + Eigen::Vector3d(0, 0, 9.81)).normalized();
+    const Eigen::Vector3d x_c(std::cos(yaw), std::sin(yaw), 0.0);
+    const Eigen::Vector3d y_b = z_b.cross(x_c).normalized();
+    Eigen::Matrix3d r;
+    r << y_b.cross(z_b), y_b, z_b;
+    TimedPose p;
+    p.p_w_b = pos;
+    p.q_w_b = Eigen::Quaterniond(r);
+    return p;
+  };
+}
+
+/// Reads a TUM file; returns false with a message naming the line on a bad line.
+bool ReadTum(const std::string& path, std::vector<TimedPose>* out, std::string* error) {
+  std::ifstream in(path);
+  if (!in) {
+    *error = "replay: cannot open " + path;
+    return false;
+  }
+  std::string line;
+  int number = 0;
+  while (std::getline(in, line)) {
+    ++number;
+    if (line.empty() || line[0] == '#') continue;
+    std::istringstream ls(line);
+    double t, x, y, z, qx, qy, qz, qw;
+    if (!(ls >> t >> x >> y >> z >> qx >> qy >> qz >> qw)) {
+      *error = "replay: " + path + ":" + std::to_string(number) + ": expected 't x y z qx qy qz qw'";
+      return false;
+    }
+    TimedPose p;
+    p.t_ns = SecToNs(t);
+    p.p_w_b = Eigen::Vector3d(x, y, z);
+    p.q_w_b = Eigen::Quaterniond(qw, qx, qy, qz).normalized();
+    if (!out->empty() && p.t_ns <= out->back().t_ns) continue;  // drop duplicated stamps
+    out->push_back(p);
+  }
+  if (out->size() < 10) {
+    *error = "replay: " + path + " has fewer than 10 poses";
+    return false;
+  }
+  return true;
+}
+
+/// Replay: a smoothing spline (0.1 s knots) through the recorded poses, levelled and centred.
+PoseFn ReplayMotion(const MotionOptions& o, std::string* error) {
+  std::vector<TimedPose> poses;
+  if (!ReadTum(o.replay_file, &poses, error)) return nullptr;
+  const int64_t t0 = poses.front().t_ns;
+  Eigen::Vector3d up = Eigen::Vector3d::Zero(), mean = Eigen::Vector3d::Zero();
+  double z_min = 1e9;
+  for (TimedPose& p : poses) {
+    p.t_ns -= t0;
+    up += p.q_w_b.conjugate() * Eigen::Vector3d::UnitZ();
+    mean += p.p_w_b;
+    z_min = std::min(z_min, p.p_w_b.z());
+  }
+  mean /= static_cast<double>(poses.size());
+  const Eigen::Quaterniond fix = Eigen::Quaterniond::FromTwoVectors(Eigen::Vector3d::UnitZ(), up.normalized());
+  const Eigen::Vector3d shift(-mean.x(), -mean.y(), std::max(0.0, 0.5 - z_min));
+  for (TimedPose& p : poses) {
+    p.q_w_b = p.q_w_b * fix;
+    p.p_w_b += shift;
+  }
+  const double span = NsToSec(poses.back().t_ns);
+  if (MovingTime(o) > span) {
+    *error = "replay: " + o.replay_file + " covers " + std::to_string(span) + " s of motion; --duration " +
+             std::to_string(o.duration_s) + " needs " + std::to_string(MovingTime(o)) + " s (shorten --duration)";
+    return nullptr;
+  }
+  spline::FitOptions fit;
+  fit.dt_ns = 100000000;
+  fit.regularization = 1e-4;
+  const auto fitted = spline::FitTrajectory(poses, fit);
+  if (!fitted) {
+    *error = "replay: cannot fit a spline to " + o.replay_file;
+    return nullptr;
+  }
+  auto traj = std::make_shared<spline::CubicTrajectory>(*fitted);
+  return [traj](double m, const Warp&) {
+    const int64_t t = std::clamp(SecToNs(m), traj->MinTimeNs(), traj->MaxTimeNs());
+    const spline::Pose pose = *traj->PoseAt(t);
+    return TimedPose{t, pose.q_w_b, pose.p_w_b};
+  };
+}
+
+}  // namespace
+
+double WarpTime(double t, double still, double ramp) { return WarpDerivatives(t, still, ramp).w; }
+
+bool ParseMotion(const std::string& text, MotionOptions* options) {
+  if (text == "vehicle") options->kind = MotionKind::kVehicle;
+  else if (text == "handheld") options->kind = MotionKind::kHandheld;
+  else if (text == "drone") options->kind = MotionKind::kDrone;
+  else if (text.rfind("replay:", 0) == 0 && text.size() > 7) {
+    options->kind = MotionKind::kReplay;
+    options->replay_file = text.substr(7);
+  } else {
+    return false;
+  }
+  return true;
+}
+
+std::vector<TimedPose> GeneratePlatformMotion(const MotionOptions& o, double rate_hz, std::string* error) {
+  if (!(o.duration_s > o.still_s) || !(rate_hz > 0) || o.still_s < 0 || !(o.ramp_s > 0)) {
+    *error = "motion: need duration > still time, positive rate and ramp";
+    return {};
+  }
+  std::mt19937 rng(o.seed * 747796405U + 2891336453U);
+  PoseFn f;
+  switch (o.kind) {
+    case MotionKind::kVehicle: f = VehicleMotion(o, rng); break;
+    case MotionKind::kHandheld: f = HandheldMotion(o, rng); break;
+    case MotionKind::kDrone: f = DroneMotion(o, rng); break;
+    case MotionKind::kReplay: f = ReplayMotion(o, error); break;
+  }
+  if (!f) return {};
+  std::vector<TimedPose> out;
+  const int64_t n = static_cast<int64_t>(std::floor(o.duration_s * rate_hz + 1e-9));
+  out.reserve(n + 1);
+  for (int64_t k = 0; k <= n; ++k) {
+    const double t = static_cast<double>(k) / rate_hz;
+    const Warp w = WarpDerivatives(t, o.still_s, o.ramp_s);
+    TimedPose p = f(w.w, w);
+    p.t_ns = SecToNs(t);
+    out.push_back(p);
+  }
+  return out;
+}
+
+}  // namespace clic::sim

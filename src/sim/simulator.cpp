@@ -1,0 +1,166 @@
+#include "clic/sim/simulator.h"
+
+#include <algorithm>
+#include <cmath>
+#include <variant>
+
+namespace clic::sim {
+namespace {
+
+constexpr double kPlatformRateHz = 400.0;
+constexpr int64_t kChunkNs = 500000000;
+
+struct Event {
+  int64_t record_ns;
+  int64_t stamp_ns;
+  std::variant<ImuSample, LidarScan, ImageFrame, Eigen::Vector3d> data;
+};
+
+/// k-th tick of a clock at rate_hz with a phase, in ns.
+int64_t Tick(int64_t k, double rate_hz, double phase_s) {
+  return std::llround((phase_s + static_cast<double>(k) / rate_hz) * 1e9);
+}
+
+/// First k with Tick(k) >= t_ns.
+int64_t FirstTick(int64_t t_ns, double rate_hz, double phase_s) {
+  int64_t k = static_cast<int64_t>(std::floor((NsToSec(t_ns) - phase_s) * rate_hz)) - 1;
+  while (Tick(k, rate_hz, phase_s) < t_ns) ++k;
+  return k;
+}
+
+std::vector<spline::TimedPose> ImuPoses(const std::vector<spline::TimedPose>& platform, const Eigen::Isometry3d& T_p_i) {
+  std::vector<spline::TimedPose> out = platform;
+  const Eigen::Quaterniond q_p_i(T_p_i.linear());
+  for (spline::TimedPose& p : out) {
+    p.p_w_b = p.p_w_b + p.q_w_b * T_p_i.translation();
+    p.q_w_b = (p.q_w_b * q_p_i).normalized();
+  }
+  return out;
+}
+
+}  // namespace
+
+bool Simulator::Init(const SimulatorOptions& options, std::string* error) {
+  o_ = options;
+  if (!MakeLayout(o_.layout, &layout_)) {
+    *error = "unknown layout '" + o_.layout + "' (expected lvi, viral or ncd)";
+    return false;
+  }
+  const int available = static_cast<int>(layout_.lidars.size());
+  if (o_.num_lidars == 0 || o_.num_lidars > available) {
+    *error = "layout " + o_.layout + " has " + std::to_string(available) + " LiDAR(s); --lidars " +
+             std::to_string(o_.num_lidars) + " is not possible";
+    return false;
+  }
+  if (o_.num_lidars > 0) layout_.lidars.resize(o_.num_lidars);
+  MotionOptions motion = o_.motion;
+  motion.seed = o_.seed;
+  const auto platform = GeneratePlatformMotion(motion, kPlatformRateHz, error);
+  if (platform.empty()) return false;
+  spline::FitOptions fit;
+  fit.dt_ns = SecToNs(o_.truth_knot_dt);
+  truth_ = spline::FitTrajectory(ImuPoses(platform, layout_.T_platform_imu), fit);
+  if (!truth_) {
+    *error = "could not fit the ground-truth spline";
+    return false;
+  }
+  SceneOptions scene;
+  scene.preset = o_.scene;
+  scene.seed = o_.seed;
+  double max_range = 0.0;
+  for (const LidarSpec& l : layout_.lidars) max_range = std::max(max_range, l.max_range);
+  scene.open_field_min_distance = max_range + 10.0;
+  scene.clearance = o_.scene == ScenePreset::kHall ? 1.2 : 2.5;
+  for (size_t k = 0; k < platform.size(); k += 40) scene.path.push_back(platform[k].p_w_b);
+  scene_ = BuildScene(scene, error);
+  if (scene_.NumPrimitives() == 0 && !scene_.HasGround()) return false;
+  std::mt19937_64 rng(o_.seed * 0x2545F4914F6CDD1DULL + 7);
+  std::normal_distribution<double> n(0.0, 1.0);
+  if (o_.noise) {
+    gyro_bias_ = o_.bias_scale * 3e-3 * Eigen::Vector3d(n(rng), n(rng), n(rng));
+    accel_bias_ = o_.bias_scale * 5e-2 * Eigen::Vector3d(n(rng), n(rng), n(rng));
+  }
+  imu_ = std::make_unique<ImuSimulator>(layout_.imu, gyro_bias_, accel_bias_, rng(), o_.noise);
+  if (o_.camera) {
+    camera_ = CameraRenderer::Create(layout_.camera, error);
+    if (!camera_) return false;
+  }
+  next_imu_ = 0;
+  return true;
+}
+
+double Simulator::DurationS() const { return NsToSec(truth_->MaxTimeNs()); }
+
+bool Simulator::Silent(const std::string& sensor, int64_t t_ns) const {
+  const double t = NsToSec(t_ns);
+  for (const Dropout& d : o_.dropouts) {
+    const bool match = d.sensor == sensor || (d.sensor == "lidar" && sensor.rfind("lidar", 0) == 0);
+    if (match && t >= d.start_s && t < d.start_s + d.duration_s) return true;
+  }
+  return false;
+}
+
+void Simulator::Run(SimSink* sink, const std::function<void(double)>& progress) {
+  const int64_t end_ns = truth_->MaxTimeNs();
+  for (int64_t b = 0; b < end_ns; b += kChunkNs) {
+    Chunk(b, std::min(end_ns, b + kChunkNs), sink);
+    if (progress) progress(std::min(1.0, static_cast<double>(b + kChunkNs) / static_cast<double>(end_ns)));
+  }
+}
+
+void Simulator::Chunk(int64_t begin_ns, int64_t end_ns, SimSink* sink) {
+  std::vector<Event> events;
+  const int64_t base = o_.start_stamp_ns;
+  const uint64_t seed = static_cast<uint64_t>(o_.seed) * 0x9E3779B97F4A7C15ULL;
+  // IMU.
+  for (;; ++next_imu_) {
+    const int64_t t = Tick(next_imu_, layout_.imu.rate_hz, 0.0);
+    if (t >= end_ns) break;
+    const auto s = imu_->Sample(*truth_, layout_.lidars.front().T_imu_lidar.linear(), t);
+    if (!s || Silent("imu", t)) continue;
+    events.push_back({base + t + 500000, base + t + SecToNs(o_.imu_time_offset), *s});
+  }
+  // LiDARs: the scans that end in this chunk.
+  for (size_t i = 0; i < layout_.lidars.size(); ++i) {
+    const LidarSpec& spec = layout_.lidars[i];
+    const std::string name = "lidar" + std::to_string(i);
+    for (int64_t k = FirstTick(begin_ns, spec.rate_hz, spec.phase_s) - 1;; ++k) {
+      const int64_t start = Tick(k, spec.rate_hz, spec.phase_s), stop = Tick(k + 1, spec.rate_hz, spec.phase_s);
+      if (stop >= end_ns) break;
+      if (stop < begin_ns || start < 0 || Silent(name, start)) continue;
+      LidarScan scan = CastLidarScan(scene_, *truth_, spec, static_cast<int>(i), k, start, seed + i, o_.noise, o_.threads);
+      const int64_t stamp = base + (spec.stamp_at_end ? stop : start) + SecToNs(o_.lidar_time_offset);
+      const int64_t jitter = static_cast<int64_t>((seed + 31 * k + i) % 4000000);
+      events.push_back({base + stop + 8000000 + jitter, stamp, std::move(scan)});
+    }
+  }
+  // Camera.
+  if (camera_) {
+    const CameraSpec& spec = layout_.camera;
+    for (int64_t k = std::max<int64_t>(0, FirstTick(begin_ns, spec.rate_hz, spec.phase_s));; ++k) {
+      const int64_t t = Tick(k, spec.rate_hz, spec.phase_s);
+      if (t >= end_ns) break;
+      if (Silent("camera", t)) continue;
+      ImageFrame frame = camera_->Render(scene_, *truth_, k, t, seed + 101, o_.noise, o_.threads);
+      events.push_back({base + t + 15000000, base + t + SecToNs(o_.camera_time_offset), std::move(frame)});
+    }
+  }
+  // Prism (NTU VIRAL's Leica): position only.
+  if (layout_.prism) {
+    for (int64_t k = std::max<int64_t>(0, FirstTick(begin_ns, layout_.prism->rate_hz, 0.0));; ++k) {
+      const int64_t t = Tick(k, layout_.prism->rate_hz, 0.0);
+      if (t >= end_ns) break;
+      const spline::Pose pose = *truth_->PoseAt(t);
+      events.push_back({base + t + 2000000, base + t, Eigen::Vector3d(pose.p_w_b + pose.q_w_b * layout_.prism->lever_arm)});
+    }
+  }
+  std::stable_sort(events.begin(), events.end(), [](const Event& a, const Event& b) { return a.record_ns < b.record_ns; });
+  for (const Event& e : events) {
+    if (const auto* s = std::get_if<ImuSample>(&e.data)) sink->Imu(*s, e.stamp_ns, e.record_ns);
+    if (const auto* s = std::get_if<LidarScan>(&e.data)) sink->Lidar(*s, e.stamp_ns, e.record_ns);
+    if (const auto* s = std::get_if<ImageFrame>(&e.data)) sink->Image(*s, e.stamp_ns, e.record_ns);
+    if (const auto* s = std::get_if<Eigen::Vector3d>(&e.data)) sink->Prism(*s, e.stamp_ns, e.record_ns);
+  }
+}
+
+}  // namespace clic::sim

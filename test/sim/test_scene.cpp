@@ -1,0 +1,160 @@
+#include "clic/sim/scene.h"
+
+#include <gtest/gtest.h>
+
+#include <random>
+
+#include "support/numeric.h"
+
+namespace clic::sim {
+namespace {
+
+Scene PresetScene(ScenePreset preset) {
+  SceneOptions o;
+  o.preset = preset;
+  o.seed = 3;
+  for (int i = 0; i < 200; ++i) {
+    const double a = i * 2.0 * M_PI / 200.0;
+    o.path.emplace_back(15.0 * std::cos(a), 9.0 * std::sin(a), 1.5);
+  }
+  std::string error;
+  Scene s = BuildScene(o, &error);
+  EXPECT_TRUE(error.empty()) << error;
+  return s;
+}
+
+Ray RandomRay(std::mt19937& rng) {
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  Ray r;
+  r.origin = Eigen::Vector3d(20.0 * u(rng), 12.0 * u(rng), 0.5 + 3.0 * (u(rng) + 1.0));
+  r.dir = test::RandomVector(rng).normalized();
+  return r;
+}
+
+/// Nearest hit by testing every primitive (the reference for the BVH).
+bool BruteForce(const Scene& s, const Ray& ray, double t_max, SurfaceHit* hit) {
+  bool found = s.HasGround() && IntersectGround(ray, 1e-3, t_max, hit);
+  double best = found ? hit->t : t_max;
+  for (int i = 0; i < static_cast<int>(s.NumPrimitives()); ++i) {
+    SurfaceHit h;
+    if (s.Primitives()[i].Intersect(ray, 1e-3, best, &h)) {
+      h.primitive = i;
+      *hit = h;
+      best = h.t;
+      found = true;
+    }
+  }
+  return found;
+}
+
+TEST(Primitive, HitsLieOnTheSurfaceWithUnitNormalsFacingTheRay) {
+  std::mt19937 rng(71);
+  Primitive box;
+  box.shape = Shape::kBox;
+  box.center = Eigen::Vector3d(1, 2, 3);
+  box.half = Eigen::Vector3d(0.5, 1.0, 2.0);
+  box.rotation = Eigen::AngleAxisd(0.7, Eigen::Vector3d(1, 2, 3).normalized()).toRotationMatrix();
+  Primitive cyl;
+  cyl.shape = Shape::kCylinder;
+  cyl.center = Eigen::Vector3d(-1, 0, 2);
+  cyl.radius = 0.8;
+  cyl.half_height = 1.5;
+  Primitive sph;
+  sph.shape = Shape::kSphere;
+  sph.center = Eigen::Vector3d(0, -2, 1);
+  sph.radius = 1.2;
+  int hits = 0;
+  for (const Primitive& p : {box, cyl, sph}) {
+    for (int i = 0; i < 2000; ++i) {
+      Ray ray;
+      ray.origin = p.center + test::RandomVector(rng, 4.0);
+      if (p.SignedDistance(ray.origin) < 0.0) continue;  // from inside, the exit face is hit
+      ray.dir = (p.center + test::RandomVector(rng, 0.8) - ray.origin).normalized();
+      SurfaceHit h;
+      if (!p.Intersect(ray, 1e-6, 1e9, &h)) continue;
+      ++hits;
+      const Eigen::Vector3d x = ray.origin + h.t * ray.dir;
+      EXPECT_LT(std::abs(p.SignedDistance(x)), 1e-9);
+      EXPECT_NEAR(h.normal.norm(), 1.0, 1e-12);
+      EXPECT_LE(h.normal.dot(ray.dir), 1e-12);
+      // Nothing of the solid lies on the ray before the hit.
+      EXPECT_GT(p.SignedDistance(ray.origin + 0.5 * h.t * ray.dir), -1e-9);
+    }
+  }
+  EXPECT_GT(hits, 3000);
+}
+
+TEST(Scene, BvhAndCandidateListsAgreeWithBruteForce) {
+  for (ScenePreset preset : {ScenePreset::kHall, ScenePreset::kCampus, ScenePreset::kOpenField}) {
+    const Scene s = PresetScene(preset);
+    ASSERT_GT(s.NumPrimitives(), 10u);
+    std::mt19937 rng(72);
+    std::vector<int> all(s.NumPrimitives());
+    std::vector<double> zeros(s.NumPrimitives(), 0.0);
+    for (size_t i = 0; i < all.size(); ++i) all[i] = static_cast<int>(i);
+    int hint = -2;
+    for (int i = 0; i < 3000; ++i) {
+      const Ray ray = RandomRay(rng);
+      SurfaceHit a, b, c;
+      const bool fa = BruteForce(s, ray, 500.0, &a);
+      const bool fb = s.Intersect(ray, 1e-3, 500.0, &b, &hint);
+      const bool fc = s.IntersectCandidates(ray, 1e-3, 500.0, all, zeros, &c);
+      ASSERT_EQ(fa, fb);
+      ASSERT_EQ(fa, fc);
+      if (!fa) continue;
+      EXPECT_NEAR(a.t, b.t, 1e-9);
+      EXPECT_NEAR(a.t, c.t, 1e-9);
+      // Touching solids may tie; the point must lie on the solid the BVH reports.
+      const Eigen::Vector3d x = ray.origin + b.t * ray.dir;
+      const double on = b.primitive < 0 ? std::abs(x.z()) : std::abs(s.Primitives()[b.primitive].SignedDistance(x));
+      EXPECT_LT(on, 1e-9);
+    }
+  }
+}
+
+TEST(Scene, SolidsKeepClearOfThePath) {
+  const Scene s = PresetScene(ScenePreset::kCampus);
+  for (int i = 0; i < 200; ++i) {
+    const double a = i * 2.0 * M_PI / 200.0;
+    const Eigen::Vector3d q(15.0 * std::cos(a), 9.0 * std::sin(a), 1.5);
+    for (const Primitive& p : s.Primitives()) EXPECT_GE(p.SignedDistance(q), 2.0 - 1e-9);
+  }
+}
+
+TEST(Scene, OpenFieldHasOnlyGroundWithinTheLidarRange) {
+  SceneOptions o;
+  o.preset = ScenePreset::kOpenField;
+  o.open_field_min_distance = 110.0;
+  for (int i = 0; i < 50; ++i) o.path.emplace_back(i * 1.0, 0.0, 1.4);
+  std::string error;
+  const Scene s = BuildScene(o, &error);
+  ASSERT_GT(s.NumPrimitives(), 20u);
+  for (const Primitive& p : s.Primitives()) {
+    for (const Eigen::Vector3d& q : o.path) EXPECT_GT((p.center - q).head<2>().norm(), 110.0);
+  }
+}
+
+TEST(Texture, BoxFilteredCellsAverageTheFinePattern) {
+  // The albedo at a footprint equals (within the noise octaves) the mean of the fine pattern over it.
+  Material m;
+  m.noise_contrast = 0.0;
+  m.cell_size = 0.5;
+  std::mt19937 rng(73);
+  std::uniform_real_distribution<double> u(-20.0, 20.0);
+  for (int i = 0; i < 50; ++i) {
+    const Eigen::Vector2d c(u(rng), u(rng));
+    const double w = 0.3;  // footprint < cell
+    double mean = 0.0;
+    const int n = 60;
+    for (int a = 0; a < n; ++a) {
+      for (int b = 0; b < n; ++b) {
+        mean += Albedo(m, c + Eigen::Vector2d((a + 0.5) / n - 0.5, (b + 0.5) / n - 0.5) * w, 0, 1e-6);
+      }
+    }
+    mean /= n * n;
+    EXPECT_NEAR(Albedo(m, c, 0, w), mean, 0.01);
+  }
+}
+
+}  // namespace
+}  // namespace clic::sim

@@ -1,0 +1,299 @@
+#include <gtest/gtest.h>
+
+#include <fstream>
+
+#include "clic/sim/simulator.h"
+
+namespace clic::sim {
+namespace {
+
+Simulator MakeSim(const std::string& layout, ScenePreset scene, MotionKind motion, double duration, bool noise,
+                  bool camera = false) {
+  SimulatorOptions o;
+  o.layout = layout;
+  o.scene = scene;
+  o.motion.kind = motion;
+  o.motion.duration_s = duration;
+  o.noise = noise;
+  o.camera = camera;
+  o.seed = 5;
+  Simulator sim;
+  std::string error;
+  EXPECT_TRUE(sim.Init(o, &error)) << error;
+  return sim;
+}
+
+/// Collects what the simulator emits.
+class Recorder : public SimSink {
+ public:
+  void Imu(const ImuSample& s, int64_t stamp, int64_t) override {
+    imu.push_back(s);
+    imu_stamps.push_back(stamp);
+  }
+  void Lidar(const LidarScan& scan, int64_t stamp, int64_t) override {
+    scans.push_back(scan);
+    scan_stamps.push_back(stamp);
+  }
+  void Image(const ImageFrame& f, int64_t, int64_t) override { images.push_back(f); }
+  void Prism(const Eigen::Vector3d& p, int64_t, int64_t) override { prism.push_back(p); }
+  std::vector<ImuSample> imu;
+  std::vector<int64_t> imu_stamps, scan_stamps;
+  std::vector<LidarScan> scans;
+  std::vector<ImageFrame> images;
+  std::vector<Eigen::Vector3d> prism;
+};
+
+TEST(Motion, EverySequenceStartsStillAndShakyHandheldReachesThreeRadPerSecond) {
+  for (MotionKind kind : {MotionKind::kVehicle, MotionKind::kHandheld, MotionKind::kDrone}) {
+    const Simulator sim = MakeSim("ncd", ScenePreset::kCampus, kind, 20.0, false);
+    const auto& gt = sim.GroundTruth();
+    double max_rate = 0.0;
+    for (int64_t t = 0; t <= gt.MaxTimeNs(); t += 5000000) {
+      const double w = gt.AngularVelocity(t)->norm(), v = gt.Velocity(t)->norm();
+      if (t < 2000000000) {
+        EXPECT_LT(w, 1e-3) << "t " << t;
+        EXPECT_LT(v, 1e-3) << "t " << t;
+      }
+      max_rate = std::max(max_rate, w);
+    }
+    if (kind == MotionKind::kHandheld) {
+      EXPECT_GT(max_rate, 2.0);
+      EXPECT_LT(max_rate, 4.5);
+    }
+    EXPECT_GT(NsToSec(gt.MaxTimeNs()), 19.9);
+  }
+}
+
+TEST(Motion, ReplayFollowsTheRecordedTrajectoryAfterAStillStart) {
+  // A recorded helix (200 Hz, Unix stamps, body z up) written as TUM.
+  const std::string path = ::testing::TempDir() + "clic_replay_helix.tum";
+  {
+    std::ofstream out(path);
+    out << "# timestamp tx ty tz qx qy qz qw\n";
+    out.setf(std::ios::fixed);
+    out.precision(9);
+    for (int k = 0; k <= 6000; ++k) {
+      const double t = k * 0.005;
+      const Eigen::Quaterniond q(Eigen::AngleAxisd(0.3 * t, Eigen::Vector3d::UnitZ()));
+      out << 1403636580.0 + t << ' ' << 3.0 * std::cos(0.3 * t) + 7.0 << ' ' << 3.0 * std::sin(0.3 * t) - 2.0 << ' '
+          << 1.0 + 0.1 * t << ' ' << q.x() << ' ' << q.y() << ' ' << q.z() << ' ' << q.w() << '\n';
+    }
+  }
+  MotionOptions o;
+  ASSERT_TRUE(ParseMotion("replay:" + path, &o));
+  o.duration_s = 20.0;
+  std::string error;
+  const auto poses = GeneratePlatformMotion(o, 100.0, &error);
+  ASSERT_FALSE(poses.empty()) << error;
+  // After the ramp the replay runs at real speed, 1 s behind (half the 2 s ramp) plus the still time:
+  // recording time m = t - 3. Compare displacements from t = 6 s (the replay is re-centred).
+  auto recorded = [](double m) { return Eigen::Vector3d(3.0 * std::cos(0.3 * m), 3.0 * std::sin(0.3 * m), 1.0 + 0.1 * m); };
+  const Eigen::Vector3d ref = poses[600].p_w_b;  // t = 6 s at 100 Hz
+  double worst = 0.0;
+  for (const auto& p : poses) {
+    const double t = NsToSec(p.t_ns);
+    if (t < 2.0) {
+      EXPECT_LT((p.p_w_b - poses.front().p_w_b).norm(), 1e-9);
+    }
+    if (t < 6.0) continue;
+    worst = std::max(worst, ((p.p_w_b - ref) - (recorded(t - 3.0) - recorded(3.0))).norm());
+  }
+  RecordProperty("worst_displacement_error_m", ::testing::PrintToString(worst));
+  // Measured: 3.1e-8 m (a helix is nearly exact for the 0.1 s smoothing spline); bound 1e-6 m.
+  EXPECT_LT(worst, 1e-6);
+  EXPECT_FALSE(ParseMotion("replay:", &o));
+  MotionOptions too_long = o;
+  too_long.duration_s = 40.0;  // the recording covers 30 s
+  EXPECT_TRUE(GeneratePlatformMotion(too_long, 100.0, &error).empty());
+  EXPECT_NE(error.find("shorten --duration"), std::string::npos) << error;
+}
+
+/// Integrates noise-free IMU samples (midpoint on SO(3), trapezoid on velocity/position) from
+/// the ground-truth initial state and compares with the ground truth at the end.
+TEST(Imu, NoiseFreeSamplesIntegrateToTheGroundTruth) {
+  Simulator sim = MakeSim("viral", ScenePreset::kHall, MotionKind::kDrone, 10.0, false);
+  Recorder rec;
+  sim.Run(&rec);
+  const auto& gt = sim.GroundTruth();
+  ASSERT_GT(rec.imu.size(), 3800u);
+  Eigen::Quaterniond q = *gt.Rotation(rec.imu.front().t_ns);
+  Eigen::Vector3d v = *gt.Velocity(rec.imu.front().t_ns), p = *gt.Position(rec.imu.front().t_ns);
+  for (size_t k = 1; k < rec.imu.size(); ++k) {
+    const ImuSample &a = rec.imu[k - 1], &b = rec.imu[k];
+    const double dt = NsToSec(b.t_ns - a.t_ns);
+    const Eigen::Vector3d acc_a = q * a.accel + Gravity();
+    const Eigen::Quaterniond q_next = (q * so3::Exp((0.5 * dt * (a.gyro + b.gyro)).eval())).normalized();
+    const Eigen::Vector3d acc_b = q_next * b.accel + Gravity();
+    p += v * dt + dt * dt / 6.0 * (2.0 * acc_a + acc_b);
+    v += 0.5 * dt * (acc_a + acc_b);
+    q = q_next;
+  }
+  const int64_t t_end = rec.imu.back().t_ns;
+  RecordProperty("position_error_m", ::testing::PrintToString((p - *gt.Position(t_end)).norm()));
+  RecordProperty("rotation_error_rad", ::testing::PrintToString(so3::Minus(q, *gt.Rotation(t_end)).norm()));
+  // Measured: 9.4e-6 m and 4.7e-8 rad after 10 s of flight at 385 Hz (integration error only);
+  // bounds 10x.
+  EXPECT_LT((p - *gt.Position(t_end)).norm(), 1e-4);
+  EXPECT_LT(so3::Minus(q, *gt.Rotation(t_end)).norm(), 5e-7);
+  // Noise-free means exactly zero bias.
+  EXPECT_EQ(rec.imu.back().gyro_bias, Eigen::Vector3d::Zero());
+}
+
+TEST(Imu, NoisySamplesHaveTheConfiguredWhiteNoise) {
+  Simulator sim = MakeSim("lvi", ScenePreset::kCampus, MotionKind::kVehicle, 4.0, true);
+  Recorder rec;
+  sim.Run(&rec);
+  const auto& gt = sim.GroundTruth();
+  double sum = 0.0;
+  int n = 0;
+  for (const ImuSample& s : rec.imu) {
+    if (s.t_ns > 1900000000) break;  // standing still: w = 0
+    sum += (s.gyro - s.gyro_bias - *gt.AngularVelocity(s.t_ns)).squaredNorm();
+    n += 3;
+  }
+  const double sigma = std::sqrt(sum / n);
+  const double expected = sim.Layout().imu.gyro_noise * std::sqrt(sim.Layout().imu.rate_hz);
+  EXPECT_NEAR(sigma, expected, 0.05 * expected);
+  EXPECT_GT(sim.InitialGyroBias().norm(), 0.0);
+}
+
+TEST(Lidar, NoiseFreePointsMappedAtTheirOwnTimeLieOnTheSurfaces) {
+  for (const char* layout : {"viral", "lvi", "ncd"}) {
+    Simulator sim = MakeSim(layout, ScenePreset::kHall, MotionKind::kHandheld, 5.0, false);
+    Recorder rec;
+    sim.Run(&rec);
+    ASSERT_FALSE(rec.scans.empty());
+    const LidarScan& scan = rec.scans.back();  // moving and shaking by now
+    const LidarSpec& spec = sim.Layout().lidars[scan.lidar];
+    int valid = 0;
+    double worst = 0.0;
+    for (const LidarPoint& pt : scan.points) {
+      if (!pt.valid) continue;
+      ++valid;
+      const spline::Pose pose = *sim.GroundTruth().PoseAt(pt.t_ns);
+      const Eigen::Vector3d p_w = pose.p_w_b + pose.q_w_b * (spec.T_imu_lidar * pt.p.cast<double>());
+      worst = std::max(worst, sim.GetScene().DistanceToSurface(p_w));
+      ASSERT_GE(pt.t_ns, scan.start_ns);
+      ASSERT_LT(pt.t_ns, scan.end_ns);
+    }
+    EXPECT_GT(valid, 0.5 * GeometryOf(spec.model).lasers * GeometryOf(spec.model).columns) << layout;
+    RecordProperty(std::string("worst_distance_m_") + layout, ::testing::PrintToString(worst));
+    // Measured: 1.0e-6 m (points are stored as float); bound 1e-5 m.
+    EXPECT_LT(worst, 1e-5) << layout;
+    // With the pose at the scan start instead, the shaking shows: points leave the surfaces.
+    const spline::Pose start = *sim.GroundTruth().PoseAt(scan.start_ns);
+    double skewed = 0.0;
+    for (const LidarPoint& pt : scan.points) {
+      if (!pt.valid) continue;
+      const Eigen::Vector3d p_w = start.p_w_b + start.q_w_b * (spec.T_imu_lidar * pt.p.cast<double>());
+      skewed = std::max(skewed, sim.GetScene().DistanceToSurface(p_w));
+    }
+    EXPECT_GT(skewed, 0.05) << layout;
+  }
+}
+
+TEST(Lidar, OrganizedOusterScansZeroTheMissingReturnsAndKeepColumnTimes) {
+  Simulator sim = MakeSim("ncd", ScenePreset::kOpenField, MotionKind::kHandheld, 3.0, true);
+  Recorder rec;
+  sim.Run(&rec);
+  const LidarScan& scan = rec.scans.front();
+  ASSERT_EQ(scan.height, 64);
+  ASSERT_EQ(scan.width, 1024);
+  int missing = 0;
+  for (int r = 0; r < scan.height; ++r) {
+    for (int c = 0; c < scan.width; ++c) {
+      const LidarPoint& pt = scan.points[r * scan.width + c];
+      EXPECT_EQ(pt.ring, r);
+      EXPECT_EQ(pt.t_ns, scan.start_ns + 100000000LL * c / 1024);
+      if (!pt.valid) {
+        ++missing;
+        EXPECT_EQ(pt.p, Eigen::Vector3f::Zero());
+        EXPECT_EQ(pt.range_mm, 0u);
+      }
+    }
+  }
+  EXPECT_GT(missing, 1000);  // the upper beams see the open sky
+}
+
+TEST(Camera, RenderedPixelsAgreeWithProjectedScenePoints) {
+  Simulator sim = MakeSim("viral", ScenePreset::kHall, MotionKind::kDrone, 4.0, false, true);
+  std::string error;
+  const auto renderer = CameraRenderer::Create(sim.Layout().camera, &error);
+  ASSERT_TRUE(renderer) << error;
+  const int64_t t = 3000000000;
+  const ImageFrame frame = renderer->Render(sim.GetScene(), sim.GroundTruth(), 0, t, 1, false, 2);
+  const spline::Pose pose = *sim.GroundTruth().PoseAt(t);
+  const Eigen::Isometry3d T_w_c = Eigen::Translation3d(pose.p_w_b) * pose.q_w_b * sim.Layout().camera.T_imu_cam;
+  const auto& model = renderer->Model();
+  std::mt19937 rng(74);
+  int checked = 0;
+  for (int i = 0; i < 400; ++i) {
+    // A scene point seen through a random pixel...
+    const Eigen::Vector2d uv(std::uniform_int_distribution<int>(5, model.Width() - 6)(rng),
+                             std::uniform_int_distribution<int>(5, model.Height() - 6)(rng));
+    Eigen::Vector3d bearing;
+    ASSERT_TRUE(model.Lift(uv, &bearing));
+    Ray ray;
+    ray.origin = T_w_c.translation();
+    ray.dir = T_w_c.linear() * bearing;
+    SurfaceHit hit;
+    if (!sim.GetScene().Intersect(ray, 1e-3, 1e4, &hit)) continue;
+    const Eigen::Vector3d x_w = ray.origin + hit.t * ray.dir;
+    // ... projects back to that pixel ...
+    Eigen::Vector2d back;
+    ASSERT_TRUE(model.Project(T_w_c.inverse() * x_w, &back));
+    EXPECT_LT((back - uv).norm(), 1e-4);  // measured up to 3e-6 px (double round trip through the world)
+    // ... and the rendered grey level is that point's shade.
+    const double pixel_angle = renderer->PixelAngle(static_cast<int>(uv.x()), static_cast<int>(uv.y()));
+    const double expected = CameraRenderer::Shade(sim.GetScene(), ray, pixel_angle, 1e4);
+    EXPECT_NEAR(frame.pixels[static_cast<int>(uv.y()) * frame.width + static_cast<int>(uv.x())], expected, 0.51);
+    ++checked;
+  }
+  EXPECT_GT(checked, 300);
+}
+
+TEST(Camera, ImagesHaveTextureForCornerDetection) {
+  Simulator sim = MakeSim("lvi", ScenePreset::kOpenField, MotionKind::kHandheld, 4.0, true, true);
+  std::string error;
+  const auto renderer = CameraRenderer::Create(sim.Layout().camera, &error);
+  const ImageFrame f = renderer->Render(sim.GetScene(), sim.GroundTruth(), 0, 3000000000, 1, true, 2);
+  // Mean absolute horizontal gradient inside the fisheye circle: textured, not flat.
+  double grad = 0.0;
+  int n = 0, black = 0;
+  for (int v = 0; v < f.height; ++v) {
+    for (int u = 0; u + 1 < f.width; ++u) {
+      const int a = f.pixels[v * f.width + u], b = f.pixels[v * f.width + u + 1];
+      if (a == 0) ++black;
+      if (a == 0 || b == 0) continue;
+      grad += std::abs(a - b);
+      ++n;
+    }
+  }
+  EXPECT_GT(grad / n, 2.0);
+  EXPECT_GT(black, 0.2 * f.width * f.height);  // outside the 320 px image circle
+}
+
+TEST(Simulator, ClockOffsetsShiftOnlyThatSensorsStamps) {
+  SimulatorOptions o;
+  o.layout = "lvi";
+  o.scene = ScenePreset::kOpenField;
+  o.motion.kind = MotionKind::kVehicle;
+  o.motion.duration_s = 3.0;
+  o.camera = false;
+  o.imu_time_offset = 0.015;
+  o.dropouts = {{"lidar", 1.0, 1.0}};
+  Simulator sim;
+  std::string error;
+  ASSERT_TRUE(sim.Init(o, &error)) << error;
+  Recorder rec;
+  sim.Run(&rec);
+  for (size_t k = 0; k < rec.imu.size(); ++k) EXPECT_EQ(rec.imu_stamps[k] - rec.imu[k].t_ns, o.start_stamp_ns + 15000000);
+  for (size_t k = 0; k < rec.scans.size(); ++k) {
+    EXPECT_EQ(rec.scan_stamps[k], o.start_stamp_ns + rec.scans[k].start_ns);
+    EXPECT_TRUE(rec.scans[k].start_ns < 1000000000 || rec.scans[k].start_ns >= 2000000000);  // the dropout
+  }
+  EXPECT_EQ(rec.scans.size(), 19u);  // 29 complete scans in 3 s minus 10 dropped
+}
+
+}  // namespace
+}  // namespace clic::sim
