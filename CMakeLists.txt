@@ -42,6 +42,12 @@ endfunction()
 add_library(clic_core
   src/core/common/cli.cpp
   src/core/common/log.cpp
+  src/core/factor/imu_factor.cpp
+  src/core/factor/lidar_factor.cpp
+  src/core/factor/loss.cpp
+  src/core/factor/marginalization.cpp
+  src/core/factor/pose_factors.cpp
+  src/core/factor/visual_factor.cpp
   src/core/spline/fit.cpp
   src/core/visual/camera_model.cpp
 )

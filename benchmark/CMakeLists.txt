@@ -9,3 +9,7 @@ function(clic_add_benchmark name)
 endfunction()
 
 clic_add_benchmark(clic_bench_spline bench_spline.cpp)
+
+# Analytic factors against their automatic-differentiation twins (which live in test/ only).
+clic_add_benchmark(clic_bench_factors bench_factors.cpp)
+target_include_directories(clic_bench_factors PRIVATE ${PROJECT_SOURCE_DIR}/test)

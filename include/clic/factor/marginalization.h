@@ -1,0 +1,90 @@
+#pragma once
+/// Marginalization by the Schur complement (paper Eq. 22-24) and the prior factor it produces.
+///
+/// The factors touching the states to be dropped are linearized at the current estimate in the
+/// tangent space (quaternion blocks through So3Manifold, robust losses by the same
+/// reweighting Ceres applies). With H = sum J^T J and b = sum J^T r over those factors, the
+/// marginalized quadratic model on the kept states is
+///   H* = H_kk - H_km H_mm^-1 H_mk,   b* = b_k - H_km H_mm^-1 b_m          (Eq. 23-24)
+/// and the prior residual r(x) = S dx + r0 with dx = x (-) x0 (per block: Log(q0^-1 q) for
+/// quaternions, x - x0 otherwise), S^T S = H* and S^T r0 = b*, reproduces it exactly around the
+/// linearization point x0 (S from the eigen-decomposition of H*, eigenvalues below a threshold
+/// dropped).
+#include <ceres/cost_function.h>
+#include <ceres/loss_function.h>
+
+#include <map>
+#include <memory>
+#include <set>
+#include <vector>
+
+#include "clic/factor/factor_common.h"
+
+namespace clic::factor {
+
+enum class BlockKind { kEuclidean, kQuaternion };
+
+/// One parameter block of the prior: its address, kind and size, and the linearization point.
+struct PriorBlock {
+  double* address = nullptr;
+  BlockKind kind = BlockKind::kEuclidean;
+  int size = 0;  ///< ambient size (4 for quaternions)
+  std::vector<double> x0;
+  int TangentSize() const { return kind == BlockKind::kQuaternion ? 3 : size; }
+};
+
+/// r = S (x (-) x0) + r0 over the kept blocks.
+class PriorFactor final : public ceres::CostFunction {
+ public:
+  PriorFactor(std::vector<PriorBlock> blocks, Eigen::MatrixXd sqrt_h, Eigen::VectorXd r0);
+  bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override;
+  const std::vector<PriorBlock>& Blocks() const { return blocks_; }
+  /// Parameter addresses in block order (for Problem::AddResidualBlock).
+  std::vector<double*> Addresses() const;
+  const Eigen::MatrixXd& SqrtInformation() const { return sqrt_h_; }
+  const Eigen::VectorXd& Offset() const { return r0_; }
+
+ private:
+  std::vector<PriorBlock> blocks_;
+  Eigen::MatrixXd sqrt_h_;
+  Eigen::VectorXd r0_;
+};
+
+struct MarginalizationOptions {
+  /// Eigenvalues of H* below this are treated as zero (unobservable directions).
+  double eigenvalue_threshold = 1e-8;
+};
+
+/// Collects factors, then marginalizes a set of their parameter blocks.
+class Marginalizer {
+ public:
+  /// Declares a quaternion block (all others are Euclidean).
+  void SetQuaternion(double* block) { quaternions_.insert(block); }
+  /// A factor of the problem that touches a marginalized block (cost and loss are not owned and
+  /// must outlive Marginalize()).
+  void AddFactor(const ceres::CostFunction* cost, const ceres::LossFunction* loss, std::vector<double*> blocks);
+  /// Builds the prior on every other block of the added factors; nullptr if nothing is left or
+  /// the linearization fails (a factor does not evaluate).
+  std::unique_ptr<PriorFactor> Marginalize(const std::vector<double*>& marginalized,
+                                           const MarginalizationOptions& options = {}) const;
+
+ private:
+  struct Factor {
+    const ceres::CostFunction* cost;
+    const ceres::LossFunction* loss;
+    std::vector<double*> blocks;
+  };
+  BlockKind KindOf(double* block) const {
+    return quaternions_.count(block) ? BlockKind::kQuaternion : BlockKind::kEuclidean;
+  }
+  bool Accumulate(const Factor& f, const std::map<double*, int>& offset, Eigen::MatrixXd* H, Eigen::VectorXd* g) const;
+  std::vector<Factor> factors_;
+  std::set<double*> quaternions_;
+};
+
+/// The marginalized quadratic model itself (for tests and diagnostics): H*, b* over `kept`, in
+/// the order given, from Gauss-Newton H, b in the tangent space ordered [kept, marginalized].
+void SchurComplement(const Eigen::MatrixXd& H, const Eigen::VectorXd& b, int kept_size, Eigen::MatrixXd* H_star,
+                     Eigen::VectorXd* b_star);
+
+}  // namespace clic::factor

@@ -1,0 +1,66 @@
+#pragma once
+/// Factors on spline poses and velocities.
+///
+/// VelocityFactor (paper Eq. 25, initialization of new control points):
+///   r = W (v_hat - v(t)),  dr/dp_m = -W lambda'_m I.   Blocks: 4 position knots.
+///
+/// AbsolutePoseFactor (anchoring): r = sqrt_info [Log(R_m^T R(t)); p(t) - p_m],
+///   dr_R/d eps = Jr^-1(r_R).   Blocks: 4 rotation knots, 4 position knots.
+///
+/// RelativePoseFactor (loop closure, pose-graph edges on the spline) between times a and b:
+///   r = sqrt_info [Log(dR_m^T R_a^T R_b); R_a^T (p_b - p_a) - dp_m]
+///   dr_R/d eps_b = Jr^-1(r_R),  dr_R/d eps_a = -Jr^-1(r_R) R_b^T R_a,
+///   dr_p/d eps_a = [R_a^T (p_b - p_a)]x,  dr_p/dp_b = R_a^T = -dr_p/dp_a.
+///   Blocks: the union of the two times' rotation knots, then of their position knots.
+#include <ceres/cost_function.h>
+#include <ceres/sized_cost_function.h>
+
+#include "clic/factor/factor_common.h"
+
+namespace clic::factor {
+
+class VelocityFactor final : public ceres::SizedCostFunction<3, 3, 3, 3, 3> {
+ public:
+  VelocityFactor(const Eigen::Vector3d& v_w, double u, double inv_dt, double sigma);
+  bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override;
+
+ private:
+  Eigen::Vector3d v_;
+  double u_, inv_dt_, w_;
+};
+
+using Matrix6d = Eigen::Matrix<double, 6, 6>;
+
+class AbsolutePoseFactor final : public ceres::SizedCostFunction<6, 4, 4, 4, 4, 3, 3, 3, 3> {
+ public:
+  AbsolutePoseFactor(const Eigen::Quaterniond& q_w_b, const Eigen::Vector3d& p_w_b, double u, double inv_dt,
+                     const Matrix6d& sqrt_info);
+  bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override;
+
+ private:
+  Eigen::Quaterniond q_;
+  Eigen::Vector3d p_;
+  double u_, inv_dt_;
+  Matrix6d sqrt_info_;
+};
+
+class RelativePoseFactor final : public ceres::CostFunction {
+ public:
+  /// The measured T_a_b = (dq, dp) between spline times a and b (segments and u of each).
+  RelativePoseFactor(int64_t segment_a, double u_a, int64_t segment_b, double u_b, double inv_dt,
+                     const Eigen::Quaterniond& dq_a_b, const Eigen::Vector3d& dp_a_b, const Matrix6d& sqrt_info);
+  bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override;
+  /// The global knot indices of the rotation blocks (and, in the same order, of the position blocks).
+  const std::vector<int64_t>& Knots() const { return knots_.Knots(); }
+
+ private:
+  KnotUnion knots_;
+  int64_t seg_[2];
+  double u_[2];
+  double inv_dt_;
+  Eigen::Quaterniond dq_;
+  Eigen::Vector3d dp_;
+  Matrix6d sqrt_info_;
+};
+
+}  // namespace clic::factor

@@ -1,0 +1,47 @@
+#pragma once
+/// Visual reprojection factor (paper Eq. 20-21, Appendix Eq. 42-51), with the landmark as the
+/// inverse distance rho along the unit bearing f_a of its observation in the anchor frame (so
+/// fisheye rays beyond 90 degrees work too), and the residual in pixels through the camera model:
+///
+///   T_G_Ca = T_G_I(tau_a) T_I_C,   x_G = R_G_Ca f_a / rho + p_G_Ca,
+///   x_Cb = R_I_C^T (R(tau_b)^T (x_G - p(tau_b)) - t_I_C),   r = W (pi(x_Cb) - z_b),
+///   tau = t + t_C for both frames (camera time offset).
+/// Jacobians (right perturbations; y_b = R_b^T (x_G - p_b), q = R_I_C f_a / rho + t_I_C):
+///   dx_Cb/d eps_b = R_IC^T [y_b]x,          dx_Cb/dp_b = -R_IC^T R_b^T,
+///   dx_G /d eps_a = -R_a [q]x,              dx_G /dp_a = I,     dx_G/d rho = -R_G_Ca f_a / rho^2,
+///   dx_Cb/d eps_IC = -R_IC^T R_b^T R_a R_IC [f_a / rho]x + [x_Cb]x,
+///   dx_Cb/dt_IC = R_IC^T (R_b^T R_a - I),
+///   dx_Cb/dt_C = R_IC^T R_b^T (R_a [w_a]x q + v_a) - R_IC^T ([w_b]x y_b + R_b^T v_b)   (Eq. 47).
+///
+/// Parameter blocks: the union of both frames' rotation knots, then of their position knots,
+/// q_I_C (4), t_I_C (3), rho (1), t_C (1, seconds).
+#include <ceres/cost_function.h>
+
+#include <memory>
+
+#include "clic/factor/factor_common.h"
+#include "clic/visual/camera_model.h"
+
+namespace clic::factor {
+
+class ReprojectionFactor final : public ceres::CostFunction {
+ public:
+  /// anchor/target: the frames' stamps on the knot grid (before t_C); bearing_a: unit bearing of
+  /// the anchor observation; uv_b: the observation in the target frame (px); sigma in px.
+  ReprojectionFactor(const SplineTime& anchor, const SplineTime& target, double dt_ns,
+                     const Eigen::Vector3d& bearing_a, const Eigen::Vector2d& uv_b,
+                     std::shared_ptr<const visual::CameraModel> camera, double sigma_px);
+  bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override;
+  const std::vector<int64_t>& Knots() const { return knots_.Knots(); }
+
+ private:
+  SplineTime time_[2];
+  double dt_ns_;
+  KnotUnion knots_;
+  Eigen::Vector3d f_a_;
+  Eigen::Vector2d z_b_;
+  std::shared_ptr<const visual::CameraModel> camera_;
+  double w_;
+};
+
+}  // namespace clic::factor

@@ -1,0 +1,192 @@
+#include "clic/factor/marginalization.h"
+
+#include <Eigen/Eigenvalues>
+#include <algorithm>
+#include <cmath>
+
+namespace clic::factor {
+namespace {
+
+/// Ceres' robust reweighting (Triggs correction, as in ceres::internal::Corrector): scales the
+/// residual and the Jacobian so that the Gauss-Newton model of rho(|r|^2) is |r'|^2 + J'.
+void ApplyLoss(const ceres::LossFunction* loss, Eigen::VectorXd* r, Eigen::MatrixXd* J) {
+  if (!loss) return;
+  const double s = r->squaredNorm();
+  double rho[3];
+  loss->Evaluate(s, rho);
+  const double sqrt_rho1 = std::sqrt(std::max(rho[1], 0.0));
+  if (s == 0.0 || rho[2] <= 0.0) {
+    *r *= sqrt_rho1;
+    *J *= sqrt_rho1;
+    return;
+  }
+  const double alpha = 1.0 - std::sqrt(1.0 + 2.0 * s * rho[2] / rho[1]);
+  const Eigen::RowVectorXd rt_J = r->transpose() * (*J);
+  *J = sqrt_rho1 * (*J - (alpha / s) * (*r) * rt_J);
+  *r *= sqrt_rho1 / (1.0 - alpha);
+}
+
+/// Tangent Jacobian of a block from Ceres' ambient one.
+Eigen::MatrixXd ToTangent(const Eigen::MatrixXd& J_ambient, const double* x, BlockKind kind) {
+  if (kind == BlockKind::kEuclidean) return J_ambient;
+  return J_ambient * QuatPlusJacobian(Eigen::Quaterniond(Eigen::Map<const Eigen::Quaterniond>(x)));
+}
+
+/// Moore-Penrose inverse of a symmetric PSD matrix (eigenvalues below threshold dropped).
+Eigen::MatrixXd PseudoInverse(const Eigen::MatrixXd& A, double threshold) {
+  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(0.5 * (A + A.transpose()));
+  const Eigen::VectorXd inv = (es.eigenvalues().array() > threshold).select(es.eigenvalues().array().inverse(), 0.0);
+  return es.eigenvectors() * inv.asDiagonal() * es.eigenvectors().transpose();
+}
+
+}  // namespace
+
+// ------------------------------------------------------------------------------------ PriorFactor
+
+PriorFactor::PriorFactor(std::vector<PriorBlock> blocks, Eigen::MatrixXd sqrt_h, Eigen::VectorXd r0)
+    : blocks_(std::move(blocks)), sqrt_h_(std::move(sqrt_h)), r0_(std::move(r0)) {
+  set_num_residuals(static_cast<int>(r0_.size()));
+  for (const PriorBlock& b : blocks_) mutable_parameter_block_sizes()->push_back(b.size);
+}
+
+std::vector<double*> PriorFactor::Addresses() const {
+  std::vector<double*> out;
+  for (const PriorBlock& b : blocks_) out.push_back(b.address);
+  return out;
+}
+
+bool PriorFactor::Evaluate(double const* const* parameters, double* residuals, double** jacobians) const {
+  const int rows = static_cast<int>(r0_.size());
+  Eigen::VectorXd dx(sqrt_h_.cols());
+  int offset = 0;
+  for (size_t i = 0; i < blocks_.size(); ++i) {
+    const PriorBlock& b = blocks_[i];
+    if (b.kind == BlockKind::kQuaternion) {
+      const Eigen::Quaterniond q(Eigen::Map<const Eigen::Quaterniond>(parameters[i]));
+      const Eigen::Quaterniond q0(Eigen::Map<const Eigen::Quaterniond>(b.x0.data()));
+      dx.segment<3>(offset) = so3::Minus(q, q0);
+    } else {
+      for (int k = 0; k < b.size; ++k) dx[offset + k] = parameters[i][k] - b.x0[k];
+    }
+    offset += b.TangentSize();
+  }
+  Eigen::Map<Eigen::VectorXd>(residuals, rows) = sqrt_h_ * dx + r0_;
+  if (!jacobians) return true;
+  offset = 0;
+  for (size_t i = 0; i < blocks_.size(); ++i) {
+    const PriorBlock& b = blocks_[i];
+    const int t = b.TangentSize();
+    if (jacobians[i]) {
+      Eigen::Map<Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>> J(jacobians[i], rows, b.size);
+      if (b.kind == BlockKind::kQuaternion) {
+        // d Log(q0^-1 q Exp(e)) / d e = Jr^-1(dx); ambient = 4 J_tangent P^T.
+        const Eigen::Quaterniond q(Eigen::Map<const Eigen::Quaterniond>(parameters[i]));
+        const Eigen::MatrixXd J_t = sqrt_h_.middleCols(offset, 3) * so3::RightJacobianInverse(dx.segment<3>(offset).eval());
+        J = 4.0 * J_t * QuatPlusJacobian(q).transpose();
+      } else {
+        J = sqrt_h_.middleCols(offset, t);
+      }
+    }
+    offset += t;
+  }
+  return true;
+}
+
+// ----------------------------------------------------------------------------------- Marginalizer
+
+void Marginalizer::AddFactor(const ceres::CostFunction* cost, const ceres::LossFunction* loss,
+                             std::vector<double*> blocks) {
+  factors_.push_back({cost, loss, std::move(blocks)});
+}
+
+void SchurComplement(const Eigen::MatrixXd& H, const Eigen::VectorXd& b, int kept_size, Eigen::MatrixXd* H_star,
+                     Eigen::VectorXd* b_star) {
+  const int m = static_cast<int>(H.rows()) - kept_size;
+  const Eigen::MatrixXd Hmm_inv = PseudoInverse(H.bottomRightCorner(m, m), 1e-12);
+  const Eigen::MatrixXd Hkm = H.topRightCorner(kept_size, m);
+  *H_star = H.topLeftCorner(kept_size, kept_size) - Hkm * Hmm_inv * Hkm.transpose();  // Eq. (23)
+  *b_star = b.head(kept_size) - Hkm * Hmm_inv * b.tail(m);
+}
+
+/// Adds one factor's linearization J^T J, J^T r (tangent space, loss applied) into H, g.
+bool Marginalizer::Accumulate(const Factor& f, const std::map<double*, int>& offset, Eigen::MatrixXd* H,
+                              Eigen::VectorXd* g) const {
+  const int rows = f.cost->num_residuals();
+  const auto& sizes = f.cost->parameter_block_sizes();
+  Eigen::VectorXd r(rows);
+  std::vector<Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>> J_amb(f.blocks.size());
+  std::vector<double*> J_ptr(f.blocks.size());
+  for (size_t i = 0; i < f.blocks.size(); ++i) {
+    J_amb[i].resize(rows, sizes[i]);
+    J_ptr[i] = J_amb[i].data();
+  }
+  if (!f.cost->Evaluate(f.blocks.data(), r.data(), J_ptr.data())) return false;
+  // The factor's tangent Jacobian, columns block after block, reweighted for its loss.
+  std::vector<Eigen::MatrixXd> J_t(f.blocks.size());
+  int cols = 0;
+  for (size_t i = 0; i < f.blocks.size(); ++i) {
+    J_t[i] = ToTangent(J_amb[i], f.blocks[i], KindOf(f.blocks[i]));
+    cols += static_cast<int>(J_t[i].cols());
+  }
+  Eigen::MatrixXd J(rows, cols);
+  std::vector<int> col_of(f.blocks.size());
+  for (size_t i = 0, c = 0; i < f.blocks.size(); c += J_t[i].cols(), ++i) {
+    J.middleCols(c, J_t[i].cols()) = J_t[i];
+    col_of[i] = static_cast<int>(c);
+  }
+  ApplyLoss(f.loss, &r, &J);
+  for (size_t i = 0; i < f.blocks.size(); ++i) {
+    const auto Ji = J.middleCols(col_of[i], J_t[i].cols());
+    g->segment(offset.at(f.blocks[i]), Ji.cols()) += Ji.transpose() * r;
+    for (size_t j = 0; j < f.blocks.size(); ++j) {
+      const auto Jj = J.middleCols(col_of[j], J_t[j].cols());
+      H->block(offset.at(f.blocks[i]), offset.at(f.blocks[j]), Ji.cols(), Jj.cols()) += Ji.transpose() * Jj;
+    }
+  }
+  return true;
+}
+
+std::unique_ptr<PriorFactor> Marginalizer::Marginalize(const std::vector<double*>& marginalized,
+                                                       const MarginalizationOptions& options) const {
+  // Blocks in first-seen order, kept ones first, then the marginalized ones.
+  const std::set<double*> drop(marginalized.begin(), marginalized.end());
+  std::vector<PriorBlock> kept, gone;
+  std::set<double*> seen;
+  for (const Factor& f : factors_) {
+    for (size_t i = 0; i < f.blocks.size(); ++i) {
+      double* x = f.blocks[i];
+      if (!seen.insert(x).second) continue;
+      const int size = f.cost->parameter_block_sizes()[i];
+      (drop.count(x) ? gone : kept).push_back({x, KindOf(x), size, std::vector<double>(x, x + size)});
+    }
+  }
+  if (kept.empty()) return nullptr;
+  std::map<double*, int> offset;
+  int n = 0, n_kept = 0;
+  for (const auto* list : {&kept, &gone}) {
+    for (const PriorBlock& b : *list) {
+      offset[b.address] = n;
+      n += b.TangentSize();
+    }
+    if (list == &kept) n_kept = n;
+  }
+  Eigen::MatrixXd H = Eigen::MatrixXd::Zero(n, n);
+  Eigen::VectorXd g = Eigen::VectorXd::Zero(n);
+  for (const Factor& f : factors_) {
+    if (!Accumulate(f, offset, &H, &g)) return nullptr;
+  }
+  Eigen::MatrixXd H_star;
+  Eigen::VectorXd b_star;
+  SchurComplement(H, g, n_kept, &H_star, &b_star);
+  // S = sqrt(L) V^T, r0 = sqrt(L)^-1 V^T b*: S^T S = H*, S^T r0 = b*.
+  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(0.5 * (H_star + H_star.transpose()));
+  const Eigen::ArrayXd lambda = es.eigenvalues().array();
+  const Eigen::ArrayXd keep = (lambda > options.eigenvalue_threshold).cast<double>();
+  const Eigen::VectorXd sqrt_l = (lambda.max(0.0).sqrt() * keep).matrix();
+  const Eigen::VectorXd inv_sqrt_l = (keep * lambda.max(options.eigenvalue_threshold).sqrt().inverse()).matrix();
+  Eigen::MatrixXd S = sqrt_l.asDiagonal() * es.eigenvectors().transpose();
+  Eigen::VectorXd r0 = inv_sqrt_l.asDiagonal() * es.eigenvectors().transpose() * b_star;
+  return std::make_unique<PriorFactor>(std::move(kept), std::move(S), std::move(r0));
+}
+
+}  // namespace clic::factor

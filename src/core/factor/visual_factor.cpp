@@ -1,0 +1,124 @@
+#include "clic/factor/visual_factor.h"
+
+#include "clic/spline/rd_segment.h"
+#include "clic/spline/so3_segment.h"
+
+namespace clic::factor {
+namespace {
+
+using Mat23 = Eigen::Matrix<double, 2, 3>;
+
+/// One frame's IMU pose (and, when asked, its rates) with the Jacobians w.r.t. its knots.
+struct FrameState {
+  Eigen::Quaterniond q;
+  Eigen::Matrix3d R;
+  Eigen::Vector3d p, w, v;
+  spline::So3Jacobian<kOrder> J_rot;
+  spline::RdJacobian<kOrder> J_pos;
+};
+
+FrameState EvalFrame(double const* const* parameters, const KnotUnion& knots, int64_t segment, double u,
+                     double inv_dt, bool jac, bool rates) {
+  const int n = knots.Size();
+  const double* rot_knots[kOrder];
+  const double* pos_knots[kOrder];
+  for (int m = 0; m < kOrder; ++m) {
+    rot_knots[m] = parameters[knots.Local(segment, m)];
+    pos_knots[m] = parameters[n + knots.Local(segment, m)];
+  }
+  const spline::So3Segment<kOrder> rot(rot_knots, u, inv_dt);
+  const spline::RdSegment<kOrder> pos(pos_knots, u, inv_dt);
+  FrameState s;
+  s.q = rot.Rotation(jac ? &s.J_rot : nullptr);
+  s.R = s.q.toRotationMatrix();
+  s.p = pos.Position(jac ? &s.J_pos : nullptr);
+  if (rates) {
+    s.w = rot.AngularVelocity();
+    s.v = pos.Velocity();
+  }
+  return s;
+}
+
+}  // namespace
+
+ReprojectionFactor::ReprojectionFactor(const SplineTime& anchor, const SplineTime& target, double dt_ns,
+                                       const Eigen::Vector3d& bearing_a, const Eigen::Vector2d& uv_b,
+                                       std::shared_ptr<const visual::CameraModel> camera, double sigma_px)
+    : time_{anchor, target},
+      dt_ns_(dt_ns),
+      knots_({anchor.segment, target.segment}),
+      f_a_(bearing_a.normalized()),
+      z_b_(uv_b),
+      camera_(std::move(camera)),
+      w_(1.0 / sigma_px) {
+  set_num_residuals(2);
+  for (int k = 0; k < knots_.Size(); ++k) mutable_parameter_block_sizes()->push_back(4);
+  for (int k = 0; k < knots_.Size(); ++k) mutable_parameter_block_sizes()->push_back(3);
+  for (int size : {4, 3, 1, 1}) mutable_parameter_block_sizes()->push_back(size);
+}
+
+bool ReprojectionFactor::Evaluate(double const* const* parameters, double* residuals, double** jacobians) const {
+  const int n = knots_.Size();
+  const Eigen::Map<const Eigen::Quaterniond> q_ic(parameters[2 * n]);
+  const Eigen::Map<const Eigen::Vector3d> t_ic(parameters[2 * n + 1]);
+  const double rho = parameters[2 * n + 2][0];
+  const double t_c = parameters[2 * n + 3][0];
+  const double inv_dt = 1e9 / dt_ns_;
+  const bool jac = jacobians != nullptr;
+  const bool rates = jac && jacobians[2 * n + 3] != nullptr;
+  const FrameState a = EvalFrame(parameters, knots_, time_[0].segment, time_[0].U(t_c, dt_ns_), inv_dt, jac, rates);
+  const FrameState b = EvalFrame(parameters, knots_, time_[1].segment, time_[1].U(t_c, dt_ns_), inv_dt, jac, rates);
+  const Eigen::Matrix3d R_ic = q_ic.toRotationMatrix();
+  const Eigen::Vector3d x_ca = f_a_ / rho;
+  const Eigen::Vector3d q = R_ic * x_ca + t_ic;  // the landmark in the anchor IMU frame
+  const Eigen::Vector3d x_g = a.R * q + a.p;      // Eq. (20)
+  const Eigen::Vector3d y_b = b.R.transpose() * (x_g - b.p);
+  const Eigen::Vector3d x_cb = R_ic.transpose() * (y_b - t_ic);
+  Eigen::Vector2d uv;
+  Mat23 J_pi;
+  if (!camera_->Project(x_cb, &uv, jac ? &J_pi : nullptr)) return false;
+  Eigen::Map<Eigen::Vector2d> residual_out(residuals);
+  residual_out = w_ * (uv - z_b_);  // Eq. (21), in pixels
+  if (!jac) return true;
+  const Mat23 A = w_ * J_pi * R_ic.transpose();  // d r / d y_b
+  const Mat23 B = A * b.R.transpose();            // d r / d x_G
+  const Mat23 d_eps[2] = {-B * a.R * so3::Hat(q), A * so3::Hat(y_b)};
+  const Mat23 d_pos[2] = {B, -B};
+  std::vector<Mat23> J_r(n, Mat23::Zero()), J_p(n, Mat23::Zero());
+  const FrameState* frames[2] = {&a, &b};
+  for (int k = 0; k < 2; ++k) {
+    for (int m = 0; m < kOrder; ++m) {
+      const int i = knots_.Local(time_[k].segment, m);
+      J_r[i] += d_eps[k] * frames[k]->J_rot.d_knot[m];
+      J_p[i] += d_pos[k] * frames[k]->J_pos.weight[m];
+    }
+  }
+  for (int i = 0; i < n; ++i) {
+    if (jacobians[i]) {
+      SetQuatJacobian<2>(Eigen::Quaterniond(Eigen::Map<const Eigen::Quaterniond>(parameters[i])), J_r[i], jacobians[i]);
+    }
+    if (jacobians[n + i]) SetJacobian<2, 3>(J_p[i], jacobians[n + i]);
+  }
+  const Mat23 W_pi = w_ * J_pi;
+  if (jacobians[2 * n]) {
+    const Mat23 J = W_pi * (-R_ic.transpose() * b.R.transpose() * a.R * R_ic * so3::Hat(x_ca) + so3::Hat(x_cb));
+    SetQuatJacobian<2>(Eigen::Quaterniond(q_ic), J, jacobians[2 * n]);
+  }
+  if (jacobians[2 * n + 1]) {
+    SetJacobian<2, 3>((W_pi * R_ic.transpose() * (b.R.transpose() * a.R - Eigen::Matrix3d::Identity())).eval(),
+                      jacobians[2 * n + 1]);
+  }
+  if (jacobians[2 * n + 2]) {
+    const Eigen::Vector2d J = B * (-a.R * R_ic * f_a_ / (rho * rho));  // Eq. (46)
+    SetJacobian<2, 1>(J, jacobians[2 * n + 2]);
+  }
+  if (rates) {
+    // Eq. (47): both frames move along the spline when t_C changes.
+    const Eigen::Vector3d dx_g = a.R * so3::Hat(a.w) * q + a.v;
+    const Eigen::Vector3d dy_b = -so3::Hat(b.w) * y_b + b.R.transpose() * (dx_g - b.v);
+    SetJacobian<2, 1>((A * dy_b).eval(), jacobians[2 * n + 3]);
+  }
+  return true;
+}
+
+}  // namespace clic::factor
