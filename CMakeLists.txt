@@ -41,6 +41,7 @@ endfunction()
 # ---------------------------------------------------------------- clic_core: ROS-free
 add_library(clic_core
   src/core/common/cli.cpp
+  src/core/common/config.cpp
   src/core/common/log.cpp
   src/core/factor/imu_factor.cpp
   src/core/factor/lidar_factor.cpp
@@ -48,6 +49,7 @@ add_library(clic_core
   src/core/factor/marginalization.cpp
   src/core/factor/pose_factors.cpp
   src/core/factor/visual_factor.cpp
+  src/core/lidar/feature_extractor.cpp
   src/core/spline/fit.cpp
   src/core/visual/camera_model.cpp
 )
@@ -55,7 +57,7 @@ target_include_directories(clic_core PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:include>
 )
-target_link_libraries(clic_core PUBLIC Eigen3::Eigen Ceres::ceres)
+target_link_libraries(clic_core PUBLIC Eigen3::Eigen Ceres::ceres yaml-cpp)
 target_compile_definitions(clic_core PUBLIC $<$<CONFIG:Debug>:EIGEN_INITIALIZE_MATRICES_BY_NAN>)
 set_target_properties(clic_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
 clic_warnings(clic_core)
@@ -88,6 +90,7 @@ clic_warnings(clic_spline_demo)
 if(CLIC_WITH_ROS)
   find_package(OpenCV REQUIRED COMPONENTS core imgcodecs)
   add_library(clic_ros
+    src/ros/pointcloud_conversion.cpp
     src/ros/rosconsole_sink.cpp
     src/ros/sim_bag_writer.cpp
   )

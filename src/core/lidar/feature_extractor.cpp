@@ -1,0 +1,1 @@
+#include "clic/lidar/feature_extractor.h"

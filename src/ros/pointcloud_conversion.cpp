@@ -1,0 +1,1 @@
+#include "clic/ros/pointcloud_conversion.h"

@@ -1,0 +1,1 @@
+#include "clic/common/config.h"
