@@ -49,7 +49,14 @@ add_library(clic_core
   src/core/factor/marginalization.cpp
   src/core/factor/pose_factors.cpp
   src/core/factor/visual_factor.cpp
+  src/core/estimator/imu_initializer.cpp
+  src/core/estimator/lio_estimator.cpp
+  src/core/estimator/lio_window.cpp
+  src/core/estimator/options_io.cpp
+  src/core/estimator/output_files.cpp
+  src/core/lidar/deskew.cpp
   src/core/lidar/feature_extractor.cpp
+  src/core/lidar/local_map.cpp
   src/core/spline/fit.cpp
   src/core/visual/camera_model.cpp
 )
@@ -90,13 +97,20 @@ clic_warnings(clic_spline_demo)
 if(CLIC_WITH_ROS)
   find_package(OpenCV REQUIRED COMPONENTS core imgcodecs)
   add_library(clic_ros
+    src/ros/offline_runner.cpp
     src/ros/pointcloud_conversion.cpp
     src/ros/rosconsole_sink.cpp
+    src/ros/sensor_setup.cpp
     src/ros/sim_bag_writer.cpp
   )
   target_include_directories(clic_ros PUBLIC ${catkin_INCLUDE_DIRS})
   target_link_libraries(clic_ros PUBLIC clic_core clic_sim ${catkin_LIBRARIES} PRIVATE opencv_core opencv_imgcodecs)
   clic_warnings(clic_ros)
+
+  add_executable(clic_offline src/nodes/offline_main.cpp)
+  target_link_libraries(clic_offline PRIVATE clic_ros)
+  set_target_properties(clic_offline PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CLIC_BIN_DIR})
+  clic_warnings(clic_offline)
 
   add_executable(clic_simulate src/nodes/simulate_main.cpp)
   target_link_libraries(clic_simulate PRIVATE clic_ros yaml-cpp)
@@ -118,7 +132,7 @@ if(CLIC_WITH_ROS)
     ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
     LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
     RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
-  install(TARGETS clic_spline_demo clic_simulate RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+  install(TARGETS clic_spline_demo clic_simulate clic_offline RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
   install(DIRECTORY include/clic/ DESTINATION ${CATKIN_PACKAGE_INCLUDE_DESTINATION})
   install(DIRECTORY launch config rviz DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
 endif()

@@ -10,9 +10,15 @@
 /// chained to the knots through the spline's Jacobians.
 ///
 /// Parameter blocks: 4 rotation knots (4 each), 4 position knots (3 each), q_IL (4), t_IL (3).
+#include <ceres/cost_function.h>
+#include <ceres/loss_function.h>
 #include <ceres/sized_cost_function.h>
 
+#include <memory>
+#include <vector>
+
 #include "clic/factor/factor_common.h"
+#include "clic/factor/loss.h"
 
 namespace clic::factor {
 
@@ -26,6 +32,30 @@ class LidarPlaneFactor final : public ceres::SizedCostFunction<1, 4, 4, 4, 4, 3,
  private:
   Eigen::Vector3d p_l_, n_;
   double d_, u_, inv_dt_, w_;
+};
+
+/// Every point of one LiDAR in one spline segment as one residual block (the same residuals and
+/// blocks as LidarPlaneFactor, one row per point): the segment's knot differences and Jr^-1 are
+/// computed once per evaluation instead of once per point, and Ceres handles one block instead
+/// of hundreds. The robust loss, which Ceres applies per block, is folded into each row:
+///   r'_i = sign(r_i) sqrt(rho(r_i^2)),   dr'_i/dx = rho'(r_i^2) r_i / r'_i  dr_i/dx,
+/// so that sum r'_i^2 = sum rho(r_i^2) is exactly the robust cost.
+class LidarSegmentFactor final : public ceres::CostFunction {
+ public:
+  struct Point {
+    Eigen::Vector3d p_l;
+    Eigen::Vector3d normal_w;
+    double d_w;
+    double u;
+  };
+  LidarSegmentFactor(std::vector<Point> points, double inv_dt, double sigma, const LossOptions& loss);
+  bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override;
+  size_t NumPoints() const { return points_.size(); }
+
+ private:
+  std::vector<Point> points_;
+  double inv_dt_, w_;
+  std::unique_ptr<ceres::LossFunction> loss_;
 };
 
 }  // namespace clic::factor

@@ -60,6 +60,9 @@ class Marginalizer {
  public:
   /// Declares a quaternion block (all others are Euclidean).
   void SetQuaternion(double* block) { quaternions_.insert(block); }
+  /// Declares a block that is held constant (e.g. an extrinsic that is not estimated): it is
+  /// neither marginalized nor kept in the prior.
+  void SetConstant(double* block) { constants_.insert(block); }
   /// A factor of the problem that touches a marginalized block (cost and loss are not owned and
   /// must outlive Marginalize()).
   void AddFactor(const ceres::CostFunction* cost, const ceres::LossFunction* loss, std::vector<double*> blocks);
@@ -77,9 +80,11 @@ class Marginalizer {
   BlockKind KindOf(double* block) const {
     return quaternions_.count(block) ? BlockKind::kQuaternion : BlockKind::kEuclidean;
   }
-  bool Accumulate(const Factor& f, const std::map<double*, int>& offset, Eigen::MatrixXd* H, Eigen::VectorXd* g) const;
+  bool Stack(const Factor& f, const std::map<double*, int>& offset, int row, Eigen::MatrixXd* J_all,
+             Eigen::VectorXd* r_all) const;
   std::vector<Factor> factors_;
   std::set<double*> quaternions_;
+  std::set<double*> constants_;
 };
 
 /// The marginalized quadratic model itself (for tests and diagnostics): H*, b* over `kept`, in

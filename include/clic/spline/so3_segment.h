@@ -29,6 +29,31 @@ struct So3Jacobian {
   std::array<Eigen::Matrix<T, 3, 3>, N> d_knot;
 };
 
+/// The part of a segment that depends only on its knots: R_0, the differences d_j and (for
+/// Jacobians) Jr^-1(d_j). Compute it once to evaluate many times in the same segment.
+template <int N, typename T = double>
+struct So3SegmentKnots {
+  using Vec3 = Eigen::Matrix<T, 3, 1>;
+  using Mat3 = Eigen::Matrix<T, 3, 3>;
+  using Quat = Eigen::Quaternion<T>;
+  Quat r0;
+  std::array<Vec3, N> d;         ///< index 1 .. N-1
+  std::array<Mat3, N> jr_inv;    ///< index 1 .. N-1, valid if with_jacobians
+  bool with_jacobians = false;
+
+  So3SegmentKnots() = default;
+  So3SegmentKnots(const T* const* knots, bool jacobians) {
+    r0 = Eigen::Map<const Quat>(knots[0]);
+    for (int j = 1; j < N; ++j) {
+      const Eigen::Map<const Quat> prev(knots[j - 1]);
+      const Eigen::Map<const Quat> next(knots[j]);
+      d[j] = so3::Log(Quat(prev.conjugate() * next));
+      if (jacobians) jr_inv[j] = so3::RightJacobianInverse(d[j]);
+    }
+    with_jacobians = jacobians;
+  }
+};
+
 template <int N, typename T = double>
 class So3Segment {
  public:
@@ -38,29 +63,28 @@ class So3Segment {
   using Jacobian = So3Jacobian<N, T>;
 
   /// knots[m] points at the quaternion coefficients (x y z w) of control point s+m.
-  So3Segment(const T* const* knots, const T& u, double inv_dt) {
-    r0_ = Eigen::Map<const Quat>(knots[0]);
+  So3Segment(const T* const* knots, const T& u, double inv_dt) : So3Segment(So3SegmentKnots<N, T>(knots, false), u, inv_dt) {}
+
+  /// From precomputed knot differences (shared by many evaluations in one segment).
+  So3Segment(const So3SegmentKnots<N, T>& knots, const T& u, double inv_dt) : k_(knots) {
     lambda_ = Basis<N>::CumulativeWeights(u, 0, inv_dt);
     dlambda_ = Basis<N>::CumulativeWeights(u, 1, inv_dt);
     ddlambda_ = Basis<N>::CumulativeWeights(u, 2, inv_dt);
     for (int j = 1; j < N; ++j) {
-      const Eigen::Map<const Quat> prev(knots[j - 1]);
-      const Eigen::Map<const Quat> next(knots[j]);
-      d_[j] = so3::Log(Quat(prev.conjugate() * next));
-      a_[j] = so3::Exp((lambda_(j) * d_[j]).eval());
+      a_[j] = so3::Exp((lambda_(j) * k_.d[j]).eval());
       a_mat_[j] = a_[j].toRotationMatrix();
     }
   }
 
   /// R(t), Eq. (4).
   Quat Rotation(Jacobian* J = nullptr) const {
-    Quat r = r0_;
+    Quat r = k_.r0;
     for (int j = 1; j < N; ++j) r = r * a_[j];
     if (J) {
       std::array<Mat3, N> d_dj;  // index 1 .. N-1
       Mat3 p_t = Mat3::Identity();  // P_j^T, built from the back
       for (int j = N - 1; j >= 1; --j) {
-        d_dj[j] = lambda_(j) * p_t * so3::RightJacobian((lambda_(j) * d_[j]).eval());
+        d_dj[j] = lambda_(j) * p_t * so3::RightJacobian((lambda_(j) * k_.d[j]).eval());
         p_t = p_t * a_mat_[j].transpose();
       }
       ChainToKnots(p_t, d_dj, J);  // p_t is now P_0^T
@@ -78,7 +102,7 @@ class So3Segment {
       for (int j = N - 1; j >= 1; --j) {
         const Vec3 rotated = a_mat_[j].transpose() * w[j];
         d_dj[j] = p_t * (dlambda_(j) * Mat3::Identity() +
-                         so3::Hat(rotated) * lambda_(j) * so3::RightJacobian((lambda_(j) * d_[j]).eval()));
+                         so3::Hat(rotated) * lambda_(j) * so3::RightJacobian((lambda_(j) * k_.d[j]).eval()));
         p_t = p_t * a_mat_[j].transpose();
       }
       ChainToKnots(Mat3::Zero(), d_dj, J);
@@ -93,15 +117,15 @@ class So3Segment {
     if (J) {
       std::array<Mat3, N> d_dj;
       for (int j = 1; j < N; ++j) {
-        const Mat3 jr = lambda_(j) * so3::RightJacobian((lambda_(j) * d_[j]).eval());
+        const Mat3 jr = lambda_(j) * so3::RightJacobian((lambda_(j) * k_.d[j]).eval());
         const Mat3 a_t = a_mat_[j].transpose();
         Mat3 dw = dlambda_(j) * Mat3::Identity() + so3::Hat((a_t * w[j]).eval()) * jr;
         Mat3 da = so3::Hat((a_t * a[j]).eval()) * jr + ddlambda_(j) * Mat3::Identity() -
-                  dlambda_(j) * so3::Hat(d_[j]) * dw + dlambda_(j) * so3::Hat(w[j + 1]);
+                  dlambda_(j) * so3::Hat(k_.d[j]) * dw + dlambda_(j) * so3::Hat(w[j + 1]);
         for (int m = j + 1; m < N; ++m) {
           const Mat3 am_t = a_mat_[m].transpose();
           dw = (am_t * dw).eval();
-          da = (am_t * da - dlambda_(m) * so3::Hat(d_[m]) * dw).eval();
+          da = (am_t * da - dlambda_(m) * so3::Hat(k_.d[m]) * dw).eval();
         }
         d_dj[j] = da;
       }
@@ -126,9 +150,9 @@ class So3Segment {
     if (a) (*a)[1].setZero();
     for (int j = 1; j < N; ++j) {
       const Mat3 a_t = a_mat_[j].transpose();
-      (*w)[j + 1] = a_t * (*w)[j] + dlambda_(j) * d_[j];
+      (*w)[j + 1] = a_t * (*w)[j] + dlambda_(j) * k_.d[j];
       if (a) {
-        (*a)[j + 1] = a_t * (*a)[j] + ddlambda_(j) * d_[j] + dlambda_(j) * (*w)[j + 1].cross(d_[j]);
+        (*a)[j + 1] = a_t * (*a)[j] + ddlambda_(j) * k_.d[j] + dlambda_(j) * (*w)[j + 1].cross(k_.d[j]);
       }
     }
   }
@@ -138,14 +162,13 @@ class So3Segment {
     for (int m = 0; m < N; ++m) J->d_knot[m].setZero();
     J->d_knot[0] = d_r0;
     for (int j = 1; j < N; ++j) {
-      const Mat3 jr_inv = so3::RightJacobianInverse(d_[j]);
+      const Mat3 jr_inv = k_.with_jacobians ? k_.jr_inv[j] : so3::RightJacobianInverse(k_.d[j]);
       J->d_knot[j] += d_dj[j] * jr_inv;
-      J->d_knot[j - 1] -= d_dj[j] * (jr_inv - so3::Hat(d_[j]));  // Jl^-1 = Jr^-1 - hat(d)
+      J->d_knot[j - 1] -= d_dj[j] * (jr_inv - so3::Hat(k_.d[j]));  // Jl^-1 = Jr^-1 - hat(d)
     }
   }
 
-  Quat r0_;
-  std::array<Vec3, N> d_;       // index 1 .. N-1
+  So3SegmentKnots<N, T> k_;     // R_0, d_j (and Jr^-1(d_j))
   std::array<Quat, N> a_;       // index 1 .. N-1
   std::array<Mat3, N> a_mat_;   // index 1 .. N-1
   Eigen::Matrix<T, N, 1> lambda_, dlambda_, ddlambda_;

@@ -108,40 +108,40 @@ void SchurComplement(const Eigen::MatrixXd& H, const Eigen::VectorXd& b, int kep
   *b_star = b.head(kept_size) - Hkm * Hmm_inv * b.tail(m);
 }
 
-/// Adds one factor's linearization J^T J, J^T r (tangent space, loss applied) into H, g.
-bool Marginalizer::Accumulate(const Factor& f, const std::map<double*, int>& offset, Eigen::MatrixXd* H,
-                              Eigen::VectorXd* g) const {
+/// Writes one factor's whitened residual and tangent Jacobian (loss applied) into rows
+/// [row, row + num_residuals) of the stacked system.
+bool Marginalizer::Stack(const Factor& f, const std::map<double*, int>& offset, int row, Eigen::MatrixXd* J_all,
+                         Eigen::VectorXd* r_all) const {
   const int rows = f.cost->num_residuals();
   const auto& sizes = f.cost->parameter_block_sizes();
   Eigen::VectorXd r(rows);
   std::vector<Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>> J_amb(f.blocks.size());
-  std::vector<double*> J_ptr(f.blocks.size());
+  std::vector<double*> J_ptr(f.blocks.size(), nullptr);
   for (size_t i = 0; i < f.blocks.size(); ++i) {
+    if (constants_.count(f.blocks[i])) continue;  // no Jacobian needed
     J_amb[i].resize(rows, sizes[i]);
     J_ptr[i] = J_amb[i].data();
   }
   if (!f.cost->Evaluate(f.blocks.data(), r.data(), J_ptr.data())) return false;
-  // The factor's tangent Jacobian, columns block after block, reweighted for its loss.
-  std::vector<Eigen::MatrixXd> J_t(f.blocks.size());
+  // The factor's own columns, block after block, so the loss can reweight them together.
   int cols = 0;
   for (size_t i = 0; i < f.blocks.size(); ++i) {
-    J_t[i] = ToTangent(J_amb[i], f.blocks[i], KindOf(f.blocks[i]));
-    cols += static_cast<int>(J_t[i].cols());
+    if (J_ptr[i]) cols += KindOf(f.blocks[i]) == BlockKind::kQuaternion ? 3 : sizes[i];
   }
   Eigen::MatrixXd J(rows, cols);
-  std::vector<int> col_of(f.blocks.size());
-  for (size_t i = 0, c = 0; i < f.blocks.size(); c += J_t[i].cols(), ++i) {
-    J.middleCols(c, J_t[i].cols()) = J_t[i];
-    col_of[i] = static_cast<int>(c);
+  for (size_t i = 0, c = 0; i < f.blocks.size(); ++i) {
+    if (!J_ptr[i]) continue;
+    const Eigen::MatrixXd Jt = ToTangent(J_amb[i], f.blocks[i], KindOf(f.blocks[i]));
+    J.middleCols(c, Jt.cols()) = Jt;
+    c += Jt.cols();
   }
   ApplyLoss(f.loss, &r, &J);
-  for (size_t i = 0; i < f.blocks.size(); ++i) {
-    const auto Ji = J.middleCols(col_of[i], J_t[i].cols());
-    g->segment(offset.at(f.blocks[i]), Ji.cols()) += Ji.transpose() * r;
-    for (size_t j = 0; j < f.blocks.size(); ++j) {
-      const auto Jj = J.middleCols(col_of[j], J_t[j].cols());
-      H->block(offset.at(f.blocks[i]), offset.at(f.blocks[j]), Ji.cols(), Jj.cols()) += Ji.transpose() * Jj;
-    }
+  r_all->segment(row, rows) = r;
+  for (size_t i = 0, c = 0; i < f.blocks.size(); ++i) {
+    if (!J_ptr[i]) continue;
+    const int t = KindOf(f.blocks[i]) == BlockKind::kQuaternion ? 3 : sizes[i];
+    J_all->block(row, offset.at(f.blocks[i]), rows, t) += J.middleCols(c, t);  // a block may repeat
+    c += t;
   }
   return true;
 }
@@ -155,7 +155,7 @@ std::unique_ptr<PriorFactor> Marginalizer::Marginalize(const std::vector<double*
   for (const Factor& f : factors_) {
     for (size_t i = 0; i < f.blocks.size(); ++i) {
       double* x = f.blocks[i];
-      if (!seen.insert(x).second) continue;
+      if (constants_.count(x) || !seen.insert(x).second) continue;
       const int size = f.cost->parameter_block_sizes()[i];
       (drop.count(x) ? gone : kept).push_back({x, KindOf(x), size, std::vector<double>(x, x + size)});
     }
@@ -170,11 +170,20 @@ std::unique_ptr<PriorFactor> Marginalizer::Marginalize(const std::vector<double*
     }
     if (list == &kept) n_kept = n;
   }
-  Eigen::MatrixXd H = Eigen::MatrixXd::Zero(n, n);
-  Eigen::VectorXd g = Eigen::VectorXd::Zero(n);
+  // Stack every factor's rows, then H = J^T J and g = J^T r in one product.
+  int rows = 0;
+  for (const Factor& f : factors_) rows += f.cost->num_residuals();
+  Eigen::MatrixXd J = Eigen::MatrixXd::Zero(rows, n);
+  Eigen::VectorXd r(rows);
+  int row = 0;
   for (const Factor& f : factors_) {
-    if (!Accumulate(f, offset, &H, &g)) return nullptr;
+    if (!Stack(f, offset, row, &J, &r)) return nullptr;
+    row += f.cost->num_residuals();
   }
+  Eigen::MatrixXd H = Eigen::MatrixXd::Zero(n, n);
+  H.selfadjointView<Eigen::Lower>().rankUpdate(J.transpose());
+  H = H.selfadjointView<Eigen::Lower>();
+  const Eigen::VectorXd g = J.transpose() * r;
   Eigen::MatrixXd H_star;
   Eigen::VectorXd b_star;
   SchurComplement(H, g, n_kept, &H_star, &b_star);

@@ -1,0 +1,71 @@
+# LVI-SAM dataset, CLIO: the VLP-16 and the IMU.
+# rosrun clic clic_offline --config config/lvi/clio.yaml --bag BAG --out DIR
+
+# --- IMU: Microstrain 3DM-GX5, z down; noise densities of the paper's configs -----------------
+imu:
+  topic: /imu_raw
+  rate_hz: 500
+  gyro_noise: 1.0e-3
+  gyro_walk: 2.0e-6
+  accel_noise: 8.0e-3
+  accel_walk: 5.0e-5
+  gravity: 9.81
+
+# --- LiDARs ------------------------------------------------------------------------------------
+lidars:
+  - topic: /points_raw                # Velodyne VLP-16
+    stamp: scan_start        # the LVI-SAM bags stamp a scan at its start; 'time' is s after it
+    scan_period: 0.1
+    # LVI-SAM's extrinsicRot diag(-1, 1, -1) relates the axes; no translation
+    T_imu_lidar: [-1, 0, 0, 0,  0, 1, 0, 0,  0, 0, -1, 0,  0, 0, 0, 1]
+
+# --- estimator: the continuous-time fixed-lag smoother (paper Sec. IV) -------------------------
+estimator:
+  knot_dt: 0.03              # knot spacing of the cubic B-spline trajectory (s)
+  eta: 4                     # window length in knots: a window of eta * knot_dt is solved each time
+  point_sigma: 0.05          # noise of a LiDAR point along the plane normal (m)
+  lidar_loss:
+    type: huber              # robust loss of the point-to-plane residuals: huber, cauchy or none
+    scale: 3.0               # where the loss stops being quadratic (in sigmas)
+  init_velocity_sigma: 0.1   # velocity factor that initializes new control points (m/s, Eq. 25)
+  output_rate_hz: 100        # poses written to trajectory.tum (Hz)
+  max_points_per_window: 1200  # at most this many LiDAR points in one window (subsampled)
+
+# --- static IMU initialization (Sec. V-C1) -----------------------------------------------------
+init:
+  window_s: 0.5              # length of the static period averaged (s)
+  max_gyro_std: 0.05         # static if every gyro axis' std stays below this (rad/s)
+  max_accel_std: 0.3         # ... and every accelerometer axis' std below this (m/s^2)
+  max_gravity_error: 0.5     # |mean specific force| within this of the gravity (m/s^2)
+
+# --- LiDAR features: curvature-based planar points (LOAM-style, per ring) ----------------------
+features:
+  min_range: 1.0             # points nearer than this are ignored (m)
+  max_range: 100.0           # points farther than this are ignored (m)
+  neighbors: 5               # ring neighbours on each side for the smoothness
+  planar_threshold: 0.005    # smoothness below which a point is planar (rad; see feature_extractor.h)
+  sectors: 6                 # sectors per ring; at most max_per_sector planar points per sector
+  max_per_sector: 20         # planar points kept per sector, smoothest first
+  max_column_gap: 3          # ring neighbours farther apart (missing returns) break the neighbourhood
+  depth_jump: 0.1            # a range jump by this fraction breaks it too (occlusions)
+  voxel: 0.4                 # voxel downsampling of the planar points of a scan (m)
+
+# --- local map of keyscans and point-to-plane association ---------------------------------------
+map:
+  voxel: 1.0                 # hash voxel edge (m); neighbours are searched in the 27 around a point
+  max_points_per_voxel: 20   # map density: at most this many points per voxel ...
+  min_spacing: 0.15          # ... none closer than this (m)
+  radius: 80.0               # the map keeps what lies within this of the current position (m)
+  keyscan_distance: 0.3      # a scan becomes a keyscan after this motion (m) ...
+  keyscan_angle_deg: 5.0     # ... or this rotation (deg) ...
+  keyscan_time: 1.0          # ... or this time (s) since the last keyscan
+  knn: 5                     # plane fit of the k nearest map points
+  max_neighbor_distance: 1.0 # all within this of the point (m)
+  plane_threshold: 0.1       # and within this of the fitted plane (m)
+
+# --- Ceres Levenberg-Marquardt -----------------------------------------------------------------
+solver:
+  max_iterations: 6          # iterations per solve
+  association_rounds: 2      # associate, solve, re-associate, solve again (paper: 2)
+  linear_solver: dense_normal_cholesky  # or dense_qr, dense_schur, sparse_normal_cholesky (SuiteSparse)
+  threads: 1                 # the single estimator thread of the benchmarks

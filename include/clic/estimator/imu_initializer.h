@@ -1,0 +1,47 @@
+#pragma once
+/// Static initialization from the first IMU samples (paper Sec. V-C1): while the sensor stands
+/// still, the mean specific force gives the gravity direction (the world z axis) and the mean
+/// rate the gyro bias. A start that is not static is reported once and retried on later samples.
+#include <Eigen/Geometry>
+#include <deque>
+#include <optional>
+
+#include "clic/common/log.h"
+#include "clic/common/types.h"
+
+namespace clic::estimator {
+
+struct InitializerOptions {
+  /// Length of the static window averaged (s).
+  double window_s = 0.5;
+  /// Static if every axis' standard deviation stays below these (rad/s, m/s^2): a few times the
+  /// discrete IMU noise of common sensors, far below any hand-held or vehicle motion.
+  double max_gyro_std = 0.05;
+  double max_accel_std = 0.3;
+  /// The mean specific force must be within this of the gravity magnitude (m/s^2).
+  double max_gravity_error = 0.5;
+  double gravity = 9.81;
+};
+
+struct InitialState {
+  int64_t t_ns = 0;  ///< end of the static window
+  Eigen::Quaterniond q_w_i = Eigen::Quaterniond::Identity();  ///< yaw 0, z along -gravity
+  Eigen::Vector3d gyro_bias = Eigen::Vector3d::Zero();
+  Eigen::Vector3d gyro_std = Eigen::Vector3d::Zero();
+  Eigen::Vector3d accel_std = Eigen::Vector3d::Zero();
+};
+
+class ImuInitializer {
+ public:
+  ImuInitializer(const InitializerOptions& options, Logger logger);
+  /// Adds a sample; returns the initial state once a static window has been seen.
+  std::optional<InitialState> Add(const ImuSample& s);
+
+ private:
+  InitializerOptions o_;
+  Logger log_;
+  std::deque<ImuSample> window_;
+  int rejections_ = 0;
+};
+
+}  // namespace clic::estimator

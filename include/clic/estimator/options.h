@@ -1,0 +1,64 @@
+#pragma once
+/// Options of the LiDAR-inertial estimator (CLIO / CLIO2), one struct per module with in-class
+/// defaults; config/<dataset>/<setup>.yaml documents each key.
+#include <Eigen/Geometry>
+#include <string>
+#include <vector>
+
+#include "clic/estimator/imu_initializer.h"
+#include "clic/factor/loss.h"
+#include "clic/lidar/feature_extractor.h"
+#include "clic/lidar/local_map.h"
+
+namespace clic::estimator {
+
+struct ImuOptions {
+  /// Continuous-time noise densities: rad/s/sqrt(Hz), m/s^2/sqrt(Hz), and their random walks.
+  double gyro_noise = 1e-3;
+  double accel_noise = 1e-2;
+  double gyro_walk = 1e-5;
+  double accel_walk = 1e-4;
+  /// Nominal IMU rate (Hz): turns the densities into per-sample sigmas.
+  double rate_hz = 200.0;
+  /// Gravity magnitude (m/s^2); the world frame has z up.
+  double gravity = 9.81;
+};
+
+struct LidarSensorOptions {
+  /// The LiDAR in the IMU frame (LiDAR coordinates -> IMU coordinates).
+  Eigen::Isometry3d T_imu_lidar = Eigen::Isometry3d::Identity();
+};
+
+struct SolverOptions {
+  /// Levenberg-Marquardt iterations per solve.
+  int max_iterations = 6;
+  /// Associate, solve; re-associate, solve again ... this many times per window (paper: 2).
+  int association_rounds = 2;
+  /// "dense_normal_cholesky", "dense_qr", "dense_schur" or "sparse_normal_cholesky" (SuiteSparse).
+  std::string linear_solver = "dense_normal_cholesky";
+  /// Solver threads (1: the single estimator thread of the benchmarks).
+  int threads = 1;
+};
+
+struct EstimatorOptions {
+  /// Knot spacing of the trajectory (s) and the window length in knots: the window is eta * dt.
+  double knot_dt = 0.03;
+  int eta = 4;
+  /// Noise of a LiDAR point along the plane normal (m) and the robust loss (in sigmas).
+  double point_sigma = 0.05;
+  factor::LossOptions lidar_loss{"huber", 3.0};
+  /// Weight of the velocity factor that initializes new control points (m/s).
+  double init_velocity_sigma = 0.1;
+  /// Poses written to trajectory.tum (Hz).
+  double output_rate_hz = 100.0;
+  /// At most this many LiDAR points enter one window (evenly subsampled in time beyond it).
+  int max_points_per_window = 1200;
+  ImuOptions imu;
+  InitializerOptions init;
+  std::vector<LidarSensorOptions> lidars;
+  lidar::FeatureOptions features;
+  lidar::LocalMapOptions map;
+  SolverOptions solver;
+};
+
+}  // namespace clic::estimator

@@ -1,0 +1,12 @@
+#pragma once
+/// Reads EstimatorOptions from a Config (the keys of config/<dataset>/<setup>.yaml). Required:
+/// imu.{gyro_noise, accel_noise, gyro_walk, accel_walk, rate_hz} and lidars.N.T_imu_lidar; the
+/// rest defaults to the values in options.h. Throws ConfigError on a missing or bad key.
+#include "clic/common/config.h"
+#include "clic/estimator/options.h"
+
+namespace clic::estimator {
+
+EstimatorOptions LoadEstimatorOptions(const Config& cfg);
+
+}  // namespace clic::estimator

@@ -1,0 +1,32 @@
+#pragma once
+/// The output contract of every run (README "Evaluation and benchmarks"): trajectory.tum written
+/// incrementally and flushed, timing.json with the per-stage seconds.
+#include <cstdio>
+#include <string>
+#include <vector>
+
+#include "clic/estimator/lio_estimator.h"
+
+namespace clic::estimator {
+
+/// TUM lines "t x y z qx qy qz qw" (t in seconds of the measurements' clock), flushed per call.
+class TrajectoryWriter {
+ public:
+  explicit TrajectoryWriter(const std::string& path);
+  ~TrajectoryWriter();
+  TrajectoryWriter(const TrajectoryWriter&) = delete;
+  TrajectoryWriter& operator=(const TrajectoryWriter&) = delete;
+  bool Ok() const { return file_ != nullptr; }
+  void Write(const std::vector<spline::TimedPose>& poses);
+  size_t Count() const { return count_; }
+
+ private:
+  std::FILE* file_;
+  size_t count_ = 0;
+};
+
+/// timing.json: {"stages": {...}, "total", "data_duration", "real_time_factor", "windows", ...}.
+/// "others" is the wall time not in the named stages (reading, conversion, features, output).
+bool WriteTiming(const std::string& path, const Timing& timing, double wall_s, double data_s);
+
+}  // namespace clic::estimator

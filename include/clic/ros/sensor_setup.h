@@ -1,0 +1,26 @@
+#pragma once
+/// The ROS side of a config: which topics carry the IMU and each LiDAR, and how each LiDAR's
+/// clouds are stamped (shared by clic_offline and clic_node).
+#include <string>
+#include <vector>
+
+#include "clic/common/config.h"
+#include "clic/ros/pointcloud_conversion.h"
+
+namespace clic::ros_shell {
+
+struct SensorSetup {
+  std::string imu_topic;
+  std::vector<std::string> lidar_topics;
+  std::vector<PointCloudOptions> lidars;
+  /// Every topic to read, IMU first.
+  std::vector<std::string> Topics() const;
+  /// Index of the LiDAR on `topic`, -1 if none.
+  int LidarIndex(const std::string& topic) const;
+};
+
+/// Reads imu.topic and lidars.N.{topic, stamp (scan_start | scan_end), scan_period, time_field,
+/// time_unit}; throws ConfigError on a missing or bad key.
+SensorSetup LoadSensorSetup(const Config& cfg);
+
+}  // namespace clic::ros_shell

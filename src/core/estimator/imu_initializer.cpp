@@ -1,0 +1,56 @@
+#include "clic/estimator/imu_initializer.h"
+
+#include <cmath>
+
+namespace clic::estimator {
+namespace {
+
+/// Mean and per-axis standard deviation.
+void Stats(const std::deque<ImuSample>& w, bool gyro, Eigen::Vector3d* mean, Eigen::Vector3d* stddev) {
+  Eigen::Vector3d s = Eigen::Vector3d::Zero(), sq = Eigen::Vector3d::Zero();
+  for (const ImuSample& x : w) {
+    const Eigen::Vector3d v = gyro ? x.gyro : x.accel;
+    s += v;
+    sq += v.cwiseProduct(v);
+  }
+  const double n = static_cast<double>(w.size());
+  *mean = s / n;
+  *stddev = (sq / n - mean->cwiseProduct(*mean)).cwiseMax(0.0).cwiseSqrt();
+}
+
+}  // namespace
+
+ImuInitializer::ImuInitializer(const InitializerOptions& options, Logger logger) : o_(options), log_(std::move(logger)) {}
+
+std::optional<InitialState> ImuInitializer::Add(const ImuSample& s) {
+  if (!window_.empty() && s.t_ns <= window_.back().t_ns) return std::nullopt;  // out of order: ignore
+  window_.push_back(s);
+  const int64_t span = static_cast<int64_t>(o_.window_s * 1e9);
+  if (window_.back().t_ns - window_.front().t_ns < span) return std::nullopt;
+  Eigen::Vector3d gyro_mean, gyro_std, acc_mean, acc_std;
+  Stats(window_, true, &gyro_mean, &gyro_std);
+  Stats(window_, false, &acc_mean, &acc_std);
+  const bool still = gyro_std.maxCoeff() < o_.max_gyro_std && acc_std.maxCoeff() < o_.max_accel_std &&
+                     std::abs(acc_mean.norm() - o_.gravity) < o_.max_gravity_error;
+  if (!still) {
+    if (rejections_++ == 0 || rejections_ % 20 == 0) {
+      log_.Warn("IMU initialization: the sensor is not static (gyro std ", gyro_std.maxCoeff(), " rad/s, accel std ",
+                acc_std.maxCoeff(), " m/s^2, |f| ", acc_mean.norm(), " m/s^2); waiting for a static period of ",
+                o_.window_s, " s");
+    }
+    while (!window_.empty() && window_.back().t_ns - window_.front().t_ns > span / 2) window_.pop_front();
+    return std::nullopt;
+  }
+  InitialState init;
+  init.t_ns = window_.back().t_ns;
+  // At rest f = R^T (0, 0, g): the rotation that takes the mean specific force to +z (yaw 0).
+  init.q_w_i = Eigen::Quaterniond::FromTwoVectors(acc_mean, Eigen::Vector3d::UnitZ());
+  init.gyro_bias = gyro_mean;
+  init.gyro_std = gyro_std;
+  init.accel_std = acc_std;
+  log_.Info("IMU initialized from ", window_.size(), " static samples: gravity ", acc_mean.norm(), " m/s^2, gyro bias [",
+            gyro_mean.transpose(), "] rad/s");
+  return init;
+}
+
+}  // namespace clic::estimator

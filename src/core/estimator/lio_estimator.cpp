@@ -1,0 +1,135 @@
+// LioEstimator: buffering, window scheduling, the local map and the output poses.
+// The per-window problem (initialization of new knots, association, solve, marginalization) is in
+// lio_window.cpp.
+#include "clic/estimator/lio_estimator.h"
+
+#include <algorithm>
+#include <chrono>
+
+#include "lio_window.h"
+#include "clic/factor/so3_manifold.h"
+#include "clic/lidar/deskew.h"
+#include "clic/lidar/feature_extractor.h"
+
+namespace clic::estimator {
+
+LioEstimator::LioEstimator(const EstimatorOptions& options, Logger logger)
+    : o_(options),
+      log_(std::move(logger)),
+      initializer_(options.init, log_),
+      dt_ns_(SecToNs(options.knot_dt)),
+      window_ns_(SecToNs(options.knot_dt) * options.eta),
+      features_(options.lidars.size()),
+      lidar_end_ns_(options.lidars.size(), std::numeric_limits<int64_t>::min()),
+      map_(std::make_unique<lidar::LocalMap>(options.map)),
+      so3_(std::make_unique<So3Manifold>()) {
+  for (const LidarSensorOptions& l : o_.lidars) {
+    q_il_.emplace_back(l.T_imu_lidar.linear());
+    t_il_.push_back(l.T_imu_lidar.translation());
+  }
+}
+
+LioEstimator::~LioEstimator() = default;
+
+const lidar::LocalMap& LioEstimator::Map() const { return *map_; }
+Eigen::Vector3d LioEstimator::GyroBias() const { return biases_.empty() ? Eigen::Vector3d::Zero() : biases_.back().gyro; }
+Eigen::Vector3d LioEstimator::AccelBias() const {
+  return biases_.empty() ? Eigen::Vector3d::Zero() : biases_.back().accel;
+}
+
+void LioEstimator::AddImu(const ImuSample& s) {
+  if (!imu_.empty() && s.t_ns <= imu_.back().t_ns) {
+    if (++dropped_imu_ == 1) log_.Warn("IMU sample at ", s.t_ns, " ns is not newer than the previous one: dropped");
+    return;
+  }
+  imu_.push_back(s);
+  if (init_) return;
+  init_ = initializer_.Add(s);
+  if (!init_) return;
+  t0_ = init_->t_ns;
+  trajectory_.emplace(dt_ns_, t0_);
+  biases_.push_back({init_->gyro_bias, Eigen::Vector3d::Zero()});
+  bias_base_ = 0;
+  next_output_ns_ = t0_;
+  final_ns_ = t0_;
+  while (!imu_.empty() && imu_.front().t_ns < t0_) imu_.pop_front();
+}
+
+void LioEstimator::AddScan(const LidarScan& scan) {
+  const auto t_start = std::chrono::steady_clock::now();
+  if (scan.lidar < 0 || scan.lidar >= static_cast<int>(o_.lidars.size())) {
+    if (++dropped_scans_ == 1) log_.Error("scan of LiDAR ", scan.lidar, " but only ", o_.lidars.size(), " are configured");
+    return;
+  }
+  if (scan.end_ns <= lidar_end_ns_[scan.lidar]) {
+    log_.LogOnce(LogLevel::kWarn, "scan-order-" + std::to_string(scan.lidar),
+                 "LiDAR " + std::to_string(scan.lidar) + ": a scan not newer than the previous one was dropped");
+    return;
+  }
+  lidar_end_ns_[scan.lidar] = scan.end_ns;
+  std::vector<LidarPoint> planar = lidar::ExtractPlanarPoints(scan, o_.features);
+  for (const LidarPoint& p : planar) features_[scan.lidar].push_back(p);
+  pending_.push_back({scan.lidar, scan.end_ns, std::move(planar)});
+  timing_.stage_s["others"] += std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
+}
+
+bool LioEstimator::Ready(int64_t w) const {
+  if (!trajectory_ || imu_.empty()) return false;
+  const int64_t end = WindowStart(w + 1);
+  if (imu_.back().t_ns < end) return false;
+  for (int64_t e : lidar_end_ns_) {
+    if (e < end) return false;
+  }
+  return true;
+}
+
+int LioEstimator::Process() {
+  int solved = 0;
+  while (Ready(next_window_)) {
+    Solve(next_window_++);
+    ++solved;
+  }
+  return solved;
+}
+
+void LioEstimator::UpdateMap(int64_t final_ns) {
+  // Scans whose every point has its final pose enter the map (if they are keyscans).
+  while (!pending_.empty() && pending_.front().end_ns < final_ns) {
+    const Pending& scan = pending_.front();
+    const auto end_pose = trajectory_->PoseAt(std::max(scan.end_ns, t0_));
+    if (end_pose) {
+      const Eigen::Isometry3d T_w_i = Eigen::Translation3d(end_pose->p_w_b) * end_pose->q_w_b;
+      if (map_->IsKeyscan(scan.end_ns, T_w_i)) {
+        // Each point with the pose at its own time (before t0 the sensor stands still: the pose at t0).
+        const Eigen::Isometry3d T_i_l = Eigen::Translation3d(t_il_[scan.lidar]) * q_il_[scan.lidar];
+        const std::vector<Eigen::Vector3d> points_w = lidar::ToWorld(scan.points, *trajectory_, T_i_l);
+        map_->AddKeyscan(scan.end_ns, T_w_i, points_w);
+        map_->Prune(T_w_i.translation());
+      }
+    }
+    pending_.pop_front();
+  }
+}
+
+void LioEstimator::EmitPoses(int64_t until_ns, std::vector<spline::TimedPose>* out) {
+  const int64_t step = SecToNs(1.0 / o_.output_rate_hz);
+  for (; next_output_ns_ < until_ns; next_output_ns_ += step) {
+    const auto pose = trajectory_->PoseAt(next_output_ns_);
+    if (!pose) break;
+    out->push_back({next_output_ns_, pose->q_w_b, pose->p_w_b});
+  }
+}
+
+std::vector<spline::TimedPose> LioEstimator::TakeFinalPoses() {
+  std::vector<spline::TimedPose> out;
+  if (trajectory_) EmitPoses(final_ns_, &out);
+  return out;
+}
+
+std::vector<spline::TimedPose> LioEstimator::TakeRemainingPoses() {
+  std::vector<spline::TimedPose> out;
+  if (trajectory_ && next_window_ > 0) EmitPoses(WindowStart(next_window_) + 1, &out);
+  return out;
+}
+
+}  // namespace clic::estimator

@@ -1,0 +1,286 @@
+// LioEstimator: one window -- new control points (Fig. 5), association, Levenberg-Marquardt,
+// marginalization (Eq. 22-24).
+#include <ceres/ceres.h>
+
+#include <algorithm>
+#include <chrono>
+
+#include "clic/factor/imu_factor.h"
+#include "clic/factor/lidar_factor.h"
+#include "clic/factor/pose_factors.h"
+#include "lio_window.h"
+
+namespace clic::estimator {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double Seconds(Clock::time_point since) { return std::chrono::duration<double>(Clock::now() - since).count(); }
+
+ceres::LinearSolverType ParseSolver(const std::string& name) {
+  if (name == "dense_qr") return ceres::DENSE_QR;
+  if (name == "dense_schur") return ceres::DENSE_SCHUR;
+  if (name == "sparse_normal_cholesky") return ceres::SPARSE_NORMAL_CHOLESKY;
+  return ceres::DENSE_NORMAL_CHOLESKY;
+}
+
+/// Pointers of the 4 rotation and 4 position knots of a segment.
+std::vector<double*> SegmentBlocks(spline::CubicTrajectory& traj, int64_t segment) {
+  std::vector<double*> blocks;
+  for (int m = 0; m < factor::kOrder; ++m) blocks.push_back(traj.RotationKnot(segment + m).coeffs().data());
+  for (int m = 0; m < factor::kOrder; ++m) blocks.push_back(traj.PositionKnot(segment + m).data());
+  return blocks;
+}
+
+/// Velocity at the end of the samples by integrating them from (R, v) at their start.
+Eigen::Vector3d IntegrateVelocity(const std::vector<ImuSample>& imu, int64_t begin_ns, int64_t end_ns,
+                                  Eigen::Quaterniond R, Eigen::Vector3d v, const Eigen::Vector3d& bg,
+                                  const Eigen::Vector3d& ba, const Eigen::Vector3d& g) {
+  int64_t t = begin_ns;
+  for (size_t k = 0; k < imu.size(); ++k) {
+    const int64_t t_next = k + 1 < imu.size() ? imu[k + 1].t_ns : end_ns;
+    const double dt = NsToSec(t_next - t);
+    const Eigen::Quaterniond R_next = (R * so3::Exp(((imu[k].gyro - bg) * dt).eval())).normalized();
+    v += (R.slerp(0.5, R_next) * (imu[k].accel - ba) + g) * dt;
+    R = R_next;
+    t = t_next;
+  }
+  return v;
+}
+
+}  // namespace
+
+void LioEstimator::Solve(int64_t w) {
+  Window win;
+  win.index = w;
+  win.begin_ns = WindowStart(w);
+  win.end_ns = WindowStart(w + 1);
+  win.first_knot = w * o_.eta;
+  win.last_knot = w * o_.eta + o_.eta + 2;
+  if (w > 0) biases_.push_back(BiasOf(w - 1));  // the new window's bias starts at the previous one
+  for (const ImuSample& s : imu_) {
+    if (s.t_ns >= win.begin_ns && s.t_ns < win.end_ns) win.imu.push_back(s);
+  }
+  for (size_t i = 0; i < features_.size(); ++i) {
+    auto& buffer = features_[i];
+    while (!buffer.empty() && buffer.front().t_ns < win.end_ns) {
+      if (buffer.front().t_ns >= win.begin_ns) win.points.emplace_back(static_cast<int>(i), buffer.front());
+      buffer.pop_front();
+    }
+  }
+  if (static_cast<int>(win.points.size()) > o_.max_points_per_window) {
+    std::vector<std::pair<int, LidarPoint>> kept;
+    const double stride = static_cast<double>(win.points.size()) / o_.max_points_per_window;
+    for (int k = 0; k < o_.max_points_per_window; ++k) kept.push_back(win.points[static_cast<size_t>(k * stride)]);
+    win.points.swap(kept);
+  }
+  auto t = Clock::now();
+  ExtendAndInitialize(w, &win);
+  timing_.stage_s["trajectory_update"] += Seconds(t);
+  for (int round = 0; round < std::max(1, o_.solver.association_rounds); ++round) {
+    t = Clock::now();
+    Associate(&win);
+    timing_.stage_s["local_map"] += Seconds(t);
+    t = Clock::now();
+    Optimize(&win, o_.solver.max_iterations);
+    timing_.stage_s["trajectory_update"] += Seconds(t);
+  }
+  t = Clock::now();
+  Marginalize(&win);
+  timing_.stage_s["prior_update"] += Seconds(t);
+  t = Clock::now();
+  final_ns_ = t0_ + ((w + 1) * o_.eta - 3) * dt_ns_;
+  UpdateMap(final_ns_);
+  timing_.stage_s["local_map"] += Seconds(t);
+  while (!imu_.empty() && imu_.front().t_ns < win.end_ns) imu_.pop_front();
+  timing_.windows++;
+  timing_.lidar_factors += win.num_associated;
+  timing_.imu_factors += static_cast<int64_t>(win.imu.size());
+}
+
+void LioEstimator::ExtendAndInitialize(int64_t w, Window* win) {
+  spline::CubicTrajectory& traj = *trajectory_;
+  const int64_t first_new = static_cast<int64_t>(traj.NumKnots());
+  while (static_cast<int64_t>(traj.NumKnots()) <= win->last_knot) {
+    if (traj.NumKnots() == 0) traj.PushKnot(init_->q_w_i, Eigen::Vector3d::Zero());
+    else traj.PushKnot(traj.RotationKnot(traj.NumKnots() - 1), traj.PositionKnot(traj.NumKnots() - 1));
+  }
+  const double dt = static_cast<double>(dt_ns_), inv_dt = 1e9 / dt;
+  const Eigen::Vector3d g(0.0, 0.0, -o_.imu.gravity);
+  const factor::ImuNoise noise = factor::ImuNoise::FromDensities(o_.imu.gyro_noise, o_.imu.accel_noise, o_.imu.rate_hz);
+  Bias& bias = BiasOf(w);
+  for (const ImuSample& s : win->imu) {
+    const auto sp = traj.Locate(s.t_ns);
+    const factor::SplineTime time{sp->segment, static_cast<double>(s.t_ns - traj.KnotTimeNs(sp->segment))};
+    win->owned.push_back(std::make_unique<factor::ImuFactor>(time, dt, s.gyro, s.accel, g, noise));
+    std::vector<double*> blocks = SegmentBlocks(traj, sp->segment);
+    blocks.insert(blocks.end(), {bias.gyro.data(), bias.accel.data(), &imu_time_offset_});
+    win->fixed.push_back({win->owned.back().get(), nullptr, blocks});
+  }
+  const size_t num_imu = win->fixed.size();
+  if (w > 0) {
+    Bias& prev = BiasOf(w - 1);
+    win->owned.push_back(std::make_unique<factor::BiasRandomWalkFactor>(o_.imu.gyro_walk, o_.imu.accel_walk,
+                                                                        NsToSec(window_ns_)));
+    win->fixed.push_back({win->owned.back().get(), nullptr, {prev.gyro.data(), prev.accel.data(), bias.gyro.data(), bias.accel.data()}});
+  } else {
+    // Anchors of the first window: the initial pose (gauge: position and yaw), standing still,
+    // and the initial biases.
+    win->owned.push_back(std::make_unique<factor::AbsolutePoseFactor>(init_->q_w_i, Eigen::Vector3d::Zero(), 0.0, inv_dt,
+                                                                      1e3 * factor::Matrix6d::Identity()));
+    win->fixed.push_back({win->owned.back().get(), nullptr, SegmentBlocks(traj, 0)});
+    win->owned.push_back(std::make_unique<factor::VelocityFactor>(Eigen::Vector3d::Zero(), 0.0, inv_dt, 0.01));
+    const auto blocks = SegmentBlocks(traj, 0);
+    win->fixed.push_back({win->owned.back().get(), nullptr, std::vector<double*>(blocks.begin() + 4, blocks.end())});
+    Eigen::VectorXd sigma(6);
+    sigma << Eigen::Vector3d::Constant(0.01), Eigen::Vector3d::Constant(0.2);
+    std::vector<factor::PriorBlock> pb = {{bias.gyro.data(), factor::BlockKind::kEuclidean, 3, {bias.gyro.x(), bias.gyro.y(), bias.gyro.z()}},
+                                          {bias.accel.data(), factor::BlockKind::kEuclidean, 3, {0.0, 0.0, 0.0}}};
+    win->owned.push_back(std::make_unique<factor::PriorFactor>(pb, Eigen::MatrixXd(sigma.cwiseInverse().asDiagonal()),
+                                                               Eigen::VectorXd::Zero(6)));
+    win->fixed.push_back({win->owned.back().get(), nullptr, static_cast<factor::PriorFactor*>(win->owned.back().get())->Addresses()});
+  }
+  if (prior_) win->fixed.push_back({prior_.get(), nullptr, prior_->Addresses()});
+  if (first_new > win->last_knot) return;
+  // Fig. 5: only the new control points move, under the IMU factors and the velocity that the
+  // IMU integrates to at the window's end.
+  const auto start = traj.PoseAt(win->begin_ns);
+  const Eigen::Vector3d v_end = IntegrateVelocity(win->imu, win->begin_ns, win->end_ns, start->q_w_b,
+                                                  *traj.Velocity(win->begin_ns), bias.gyro, bias.accel, g);
+  const int64_t last_segment = win->last_knot - 3;
+  win->owned.push_back(std::make_unique<factor::VelocityFactor>(v_end, 1.0, inv_dt, o_.init_velocity_sigma));
+  const auto blocks = SegmentBlocks(traj, last_segment);
+  Window init;
+  init.first_knot = win->first_knot;
+  init.last_knot = win->last_knot;
+  init.fixed.assign(win->fixed.begin(), win->fixed.begin() + static_cast<long>(num_imu));
+  if (w == 0) init.fixed.insert(init.fixed.end(), win->fixed.begin() + static_cast<long>(num_imu), win->fixed.end());
+  init.fixed.push_back({win->owned.back().get(), nullptr, std::vector<double*>(blocks.begin() + 4, blocks.end())});
+  ceres::Problem::Options po;
+  po.cost_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+  po.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+  po.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+  ceres::Problem problem(po);
+  for (const auto& r : init.fixed) {
+    problem.AddResidualBlock(const_cast<ceres::CostFunction*>(r.cost), nullptr, r.blocks);
+  }
+  for (int64_t k = std::max<int64_t>(0, win->first_knot); k <= win->last_knot; ++k) {
+    double* q = traj.RotationKnot(k).coeffs().data();
+    double* p = traj.PositionKnot(k).data();
+    if (!problem.HasParameterBlock(q)) continue;
+    problem.SetManifold(q, so3_.get());
+    if (k < first_new) {
+      problem.SetParameterBlockConstant(q);
+      problem.SetParameterBlockConstant(p);
+    }
+  }
+  for (double* b : {bias.gyro.data(), bias.accel.data(), &imu_time_offset_}) {
+    if (problem.HasParameterBlock(b)) problem.SetParameterBlockConstant(b);
+  }
+  if (w > 0 && problem.HasParameterBlock(BiasOf(w - 1).gyro.data())) {
+    problem.SetParameterBlockConstant(BiasOf(w - 1).gyro.data());
+    problem.SetParameterBlockConstant(BiasOf(w - 1).accel.data());
+  }
+  ceres::Solver::Options so;
+  so.linear_solver_type = ParseSolver(o_.solver.linear_solver);
+  so.max_num_iterations = 4;
+  so.num_threads = o_.solver.threads;
+  ceres::Solver::Summary summary;
+  ceres::Solve(so, &problem, &summary);
+}
+
+void LioEstimator::Associate(Window* win) const {
+  const spline::CubicTrajectory& traj = *trajectory_;
+  win->lidar.clear();
+  win->lidar_owned.clear();
+  win->num_associated = 0;
+  if (map_->Empty()) return;
+  const double inv_dt = 1e9 / static_cast<double>(dt_ns_);
+  // Points grouped by (LiDAR, segment): one residual block per group.
+  std::map<std::pair<int, int64_t>, std::vector<factor::LidarSegmentFactor::Point>> groups;
+  for (const auto& [lidar, pt] : win->points) {
+    const auto sp = traj.Locate(pt.t_ns);
+    if (!sp) continue;
+    const Eigen::Quaterniond q = traj.RotationSegment(*sp).Rotation();
+    const Eigen::Vector3d p = traj.PositionSegment(*sp).Position();
+    const Eigen::Vector3d p_l = pt.p.cast<double>();
+    const Eigen::Vector3d p_w = p + q * (q_il_[lidar] * p_l + t_il_[lidar]);
+    const auto plane = map_->FindPlane(p_w);
+    if (!plane) continue;
+    groups[{lidar, sp->segment}].push_back({p_l, plane->normal, plane->d, sp->u});
+    ++win->num_associated;
+  }
+  for (auto& [key, points] : groups) {
+    const auto [lidar, segment] = key;
+    win->lidar_owned.push_back(std::make_unique<factor::LidarSegmentFactor>(std::move(points), inv_dt, o_.point_sigma,
+                                                                            o_.lidar_loss));
+    std::vector<double*> blocks = SegmentBlocks(const_cast<spline::CubicTrajectory&>(traj), segment);
+    blocks.push_back(const_cast<double*>(q_il_[lidar].coeffs().data()));
+    blocks.push_back(const_cast<double*>(t_il_[lidar].data()));
+    win->lidar.push_back({win->lidar_owned.back().get(), nullptr, blocks});  // the loss is inside
+  }
+}
+
+void LioEstimator::Optimize(Window* win, int max_iterations) {
+  ceres::Problem::Options po;
+  po.cost_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+  po.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+  po.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+  ceres::Problem problem(po);
+  for (const auto* list : {&win->fixed, &win->lidar}) {
+    for (const auto& r : *list) {
+      problem.AddResidualBlock(const_cast<ceres::CostFunction*>(r.cost), const_cast<ceres::LossFunction*>(r.loss), r.blocks);
+    }
+  }
+  spline::CubicTrajectory& traj = *trajectory_;
+  for (int64_t k = win->first_knot; k <= win->last_knot; ++k) {
+    double* q = traj.RotationKnot(k).coeffs().data();
+    if (problem.HasParameterBlock(q)) problem.SetManifold(q, so3_.get());
+  }
+  for (size_t i = 0; i < q_il_.size(); ++i) {
+    if (!problem.HasParameterBlock(q_il_[i].coeffs().data())) continue;
+    problem.SetManifold(q_il_[i].coeffs().data(), so3_.get());
+    problem.SetParameterBlockConstant(q_il_[i].coeffs().data());
+    problem.SetParameterBlockConstant(t_il_[i].data());
+  }
+  if (problem.HasParameterBlock(&imu_time_offset_)) problem.SetParameterBlockConstant(&imu_time_offset_);
+  ceres::Solver::Options so;
+  so.linear_solver_type = ParseSolver(o_.solver.linear_solver);
+  so.max_num_iterations = max_iterations;
+  so.num_threads = o_.solver.threads;
+  ceres::Solver::Summary summary;
+  ceres::Solve(so, &problem, &summary);
+  win->solver_iterations += static_cast<int>(summary.iterations.size());
+}
+
+void LioEstimator::Marginalize(Window* win) {
+  spline::CubicTrajectory& traj = *trajectory_;
+  factor::Marginalizer m;
+  for (int64_t k = win->first_knot; k <= win->last_knot; ++k) m.SetQuaternion(traj.RotationKnot(k).coeffs().data());
+  for (size_t i = 0; i < q_il_.size(); ++i) {
+    m.SetConstant(q_il_[i].coeffs().data());
+    m.SetConstant(t_il_[i].data());
+  }
+  m.SetConstant(&imu_time_offset_);
+  for (const auto* list : {&win->fixed, &win->lidar}) {
+    for (const auto& r : *list) m.AddFactor(r.cost, r.loss, r.blocks);
+  }
+  std::vector<double*> drop;
+  for (int64_t k = win->first_knot; k < win->first_knot + o_.eta; ++k) {
+    drop.push_back(traj.RotationKnot(k).coeffs().data());
+    drop.push_back(traj.PositionKnot(k).data());
+  }
+  if (win->index > 0) {
+    drop.push_back(BiasOf(win->index - 1).gyro.data());
+    drop.push_back(BiasOf(win->index - 1).accel.data());
+  }
+  std::unique_ptr<factor::PriorFactor> prior = m.Marginalize(drop);
+  if (!prior) log_.Warn("window ", win->index, ": marginalization failed; the next window starts without a prior");
+  prior_ = std::move(prior);
+  if (win->index > 0) {
+    biases_.pop_front();
+    ++bias_base_;
+  }
+}
+
+}  // namespace clic::estimator

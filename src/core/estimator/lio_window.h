@@ -1,0 +1,33 @@
+#pragma once
+// Internal: the factors of one LiDAR-inertial window (see LioEstimator).
+#include <ceres/cost_function.h>
+#include <ceres/loss_function.h>
+
+#include <memory>
+#include <vector>
+
+#include "clic/estimator/lio_estimator.h"
+
+namespace clic::estimator {
+
+struct LioEstimator::Window {
+  int64_t index = 0;
+  int64_t begin_ns = 0, end_ns = 0;
+  int64_t first_knot = 0, last_knot = 0;  ///< active control points (inclusive)
+  std::vector<std::pair<int, LidarPoint>> points;  ///< (LiDAR, point) in [begin, end)
+  std::vector<ImuSample> imu;                      ///< samples in [begin, end)
+  /// A residual block as added to the problem; costs are owned by the window.
+  struct Residual {
+    const ceres::CostFunction* cost;
+    const ceres::LossFunction* loss;
+    std::vector<double*> blocks;
+  };
+  std::vector<std::unique_ptr<ceres::CostFunction>> owned;
+  std::vector<Residual> fixed;  ///< IMU, bias, anchors and the prior: the same in every round
+  std::vector<Residual> lidar;  ///< point-to-plane, rebuilt by each association
+  std::vector<std::unique_ptr<ceres::CostFunction>> lidar_owned;
+  int solver_iterations = 0;
+  int64_t num_associated = 0;  ///< points with a plane in the last association
+};
+
+}  // namespace clic::estimator

@@ -1,0 +1,50 @@
+#include "clic/estimator/output_files.h"
+
+#include <fstream>
+#include <iomanip>
+
+namespace clic::estimator {
+
+TrajectoryWriter::TrajectoryWriter(const std::string& path) : file_(std::fopen(path.c_str(), "w")) {
+  if (file_) std::fprintf(file_, "# timestamp tx ty tz qx qy qz qw  (IMU frame in the world frame, z up)\n");
+}
+
+TrajectoryWriter::~TrajectoryWriter() {
+  if (file_) std::fclose(file_);
+}
+
+void TrajectoryWriter::Write(const std::vector<spline::TimedPose>& poses) {
+  if (!file_ || poses.empty()) return;
+  for (const spline::TimedPose& p : poses) {
+    const int64_t sec = p.t_ns / kNsPerSec, nsec = p.t_ns % kNsPerSec;
+    std::fprintf(file_, "%ld.%09ld %.6f %.6f %.6f %.9f %.9f %.9f %.9f\n", static_cast<long>(sec), static_cast<long>(nsec),
+                 p.p_w_b.x(), p.p_w_b.y(), p.p_w_b.z(), p.q_w_b.x(), p.q_w_b.y(), p.q_w_b.z(), p.q_w_b.w());
+  }
+  std::fflush(file_);
+  count_ += poses.size();
+}
+
+bool WriteTiming(const std::string& path, const Timing& timing, double wall_s, double data_s) {
+  std::ofstream out(path);
+  if (!out) return false;
+  auto stage = [&](const char* name) {
+    const auto it = timing.stage_s.find(name);
+    return it == timing.stage_s.end() ? 0.0 : it->second;
+  };
+  const double named = stage("local_map") + stage("trajectory_update") + stage("prior_update");
+  out << std::setprecision(6) << std::fixed;
+  out << "{\n  \"stages\": {\n";
+  out << "    \"local_map\": " << stage("local_map") << ",\n";
+  out << "    \"trajectory_update\": " << stage("trajectory_update") << ",\n";
+  out << "    \"prior_update\": " << stage("prior_update") << ",\n";
+  out << "    \"others\": " << std::max(0.0, wall_s - named) << "\n  },\n";
+  out << "  \"total\": " << wall_s << ",\n";
+  out << "  \"data_duration\": " << data_s << ",\n";
+  out << "  \"real_time_factor\": " << (data_s > 0 ? wall_s / data_s : 0.0) << ",\n";
+  out << "  \"windows\": " << timing.windows << ",\n";
+  out << "  \"lidar_factors\": " << timing.lidar_factors << ",\n";
+  out << "  \"imu_factors\": " << timing.imu_factors << "\n}\n";
+  return static_cast<bool>(out);
+}
+
+}  // namespace clic::estimator

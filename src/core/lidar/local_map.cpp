@@ -1,0 +1,121 @@
+#include "clic/lidar/local_map.h"
+
+#include <Eigen/Eigenvalues>
+#include <algorithm>
+#include <cmath>
+
+namespace clic::lidar {
+namespace {
+
+constexpr int64_t kBias = int64_t{1} << 20;  // voxel indices in [-2^20, 2^20) per axis
+constexpr int kMaxKnn = 16;
+
+}  // namespace
+
+LocalMap::LocalMap(const LocalMapOptions& options) : o_(options), inv_voxel_(1.0 / options.voxel) {}
+
+LocalMap::Key LocalMap::KeyOf(int64_t x, int64_t y, int64_t z) const {
+  return ((x + kBias) << 42) | ((y + kBias) << 21) | (z + kBias);
+}
+
+LocalMap::Key LocalMap::KeyOf(const Eigen::Vector3d& p) const {
+  return KeyOf(static_cast<int64_t>(std::floor(p.x() * inv_voxel_)), static_cast<int64_t>(std::floor(p.y() * inv_voxel_)),
+               static_cast<int64_t>(std::floor(p.z() * inv_voxel_)));
+}
+
+bool LocalMap::IsKeyscan(int64_t t_ns, const Eigen::Isometry3d& T_w_i) const {
+  if (!last_keyscan_) return true;
+  const auto& [t_last, T_last] = *last_keyscan_;
+  const Eigen::Isometry3d delta = T_last.inverse() * T_w_i;
+  const double angle = Eigen::AngleAxisd(delta.linear()).angle();
+  return delta.translation().norm() > o_.keyscan_distance || angle > o_.keyscan_angle_deg * M_PI / 180.0 ||
+         static_cast<double>(t_ns - t_last) * 1e-9 > o_.keyscan_time;
+}
+
+void LocalMap::Insert(const Eigen::Vector3d& p) {
+  auto& voxel = voxels_[KeyOf(p)];
+  if (static_cast<int>(voxel.size()) >= o_.max_points_per_voxel) return;
+  const Eigen::Vector3f q = p.cast<float>();
+  const float min_sq = static_cast<float>(o_.min_spacing * o_.min_spacing);
+  for (const Eigen::Vector3f& other : voxel) {
+    if ((other - q).squaredNorm() < min_sq) return;
+  }
+  voxel.push_back(q);
+  ++num_points_;
+}
+
+void LocalMap::AddKeyscan(int64_t t_ns, const Eigen::Isometry3d& T_w_i, const std::vector<Eigen::Vector3d>& points_w) {
+  for (const Eigen::Vector3d& p : points_w) Insert(p);
+  last_keyscan_ = std::make_pair(t_ns, T_w_i);
+  ++num_keyscans_;
+}
+
+void LocalMap::Prune(const Eigen::Vector3d& p_w) {
+  const double r_sq = o_.radius * o_.radius;
+  for (auto it = voxels_.begin(); it != voxels_.end();) {
+    const bool far = it->second.empty() || (it->second.front().cast<double>() - p_w).squaredNorm() > r_sq;
+    if (far) {
+      num_points_ -= it->second.size();
+      it = voxels_.erase(it);
+    } else {
+      ++it;
+    }
+  }
+}
+
+std::optional<Plane> LocalMap::FindPlane(const Eigen::Vector3d& p_w) const {
+  const int k = std::min(o_.knn, kMaxKnn);
+  // The k nearest points among the 27 voxels around the query (insertion into a sorted array).
+  std::pair<float, Eigen::Vector3f> best[kMaxKnn + 1];
+  int found = 0;
+  const Eigen::Vector3f q = p_w.cast<float>();
+  const int64_t cx = static_cast<int64_t>(std::floor(p_w.x() * inv_voxel_));
+  const int64_t cy = static_cast<int64_t>(std::floor(p_w.y() * inv_voxel_));
+  const int64_t cz = static_cast<int64_t>(std::floor(p_w.z() * inv_voxel_));
+  for (int64_t dx = -1; dx <= 1; ++dx) {
+    for (int64_t dy = -1; dy <= 1; ++dy) {
+      for (int64_t dz = -1; dz <= 1; ++dz) {
+        const auto it = voxels_.find(KeyOf(cx + dx, cy + dy, cz + dz));
+        if (it == voxels_.end()) continue;
+        for (const Eigen::Vector3f& p : it->second) {
+          const float d = (p - q).squaredNorm();
+          if (found == k && d >= best[k - 1].first) continue;
+          int i = found < k ? found++ : k - 1;
+          while (i > 0 && best[i - 1].first > d) {
+            best[i] = best[i - 1];
+            --i;
+          }
+          best[i] = {d, p};
+        }
+      }
+    }
+  }
+  const double max_sq = o_.max_neighbor_distance * o_.max_neighbor_distance;
+  if (found < k || best[k - 1].first > max_sq) return std::nullopt;
+  Eigen::Vector3d c = Eigen::Vector3d::Zero();
+  for (int i = 0; i < k; ++i) c += best[i].second.cast<double>();
+  c /= k;
+  Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
+  for (int i = 0; i < k; ++i) {
+    const Eigen::Vector3d e = best[i].second.cast<double>() - c;
+    cov += e * e.transpose();
+  }
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es;
+  es.computeDirect(cov);
+  Plane plane;
+  plane.normal = es.eigenvectors().col(0).normalized();  // smallest eigenvalue
+  plane.d = -plane.normal.dot(c);
+  for (int i = 0; i < k; ++i) {
+    if (std::abs(plane.normal.dot(best[i].second.cast<double>()) + plane.d) > o_.plane_threshold) return std::nullopt;
+  }
+  return plane;
+}
+
+std::vector<Eigen::Vector3f> LocalMap::Points() const {
+  std::vector<Eigen::Vector3f> out;
+  out.reserve(num_points_);
+  for (const auto& [key, voxel] : voxels_) out.insert(out.end(), voxel.begin(), voxel.end());
+  return out;
+}
+
+}  // namespace clic::lidar

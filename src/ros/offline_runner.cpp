@@ -1,0 +1,167 @@
+#include "clic/ros/offline_runner.h"
+
+#include <rosbag/bag.h>
+#include <rosbag/view.h>
+#include <sensor_msgs/Imu.h>
+#include <sensor_msgs/PointCloud2.h>
+
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <memory>
+#include <set>
+
+#include "clic/estimator/lio_estimator.h"
+#include "clic/estimator/options_io.h"
+#include "clic/estimator/output_files.h"
+#include "clic/ros/sensor_setup.h"
+#include "clic/ros/pointcloud_conversion.h"
+#include "clic/ros/time_conversions.h"
+
+namespace clic::ros_shell {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+/// The topics of the config that the bag does not carry (empty if all are there).
+std::vector<std::string> MissingTopics(rosbag::Bag& bag, const std::vector<std::string>& topics,
+                                       std::vector<std::string>* present) {
+  rosbag::View all(bag);
+  std::set<std::string> in_bag;
+  for (const rosbag::ConnectionInfo* c : all.getConnections()) in_bag.insert(c->topic);
+  present->assign(in_bag.begin(), in_bag.end());
+  std::vector<std::string> missing;
+  for (const std::string& t : topics) {
+    if (!in_bag.count(t)) missing.push_back(t);
+  }
+  return missing;
+}
+
+/// First and last measurement time seen (the data duration).
+struct DataSpan {
+  int64_t first = -1, last = -1;
+  void Add(int64_t t) {
+    if (first < 0) first = t;
+    last = std::max(last, t);
+  }
+  double Seconds() const { return first < 0 ? 0.0 : NsToSec(last - first); }
+};
+
+/// Converts one message and hands it to the estimator; bad messages are logged once per cause.
+void Dispatch(const rosbag::MessageInstance& m, const SensorSetup& setup, std::vector<PointCloudConverter>* converters,
+              estimator::LioEstimator* est, DataSpan* span, const Logger& log) {
+  std::string error;
+  if (m.getTopic() == setup.imu_topic) {
+    const auto msg = m.instantiate<sensor_msgs::Imu>();
+    ImuSample s;
+    if (!msg || !ConvertImu(*msg, &s, &error)) {
+      log.LogOnce(LogLevel::kWarn, "imu:" + error, "IMU message on " + m.getTopic() + " skipped: " +
+                  (msg ? error : std::string("not a sensor_msgs/Imu")));
+      return;
+    }
+    span->Add(s.t_ns);
+    est->AddImu(s);
+    return;
+  }
+  const int lidar = setup.LidarIndex(m.getTopic());
+  if (lidar < 0) return;
+  const auto msg = m.instantiate<sensor_msgs::PointCloud2>();
+  if (!msg) {
+    log.LogOnce(LogLevel::kWarn, "type:" + m.getTopic(), m.getTopic() + " is not a sensor_msgs/PointCloud2: skipped");
+    return;
+  }
+  LidarScan scan;
+  if (!(*converters)[lidar].Convert(*msg, &scan, &error)) return;  // the converter logs once per cause
+  span->Add(scan.end_ns);
+  est->AddScan(scan);
+}
+
+/// Progress on stderr about once a second: share of the bag, data seconds, real-time factor.
+class Progress {
+ public:
+  Progress(bool enabled, double bag_span_s) : enabled_(enabled), span_(bag_span_s) {}
+  void Update(double data_s, double wall_s, bool force = false) {
+    if (!enabled_ || (!force && wall_s - last_ < 1.0)) return;
+    last_ = wall_s;
+    std::fprintf(stderr, "\rclic_offline: %5.1f %% of the bag, %.1f s of data, real-time factor %.3f   ",
+                 span_ > 0 ? 100.0 * std::min(1.0, data_s / span_) : 0.0, data_s, data_s > 0 ? wall_s / data_s : 0.0);
+    if (force) std::fprintf(stderr, "\n");
+  }
+
+ private:
+  bool enabled_;
+  double span_;
+  double last_ = -1.0;
+};
+
+}  // namespace
+
+int RunOffline(const OfflineOptions& o, const Logger& log, const std::atomic<bool>* stop) {
+  std::optional<SensorSetup> setup;
+  std::optional<estimator::EstimatorOptions> options;
+  std::optional<Config> cfg;
+  try {
+    cfg = Config::FromFile(o.config_file);
+    cfg->ApplyOverrides(o.overrides);
+    setup = LoadSensorSetup(*cfg);
+    options = estimator::LoadEstimatorOptions(*cfg);
+  } catch (const ConfigError& e) {
+    log.Error(e.what());
+    return 2;
+  }
+  cfg->WarnUnused(log);
+  log.Info("effective config:\n", cfg->EffectiveYaml());
+  std::filesystem::create_directories(o.out_dir);
+  const std::filesystem::path out(o.out_dir);
+  std::ofstream(out / "config_used.yaml") << cfg->EffectiveYaml();
+
+  rosbag::Bag bag;
+  try {
+    bag.open(o.bag_file, rosbag::bagmode::Read);
+  } catch (const rosbag::BagException& e) {
+    log.Error("cannot read bag ", o.bag_file, ": ", e.what());
+    return 2;
+  }
+  std::vector<std::string> present;
+  const auto missing = MissingTopics(bag, setup->Topics(), &present);
+  if (!missing.empty()) {
+    std::string list, have;
+    for (const auto& t : missing) list += " " + t;
+    for (const auto& t : present) have += " " + t;
+    log.Error("bag ", o.bag_file, " has no messages on:", list, " (it has:", have, ")");
+    return 2;
+  }
+  rosbag::View probe(bag);
+  ros::Time begin = probe.getBeginTime() + ros::Duration(o.start_s);
+  ros::Time end = o.duration_s >= 0.0 ? begin + ros::Duration(o.duration_s) : probe.getEndTime();
+  rosbag::View view(bag, rosbag::TopicQuery(setup->Topics()), begin, end);
+
+  estimator::LioEstimator est(*options, log);
+  std::vector<PointCloudConverter> converters;
+  for (size_t i = 0; i < setup->lidars.size(); ++i) converters.emplace_back(setup->lidars[i], log);
+  estimator::TrajectoryWriter writer((out / "trajectory.tum").string());
+  Progress progress(o.progress, (end - begin).toSec());
+  DataSpan span;
+  const auto t_start = Clock::now();
+  for (const rosbag::MessageInstance& m : view) {
+    if (stop && stop->load()) {
+      log.Warn("interrupted: writing the results so far");
+      break;
+    }
+    Dispatch(m, *setup, &converters, &est, &span, log);
+    if (est.Process() > 0) writer.Write(est.TakeFinalPoses());
+    progress.Update(span.Seconds(), std::chrono::duration<double>(Clock::now() - t_start).count());
+  }
+  writer.Write(est.TakeFinalPoses());
+  writer.Write(est.TakeRemainingPoses());
+  const double wall = std::chrono::duration<double>(Clock::now() - t_start).count();
+  progress.Update(span.Seconds(), wall, true);
+  estimator::WriteTiming((out / "timing.json").string(), est.Timings(), wall, span.Seconds());
+  std::ofstream(out / "config_used.yaml") << cfg->EffectiveYaml();
+  log.Info("wrote ", writer.Count(), " poses to ", (out / "trajectory.tum").string(), "; ", est.Timings().windows,
+           " windows in ", wall, " s for ", span.Seconds(), " s of data");
+  return est.Initialized() ? 0 : 3;
+}
+
+}  // namespace clic::ros_shell
