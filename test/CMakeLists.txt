@@ -99,3 +99,11 @@ if(CLIC_WITH_ROS)
   set_tests_properties(simulate_cli_writes_a_dataset PROPERTIES LABELS tool
     PASS_REGULAR_EXPRESSION "calibration.yaml.*ground_truth.tum.*sequence.bag.*simulation.yaml.*translation rmse +0.0000 m")
 endif()
+
+# clic_offline end to end on a short simulated bag (outputs, APE, error messages).
+if(CLIC_WITH_ROS)
+  add_test(NAME offline_end_to_end
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/offline_end_to_end.sh ${PROJECT_SOURCE_DIR} ${CMAKE_BINARY_DIR}
+            ${CMAKE_BINARY_DIR}/offline_e2e)
+  set_tests_properties(offline_end_to_end PROPERTIES LABELS integration TIMEOUT 600)
+endif()

@@ -30,6 +30,7 @@ estimator:
   init_velocity_sigma: 0.1   # velocity factor that initializes new control points (m/s, Eq. 25)
   output_rate_hz: 100        # poses written to trajectory.tum (Hz)
   max_points_per_window: 1200  # at most this many LiDAR points in one window (subsampled)
+  lidar_wait_s: 0.5          # a window waits at most this long for a late or silent LiDAR (s)
 
 # --- static IMU initialization (Sec. V-C1) -----------------------------------------------------
 init:
@@ -43,16 +44,19 @@ features:
   min_range: 1.0             # points nearer than this are ignored (m)
   max_range: 100.0           # points farther than this are ignored (m)
   neighbors: 5               # ring neighbours on each side for the smoothness
-  planar_threshold: 0.005    # smoothness below which a point is planar (rad; see feature_extractor.h)
+  planar_threshold: 0.005    # smoothness below which a point is planar (rad; see feature_extractor.h;
+                             # 0.005 passes most points of noisy planes, rejects corners within 1 point)
   sectors: 6                 # sectors per ring; at most max_per_sector planar points per sector
   max_per_sector: 20         # planar points kept per sector, smoothest first
   max_column_gap: 3          # ring neighbours farther apart (missing returns) break the neighbourhood
   depth_jump: 0.1            # a range jump by this fraction breaks it too (occlusions)
+  reject_unreliable: true    # drop points on surfaces nearly parallel to the beam ...
+  max_incidence_deg: 75.0    # ... beyond this incidence (deg)
   voxel: 0.4                 # voxel downsampling of the planar points of a scan (m)
 
 # --- local map of keyscans and point-to-plane association ---------------------------------------
 map:
-  voxel: 1.0                 # hash voxel edge (m); neighbours are searched in the 27 around a point
+  voxel: 1.0                 # hash voxel edge (m); neighbours are searched in the 8 around a point's octant
   max_points_per_voxel: 20   # map density: at most this many points per voxel ...
   min_spacing: 0.15          # ... none closer than this (m)
   radius: 80.0               # the map keeps what lies within this of the current position (m)
@@ -69,3 +73,4 @@ solver:
   association_rounds: 2      # associate, solve, re-associate, solve again (paper: 2)
   linear_solver: dense_normal_cholesky  # or dense_qr, dense_schur, sparse_normal_cholesky (SuiteSparse)
   threads: 1                 # the single estimator thread of the benchmarks
+  initial_trust_region_radius: 1.0e8  # LM's first damping: small (the window starts near its optimum)

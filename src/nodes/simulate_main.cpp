@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <unistd.h>
 
 #include "clic/common/cli.h"
 #include "clic/ros/sim_bag_writer.h"
@@ -200,13 +201,21 @@ int Run(const ArgParser& args) {
   std::cerr << "clic_simulate: " << options.layout << ", " << sim.GetScene().Summary() << ", " << sim.DurationS()
             << " s\n";
   clic::ros_shell::SimBagWriter bag((out / "sequence.bag").string(), sim.Layout());
+  // On a terminal the progress line rewrites itself; in a log it is one line per 10 %.
+  const bool tty = isatty(fileno(stderr));
+  int next_decile = 1;
   sim.Run(&bag, [&](double f) {
     const double el = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    std::fprintf(stderr, "\rclic_simulate: %5.1f %% of %.0f s simulated, %.0f s elapsed", 100.0 * f, sim.DurationS(), el);
+    if (tty) {
+      std::fprintf(stderr, "\rclic_simulate: %5.1f %% of %.0f s simulated, %.0f s elapsed", 100.0 * f, sim.DurationS(), el);
+    } else if (f * 10.0 >= next_decile) {
+      std::fprintf(stderr, "clic_simulate: %3.0f %% of %.0f s simulated, %.0f s elapsed\n", 100.0 * f, sim.DurationS(), el);
+      next_decile = static_cast<int>(f * 10.0) + 1;
+    }
   });
   bag.Close();
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  std::fprintf(stderr, "\nclic_simulate: wrote %s in %.1f s\n", out.c_str(), seconds);
+  std::fprintf(stderr, "%sclic_simulate: wrote %s in %.1f s\n", tty ? "\n" : "", out.c_str(), seconds);
   WriteTruth(sim, (out / "ground_truth.tum").string());
   WriteCalibration(sim, (out / "calibration.yaml").string());
   WriteSummary(sim, args, bag, seconds, (out / "simulation.yaml").string());

@@ -11,6 +11,7 @@
 #include <fstream>
 #include <memory>
 #include <set>
+#include <unistd.h>
 
 #include "clic/estimator/lio_estimator.h"
 #include "clic/estimator/options_io.h"
@@ -80,17 +81,19 @@ void Dispatch(const rosbag::MessageInstance& m, const SensorSetup& setup, std::v
 /// Progress on stderr about once a second: share of the bag, data seconds, real-time factor.
 class Progress {
  public:
-  Progress(bool enabled, double bag_span_s) : enabled_(enabled), span_(bag_span_s) {}
+  Progress(bool enabled, double bag_span_s) : enabled_(enabled), tty_(isatty(fileno(stderr))), span_(bag_span_s) {}
+  /// On a terminal the line rewrites itself every second; in a log it is a line every 10 s.
   void Update(double data_s, double wall_s, bool force = false) {
-    if (!enabled_ || (!force && wall_s - last_ < 1.0)) return;
+    if (!enabled_ || (!force && wall_s - last_ < (tty_ ? 1.0 : 10.0))) return;
     last_ = wall_s;
-    std::fprintf(stderr, "\rclic_offline: %5.1f %% of the bag, %.1f s of data, real-time factor %.3f   ",
-                 span_ > 0 ? 100.0 * std::min(1.0, data_s / span_) : 0.0, data_s, data_s > 0 ? wall_s / data_s : 0.0);
-    if (force) std::fprintf(stderr, "\n");
+    std::fprintf(stderr, "%sclic_offline: %5.1f %% of the bag, %.1f s of data, real-time factor %.3f%s",
+                 tty_ ? "\r" : "", span_ > 0 ? 100.0 * std::min(1.0, data_s / span_) : 0.0, data_s,
+                 data_s > 0 ? wall_s / data_s : 0.0, tty_ ? "   " : "\n");
+    if (force && tty_) std::fprintf(stderr, "\n");
   }
 
  private:
-  bool enabled_;
+  bool enabled_, tty_;
   double span_;
   double last_ = -1.0;
 };

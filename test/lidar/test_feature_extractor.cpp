@@ -15,7 +15,7 @@
 #include <unordered_map>
 #include <vector>
 
-#include "support/numeric.h"
+#include <Eigen/Core>
 
 namespace clic::lidar {
 namespace {
@@ -51,7 +51,6 @@ struct Scene {
 /// Labels: room faces 2 * axis + (positive side), boxes 10 + 6 b + 2 axis + side, cylinders 100 + i,
 /// spheres 200 + i.
 constexpr int kFloor = 4;
-constexpr int kCeiling = 5;
 constexpr int kCylinderLabel = 100;
 constexpr int kSphereLabel = 200;
 bool IsRoomOrBoxFace(int label) { return label >= 0 && label < kCylinderLabel; }

@@ -68,6 +68,7 @@ TEST(LocalMap, KeyscansPruningAndDensityAreBounded) {
   map.AddKeyscan(0, T, PlanePoints(Eigen::Vector3d::UnitZ(), 0.0, Eigen::Vector3d::Zero(), 3.0, 0.0, rng));
   EXPECT_EQ(map.NumPoints(), once);  // the same points again: min_spacing keeps them out
   EXPECT_FALSE(map.IsKeyscan(100000000, T));  // no motion, 0.1 s
+  EXPECT_TRUE(map.IsKeyscan(100000000, T, 1));  // but a second LiDAR has its own history
   T.translation().x() = 0.5;
   EXPECT_TRUE(map.IsKeyscan(100000000, T));  // moved 0.5 m > 0.3 m
   EXPECT_TRUE(map.IsKeyscan(2000000000, Eigen::Isometry3d::Identity()));  // 2 s later

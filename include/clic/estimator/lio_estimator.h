@@ -31,6 +31,7 @@ struct Timing {
   int windows = 0;
   int64_t lidar_factors = 0;
   int64_t imu_factors = 0;
+  int64_t solves = 0, solver_iterations = 0, unconverged = 0;
   double Total() const {
     double t = 0.0;
     for (const auto& [name, s] : stage_s) t += s;

@@ -38,6 +38,10 @@ struct SolverOptions {
   std::string linear_solver = "dense_normal_cholesky";
   /// Solver threads (1: the single estimator thread of the benchmarks).
   int threads = 1;
+  /// Levenberg-Marquardt's initial trust region: large = little damping at first. The window
+  /// starts near its optimum (new knots from the IMU), where Ceres' default (1e4) makes the
+  /// first steps crawl: measured 3.6 -> 0.8 iterations per solve, same accuracy.
+  double initial_trust_region_radius = 1e8;
 };
 
 struct EstimatorOptions {
@@ -53,6 +57,8 @@ struct EstimatorOptions {
   double output_rate_hz = 100.0;
   /// At most this many LiDAR points enter one window (evenly subsampled in time beyond it).
   int max_points_per_window = 1200;
+  /// A window waits at most this long (IMU time past its end) for a late or silent LiDAR (s).
+  double lidar_wait_s = 0.5;
   ImuOptions imu;
   InitializerOptions init;
   std::vector<LidarSensorOptions> lidars;

@@ -12,7 +12,8 @@
 namespace clic::lidar {
 
 struct LocalMapOptions {
-  /// Edge of a hash voxel (m); neighbours are searched in the 3x3x3 voxels around a query.
+  /// Edge of a hash voxel (m); neighbours are searched in the 2x2x2 voxels around a query's
+  /// octant (exact within half a voxel).
   double voxel = 1.0;
   /// At most this many points per voxel, and no two closer than min_spacing (m).
   int max_points_per_voxel = 20;
@@ -23,8 +24,8 @@ struct LocalMapOptions {
   double keyscan_distance = 0.3;
   double keyscan_angle_deg = 5.0;
   double keyscan_time = 1.0;
-  /// Plane fit: k nearest points, all within max_neighbor_distance of the query (m) and within
-  /// plane_threshold of the fitted plane (m).
+  /// Plane fit: k nearest points, all within max_neighbor_distance of the query (m; at most a
+  /// voxel) and within plane_threshold of the fitted plane (m).
   int knn = 5;
   double max_neighbor_distance = 1.0;
   double plane_threshold = 0.1;
@@ -40,10 +41,12 @@ class LocalMap {
  public:
   explicit LocalMap(const LocalMapOptions& options = {});
 
-  /// True if a scan ending at t_ns with IMU pose T_w_i should become a keyscan.
-  bool IsKeyscan(int64_t t_ns, const Eigen::Isometry3d& T_w_i) const;
+  /// True if a scan of LiDAR `sensor` ending at t_ns with IMU pose T_w_i should become a keyscan
+  /// (each LiDAR keeps its own keyscan history, so every sensor's view enters the map).
+  bool IsKeyscan(int64_t t_ns, const Eigen::Isometry3d& T_w_i, int sensor = 0) const;
   /// Inserts a keyscan's world-frame points and records its pose.
-  void AddKeyscan(int64_t t_ns, const Eigen::Isometry3d& T_w_i, const std::vector<Eigen::Vector3d>& points_w);
+  void AddKeyscan(int64_t t_ns, const Eigen::Isometry3d& T_w_i, const std::vector<Eigen::Vector3d>& points_w,
+                  int sensor = 0);
   /// Drops voxels farther than the radius from p_w.
   void Prune(const Eigen::Vector3d& p_w);
 
@@ -68,7 +71,7 @@ class LocalMap {
   std::unordered_map<Key, std::vector<Eigen::Vector3f>> voxels_;
   size_t num_points_ = 0;
   size_t num_keyscans_ = 0;
-  std::optional<std::pair<int64_t, Eigen::Isometry3d>> last_keyscan_;
+  std::unordered_map<int, std::pair<int64_t, Eigen::Isometry3d>> last_keyscan_;  ///< per sensor
 };
 
 }  // namespace clic::lidar

@@ -45,7 +45,16 @@ void LioEstimator::AddImu(const ImuSample& s) {
   imu_.push_back(s);
   if (init_) return;
   init_ = initializer_.Add(s);
-  if (!init_) return;
+  if (!init_) {
+    // Until the initialization succeeds keep only the recent past (bounded memory).
+    const int64_t keep_from = s.t_ns - SecToNs(std::max(2.0, 2.0 * o_.init.window_s));
+    while (!imu_.empty() && imu_.front().t_ns < keep_from) imu_.pop_front();
+    for (auto& f : features_) {
+      while (!f.empty() && f.front().t_ns < keep_from) f.pop_front();
+    }
+    while (!pending_.empty() && pending_.front().end_ns < keep_from - SecToNs(1.0)) pending_.pop_front();
+    return;
+  }
   t0_ = init_->t_ns;
   trajectory_.emplace(dt_ns_, t0_);
   biases_.push_back({init_->gyro_bias, Eigen::Vector3d::Zero()});
@@ -77,8 +86,11 @@ bool LioEstimator::Ready(int64_t w) const {
   if (!trajectory_ || imu_.empty()) return false;
   const int64_t end = WindowStart(w + 1);
   if (imu_.back().t_ns < end) return false;
+  // Every LiDAR must have delivered its points up to the window's end -- unless the IMU is
+  // lidar_wait_s ahead: a silent LiDAR must not stall the estimator (its window goes without it).
+  const bool waited = imu_.back().t_ns >= end + SecToNs(o_.lidar_wait_s);
   for (int64_t e : lidar_end_ns_) {
-    if (e < end) return false;
+    if (e < end && !waited) return false;
   }
   return true;
 }
@@ -99,11 +111,11 @@ void LioEstimator::UpdateMap(int64_t final_ns) {
     const auto end_pose = trajectory_->PoseAt(std::max(scan.end_ns, t0_));
     if (end_pose) {
       const Eigen::Isometry3d T_w_i = Eigen::Translation3d(end_pose->p_w_b) * end_pose->q_w_b;
-      if (map_->IsKeyscan(scan.end_ns, T_w_i)) {
+      if (map_->IsKeyscan(scan.end_ns, T_w_i, scan.lidar)) {
         // Each point with the pose at its own time (before t0 the sensor stands still: the pose at t0).
         const Eigen::Isometry3d T_i_l = Eigen::Translation3d(t_il_[scan.lidar]) * q_il_[scan.lidar];
         const std::vector<Eigen::Vector3d> points_w = lidar::ToWorld(scan.points, *trajectory_, T_i_l);
-        map_->AddKeyscan(scan.end_ns, T_w_i, points_w);
+        map_->AddKeyscan(scan.end_ns, T_w_i, points_w, scan.lidar);
         map_->Prune(T_w_i.translation());
       }
     }

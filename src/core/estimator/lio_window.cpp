@@ -185,6 +185,7 @@ void LioEstimator::ExtendAndInitialize(int64_t w, Window* win) {
   so.linear_solver_type = ParseSolver(o_.solver.linear_solver);
   so.max_num_iterations = 4;
   so.num_threads = o_.solver.threads;
+  so.initial_trust_region_radius = o_.solver.initial_trust_region_radius;
   ceres::Solver::Summary summary;
   ceres::Solve(so, &problem, &summary);
 }
@@ -248,9 +249,13 @@ void LioEstimator::Optimize(Window* win, int max_iterations) {
   so.linear_solver_type = ParseSolver(o_.solver.linear_solver);
   so.max_num_iterations = max_iterations;
   so.num_threads = o_.solver.threads;
+  so.initial_trust_region_radius = o_.solver.initial_trust_region_radius;
   ceres::Solver::Summary summary;
   ceres::Solve(so, &problem, &summary);
   win->solver_iterations += static_cast<int>(summary.iterations.size());
+  timing_.solver_iterations += static_cast<int64_t>(summary.iterations.size()) - 1;
+  timing_.solves += 1;
+  timing_.unconverged += summary.termination_type == ceres::NO_CONVERGENCE;
 }
 
 void LioEstimator::Marginalize(Window* win) {

@@ -29,6 +29,8 @@ void LoadFeatures(const Config& c, lidar::FeatureOptions* o) {
   o->max_per_sector = c.Get("features.max_per_sector", o->max_per_sector);
   o->max_column_gap = c.Get("features.max_column_gap", o->max_column_gap);
   o->depth_jump = c.Get("features.depth_jump", o->depth_jump);
+  o->reject_unreliable = c.Get("features.reject_unreliable", o->reject_unreliable);
+  o->max_incidence_deg = c.Get("features.max_incidence_deg", o->max_incidence_deg);
   o->voxel = c.Get("features.voxel", o->voxel);
 }
 
@@ -50,6 +52,7 @@ void LoadSolver(const Config& c, SolverOptions* o) {
   o->association_rounds = c.Get("solver.association_rounds", o->association_rounds);
   o->linear_solver = c.Get("solver.linear_solver", o->linear_solver);
   o->threads = c.Get("solver.threads", o->threads);
+  o->initial_trust_region_radius = c.Get("solver.initial_trust_region_radius", o->initial_trust_region_radius);
 }
 
 }  // namespace
@@ -64,6 +67,7 @@ EstimatorOptions LoadEstimatorOptions(const Config& c) {
   o.init_velocity_sigma = c.Get("estimator.init_velocity_sigma", o.init_velocity_sigma);
   o.output_rate_hz = c.Get("estimator.output_rate_hz", o.output_rate_hz);
   o.max_points_per_window = c.Get("estimator.max_points_per_window", o.max_points_per_window);
+  o.lidar_wait_s = c.Get("estimator.lidar_wait_s", o.lidar_wait_s);
   if (!(o.knot_dt > 0.0) || o.eta < 1 || !(o.point_sigma > 0.0) || !(o.output_rate_hz > 0.0)) {
     throw ConfigError("config " + c.Source() + ": estimator.knot_dt, point_sigma, output_rate_hz must be > 0 and eta >= 1");
   }

@@ -43,7 +43,10 @@ bool WriteTiming(const std::string& path, const Timing& timing, double wall_s, d
   out << "  \"real_time_factor\": " << (data_s > 0 ? wall_s / data_s : 0.0) << ",\n";
   out << "  \"windows\": " << timing.windows << ",\n";
   out << "  \"lidar_factors\": " << timing.lidar_factors << ",\n";
-  out << "  \"imu_factors\": " << timing.imu_factors << "\n}\n";
+  out << "  \"imu_factors\": " << timing.imu_factors << ",\n";
+  out << "  \"solves\": " << timing.solves << ",\n";
+  out << "  \"solver_iterations\": " << timing.solver_iterations << ",\n";
+  out << "  \"unconverged_solves\": " << timing.unconverged << "\n}\n";
   return static_cast<bool>(out);
 }
 

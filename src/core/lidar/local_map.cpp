@@ -23,9 +23,10 @@ LocalMap::Key LocalMap::KeyOf(const Eigen::Vector3d& p) const {
                static_cast<int64_t>(std::floor(p.z() * inv_voxel_)));
 }
 
-bool LocalMap::IsKeyscan(int64_t t_ns, const Eigen::Isometry3d& T_w_i) const {
-  if (!last_keyscan_) return true;
-  const auto& [t_last, T_last] = *last_keyscan_;
+bool LocalMap::IsKeyscan(int64_t t_ns, const Eigen::Isometry3d& T_w_i, int sensor) const {
+  const auto it = last_keyscan_.find(sensor);
+  if (it == last_keyscan_.end()) return true;
+  const auto& [t_last, T_last] = it->second;
   const Eigen::Isometry3d delta = T_last.inverse() * T_w_i;
   const double angle = Eigen::AngleAxisd(delta.linear()).angle();
   return delta.translation().norm() > o_.keyscan_distance || angle > o_.keyscan_angle_deg * M_PI / 180.0 ||
@@ -44,9 +45,10 @@ void LocalMap::Insert(const Eigen::Vector3d& p) {
   ++num_points_;
 }
 
-void LocalMap::AddKeyscan(int64_t t_ns, const Eigen::Isometry3d& T_w_i, const std::vector<Eigen::Vector3d>& points_w) {
+void LocalMap::AddKeyscan(int64_t t_ns, const Eigen::Isometry3d& T_w_i, const std::vector<Eigen::Vector3d>& points_w,
+                          int sensor) {
   for (const Eigen::Vector3d& p : points_w) Insert(p);
-  last_keyscan_ = std::make_pair(t_ns, T_w_i);
+  last_keyscan_[sensor] = std::make_pair(t_ns, T_w_i);
   ++num_keyscans_;
 }
 
@@ -69,12 +71,15 @@ std::optional<Plane> LocalMap::FindPlane(const Eigen::Vector3d& p_w) const {
   std::pair<float, Eigen::Vector3f> best[kMaxKnn + 1];
   int found = 0;
   const Eigen::Vector3f q = p_w.cast<float>();
-  const int64_t cx = static_cast<int64_t>(std::floor(p_w.x() * inv_voxel_));
-  const int64_t cy = static_cast<int64_t>(std::floor(p_w.y() * inv_voxel_));
-  const int64_t cz = static_cast<int64_t>(std::floor(p_w.z() * inv_voxel_));
-  for (int64_t dx = -1; dx <= 1; ++dx) {
-    for (int64_t dy = -1; dy <= 1; ++dy) {
-      for (int64_t dz = -1; dz <= 1; ++dz) {
+  // The 2 x 2 x 2 voxels around the query's octant: they hold every point within half a voxel
+  // of it (and most of those up to a voxel away), 8 lookups instead of 27.
+  const Eigen::Vector3d g = p_w * inv_voxel_;
+  const int64_t cx = static_cast<int64_t>(std::floor(g.x())), cy = static_cast<int64_t>(std::floor(g.y())),
+                cz = static_cast<int64_t>(std::floor(g.z()));
+  const int64_t sx = g.x() - cx < 0.5 ? -1 : 1, sy = g.y() - cy < 0.5 ? -1 : 1, sz = g.z() - cz < 0.5 ? -1 : 1;
+  for (int64_t dx : {int64_t{0}, sx}) {
+    for (int64_t dy : {int64_t{0}, sy}) {
+      for (int64_t dz : {int64_t{0}, sz}) {
         const auto it = voxels_.find(KeyOf(cx + dx, cy + dy, cz + dz));
         if (it == voxels_.end()) continue;
         for (const Eigen::Vector3f& p : it->second) {
