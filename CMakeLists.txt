@@ -19,7 +19,7 @@ find_package(Ceres 2.1 REQUIRED)
 find_package(yaml-cpp REQUIRED)
 
 # ---------------------------------------------------------------- catkin (the ROS shell only)
-set(CLIC_CATKIN_COMPONENTS roscpp rosbag std_msgs sensor_msgs geometry_msgs)
+set(CLIC_CATKIN_COMPONENTS roscpp rosbag std_msgs std_srvs sensor_msgs geometry_msgs nav_msgs tf2_ros)
 if(CLIC_WITH_ROS)
   find_package(catkin REQUIRED COMPONENTS ${CLIC_CATKIN_COMPONENTS})
   catkin_package(
@@ -54,8 +54,10 @@ add_library(clic_core
   src/core/estimator/lio_window.cpp
   src/core/estimator/options_io.cpp
   src/core/estimator/output_files.cpp
+  src/core/estimator/session.cpp
   src/core/lidar/deskew.cpp
   src/core/lidar/feature_extractor.cpp
+  src/core/lidar/global_map.cpp
   src/core/lidar/local_map.cpp
   src/core/spline/fit.cpp
   src/core/visual/camera_model.cpp
@@ -97,6 +99,7 @@ clic_warnings(clic_spline_demo)
 if(CLIC_WITH_ROS)
   find_package(OpenCV REQUIRED COMPONENTS core imgcodecs)
   add_library(clic_ros
+    src/ros/clic_node.cpp
     src/ros/offline_runner.cpp
     src/ros/pointcloud_conversion.cpp
     src/ros/rosconsole_sink.cpp
@@ -106,6 +109,11 @@ if(CLIC_WITH_ROS)
   target_include_directories(clic_ros PUBLIC ${catkin_INCLUDE_DIRS})
   target_link_libraries(clic_ros PUBLIC clic_core clic_sim ${catkin_LIBRARIES} PRIVATE opencv_core opencv_imgcodecs)
   clic_warnings(clic_ros)
+
+  add_executable(clic_node src/nodes/node_main.cpp)
+  target_link_libraries(clic_node PRIVATE clic_ros)
+  set_target_properties(clic_node PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CLIC_BIN_DIR})
+  clic_warnings(clic_node)
 
   add_executable(clic_offline src/nodes/offline_main.cpp)
   target_link_libraries(clic_offline PRIVATE clic_ros)
@@ -132,7 +140,7 @@ if(CLIC_WITH_ROS)
     ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
     LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
     RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
-  install(TARGETS clic_spline_demo clic_simulate clic_offline RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+  install(TARGETS clic_spline_demo clic_simulate clic_offline clic_node RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
   install(DIRECTORY include/clic/ DESTINATION ${CATKIN_PACKAGE_INCLUDE_DESTINATION})
   install(DIRECTORY launch config rviz DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
 endif()

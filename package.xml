@@ -17,6 +17,10 @@
   <depend>std_msgs</depend>
   <depend>sensor_msgs</depend>
   <depend>geometry_msgs</depend>
+  <depend>nav_msgs</depend>
+  <depend>std_srvs</depend>
+  <depend>tf2_ros</depend>
+  <exec_depend>rviz</exec_depend>
   <depend>yaml-cpp</depend>
   <depend>libopencv-dev</depend>
   <depend>eigen</depend>

@@ -20,7 +20,7 @@ APT_PACKAGES=(
   # ROS 1 (Debian's own packages)
   catkin ros-core-dev python3-catkin-pkg python3-rospkg python3-empy
   libroscpp-dev librosbag-dev librosbag-storage-dev rosbash rospack-tools
-  python3-rosbag python3-roslaunch python3-rostest python3-rosnode python3-rostopic python3-rosservice
+  python3-rosbag python3-roslaunch python3-rostest python3-rosnode python3-rostopic python3-rosservice python3-rospy
   libstd-msgs-dev libstd-srvs-dev libsensor-msgs-dev libnav-msgs-dev libgeometry-msgs-dev
   libvisualization-msgs-dev libtf2-msgs-dev
   python3-sensor-msgs python3-nav-msgs python3-geometry-msgs python3-std-msgs python3-tf2-msgs

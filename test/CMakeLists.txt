@@ -16,6 +16,7 @@ endfunction()
 
 clic_add_gtest(test_log common/test_log.cpp)
 clic_add_gtest(test_config common/test_config.cpp)
+clic_add_gtest(test_message_cache common/test_message_cache.cpp)
 clic_add_gtest(test_feature_extractor lidar/test_feature_extractor.cpp)
 clic_add_gtest(test_local_map lidar/test_local_map.cpp)
 clic_add_gtest(test_deskew lidar/test_deskew.cpp)
@@ -106,4 +107,12 @@ if(CLIC_WITH_ROS)
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/offline_end_to_end.sh ${PROJECT_SOURCE_DIR} ${CMAKE_BINARY_DIR}
             ${CMAKE_BINARY_DIR}/offline_e2e)
   set_tests_properties(offline_end_to_end PROPERTIES LABELS integration TIMEOUT 600)
+endif()
+
+# clic_node live with its own roscore: rates, path, tf, live == offline, Ctrl-C outputs.
+if(CLIC_WITH_ROS)
+  add_test(NAME node_live
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/ros/node_live_test.sh ${PROJECT_SOURCE_DIR} ${CMAKE_BINARY_DIR}
+            ${CMAKE_BINARY_DIR}/node_live)
+  set_tests_properties(node_live PROPERTIES LABELS "integration;ros" TIMEOUT 600 RUN_SERIAL TRUE)
 endif()

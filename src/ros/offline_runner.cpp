@@ -13,9 +13,8 @@
 #include <set>
 #include <unistd.h>
 
-#include "clic/estimator/lio_estimator.h"
 #include "clic/estimator/options_io.h"
-#include "clic/estimator/output_files.h"
+#include "clic/estimator/session.h"
 #include "clic/ros/sensor_setup.h"
 #include "clic/ros/pointcloud_conversion.h"
 #include "clic/ros/time_conversions.h"
@@ -39,19 +38,9 @@ std::vector<std::string> MissingTopics(rosbag::Bag& bag, const std::vector<std::
   return missing;
 }
 
-/// First and last measurement time seen (the data duration).
-struct DataSpan {
-  int64_t first = -1, last = -1;
-  void Add(int64_t t) {
-    if (first < 0) first = t;
-    last = std::max(last, t);
-  }
-  double Seconds() const { return first < 0 ? 0.0 : NsToSec(last - first); }
-};
-
 /// Converts one message and hands it to the estimator; bad messages are logged once per cause.
 void Dispatch(const rosbag::MessageInstance& m, const SensorSetup& setup, std::vector<PointCloudConverter>* converters,
-              estimator::LioEstimator* est, DataSpan* span, const Logger& log) {
+              estimator::Session* session, const Logger& log) {
   std::string error;
   if (m.getTopic() == setup.imu_topic) {
     const auto msg = m.instantiate<sensor_msgs::Imu>();
@@ -61,8 +50,7 @@ void Dispatch(const rosbag::MessageInstance& m, const SensorSetup& setup, std::v
                   (msg ? error : std::string("not a sensor_msgs/Imu")));
       return;
     }
-    span->Add(s.t_ns);
-    est->AddImu(s);
+    session->AddImu(s);
     return;
   }
   const int lidar = setup.LidarIndex(m.getTopic());
@@ -74,8 +62,7 @@ void Dispatch(const rosbag::MessageInstance& m, const SensorSetup& setup, std::v
   }
   LidarScan scan;
   if (!(*converters)[lidar].Convert(*msg, &scan, &error)) return;  // the converter logs once per cause
-  span->Add(scan.end_ns);
-  est->AddScan(scan);
+  session->AddScan(scan);
 }
 
 /// Progress on stderr about once a second: share of the bag, data seconds, real-time factor.
@@ -103,21 +90,20 @@ class Progress {
 int RunOffline(const OfflineOptions& o, const Logger& log, const std::atomic<bool>* stop) {
   std::optional<SensorSetup> setup;
   std::optional<estimator::EstimatorOptions> options;
+  std::optional<estimator::SessionOptions> session_options;
   std::optional<Config> cfg;
   try {
     cfg = Config::FromFile(o.config_file);
     cfg->ApplyOverrides(o.overrides);
     setup = LoadSensorSetup(*cfg);
     options = estimator::LoadEstimatorOptions(*cfg);
+    session_options = estimator::LoadSessionOptions(*cfg, o.out_dir);
   } catch (const ConfigError& e) {
     log.Error(e.what());
     return 2;
   }
   cfg->WarnUnused(log);
   log.Info("effective config:\n", cfg->EffectiveYaml());
-  std::filesystem::create_directories(o.out_dir);
-  const std::filesystem::path out(o.out_dir);
-  std::ofstream(out / "config_used.yaml") << cfg->EffectiveYaml();
 
   rosbag::Bag bag;
   try {
@@ -136,35 +122,34 @@ int RunOffline(const OfflineOptions& o, const Logger& log, const std::atomic<boo
     return 2;
   }
   rosbag::View probe(bag);
-  ros::Time begin = probe.getBeginTime() + ros::Duration(o.start_s);
-  ros::Time end = o.duration_s >= 0.0 ? begin + ros::Duration(o.duration_s) : probe.getEndTime();
+  const ros::Time begin = probe.getBeginTime() + ros::Duration(o.start_s);
+  const ros::Time end = o.duration_s >= 0.0 ? begin + ros::Duration(o.duration_s) : probe.getEndTime();
   rosbag::View view(bag, rosbag::TopicQuery(setup->Topics()), begin, end);
 
-  estimator::LioEstimator est(*options, log);
+  std::optional<estimator::Session> session;
+  try {
+    session.emplace(*options, *session_options, cfg->EffectiveYaml(), log);
+  } catch (const std::exception& e) {
+    log.Error(e.what());
+    return 2;
+  }
   std::vector<PointCloudConverter> converters;
   for (size_t i = 0; i < setup->lidars.size(); ++i) converters.emplace_back(setup->lidars[i], log);
-  estimator::TrajectoryWriter writer((out / "trajectory.tum").string());
   Progress progress(o.progress, (end - begin).toSec());
-  DataSpan span;
   const auto t_start = Clock::now();
   for (const rosbag::MessageInstance& m : view) {
     if (stop && stop->load()) {
       log.Warn("interrupted: writing the results so far");
       break;
     }
-    Dispatch(m, *setup, &converters, &est, &span, log);
-    if (est.Process() > 0) writer.Write(est.TakeFinalPoses());
-    progress.Update(span.Seconds(), std::chrono::duration<double>(Clock::now() - t_start).count());
+    Dispatch(m, *setup, &converters, &*session, log);
+    session->Process();
+    progress.Update(session->DataSeconds(), std::chrono::duration<double>(Clock::now() - t_start).count());
   }
-  writer.Write(est.TakeFinalPoses());
-  writer.Write(est.TakeRemainingPoses());
   const double wall = std::chrono::duration<double>(Clock::now() - t_start).count();
-  progress.Update(span.Seconds(), wall, true);
-  estimator::WriteTiming((out / "timing.json").string(), est.Timings(), wall, span.Seconds());
-  std::ofstream(out / "config_used.yaml") << cfg->EffectiveYaml();
-  log.Info("wrote ", writer.Count(), " poses to ", (out / "trajectory.tum").string(), "; ", est.Timings().windows,
-           " windows in ", wall, " s for ", span.Seconds(), " s of data");
-  return est.Initialized() ? 0 : 3;
+  progress.Update(session->DataSeconds(), wall, true);
+  session->Finish(wall);
+  return session->Estimator().Initialized() ? 0 : 3;
 }
 
 }  // namespace clic::ros_shell

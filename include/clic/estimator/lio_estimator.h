@@ -56,6 +56,23 @@ class LioEstimator {
   /// At the end of the data: also the poses of the last solved window that are not final.
   std::vector<spline::TimedPose> TakeRemainingPoses();
 
+  /// The state at the end of the last solved window (for prediction past it).
+  struct State {
+    int64_t t_ns = 0;
+    Eigen::Quaterniond q_w_i = Eigen::Quaterniond::Identity();
+    Eigen::Vector3d p_w_i = Eigen::Vector3d::Zero();
+    Eigen::Vector3d v_w = Eigen::Vector3d::Zero();
+    Eigen::Vector3d gyro_bias = Eigen::Vector3d::Zero();
+    Eigen::Vector3d accel_bias = Eigen::Vector3d::Zero();
+  };
+  std::optional<State> LatestState() const;
+  /// World points of the keyscans that entered the local map since the last call.
+  std::vector<std::vector<Eigen::Vector3d>> TakeNewKeyscans();
+  /// The most recent scan with final poses, deskewed into the world frame (each point with the
+  /// pose at its own time), and its end time.
+  const std::vector<Eigen::Vector3d>& LastScanWorld() const { return last_scan_w_; }
+  int64_t LastScanEndNs() const { return last_scan_end_ns_; }
+
   bool Initialized() const { return trajectory_.has_value(); }
   const spline::CubicTrajectory* Trajectory() const { return trajectory_ ? &*trajectory_ : nullptr; }
   const Timing& Timings() const { return timing_; }
@@ -110,6 +127,9 @@ class LioEstimator {
   int64_t final_ns_ = 0;
   Timing timing_;
   int64_t dropped_imu_ = 0, dropped_scans_ = 0;
+  std::vector<std::vector<Eigen::Vector3d>> new_keyscans_;
+  std::vector<Eigen::Vector3d> last_scan_w_;
+  int64_t last_scan_end_ns_ = 0;
 };
 
 }  // namespace clic::estimator

@@ -4,9 +4,13 @@
 /// rest defaults to the values in options.h. Throws ConfigError on a missing or bad key.
 #include "clic/common/config.h"
 #include "clic/estimator/options.h"
+#include "clic/estimator/session.h"
 
 namespace clic::estimator {
 
 EstimatorOptions LoadEstimatorOptions(const Config& cfg);
+
+/// output.{map_voxel, max_map_points}; the output folder comes from the command line / node.
+SessionOptions LoadSessionOptions(const Config& cfg, const std::string& out_dir);
 
 }  // namespace clic::estimator

@@ -111,16 +111,38 @@ void LioEstimator::UpdateMap(int64_t final_ns) {
     const auto end_pose = trajectory_->PoseAt(std::max(scan.end_ns, t0_));
     if (end_pose) {
       const Eigen::Isometry3d T_w_i = Eigen::Translation3d(end_pose->p_w_b) * end_pose->q_w_b;
+      // Each point with the pose at its own time (before t0 the sensor stands still: the pose at t0).
+      const Eigen::Isometry3d T_i_l = Eigen::Translation3d(t_il_[scan.lidar]) * q_il_[scan.lidar];
+      last_scan_w_ = lidar::ToWorld(scan.points, *trajectory_, T_i_l);
+      last_scan_end_ns_ = scan.end_ns;
       if (map_->IsKeyscan(scan.end_ns, T_w_i, scan.lidar)) {
-        // Each point with the pose at its own time (before t0 the sensor stands still: the pose at t0).
-        const Eigen::Isometry3d T_i_l = Eigen::Translation3d(t_il_[scan.lidar]) * q_il_[scan.lidar];
-        const std::vector<Eigen::Vector3d> points_w = lidar::ToWorld(scan.points, *trajectory_, T_i_l);
-        map_->AddKeyscan(scan.end_ns, T_w_i, points_w, scan.lidar);
+        map_->AddKeyscan(scan.end_ns, T_w_i, last_scan_w_, scan.lidar);
         map_->Prune(T_w_i.translation());
+        if (new_keyscans_.size() < 64) new_keyscans_.push_back(last_scan_w_);  // bounded if nobody takes them
       }
     }
     pending_.pop_front();
   }
+}
+
+std::vector<std::vector<Eigen::Vector3d>> LioEstimator::TakeNewKeyscans() {
+  std::vector<std::vector<Eigen::Vector3d>> out;
+  out.swap(new_keyscans_);
+  return out;
+}
+
+std::optional<LioEstimator::State> LioEstimator::LatestState() const {
+  if (!trajectory_ || next_window_ == 0) return std::nullopt;
+  State s;
+  s.t_ns = WindowStart(next_window_);
+  const auto pose = trajectory_->PoseAt(s.t_ns);
+  if (!pose) return std::nullopt;
+  s.q_w_i = pose->q_w_b;
+  s.p_w_i = pose->p_w_b;
+  s.v_w = *trajectory_->Velocity(s.t_ns);
+  s.gyro_bias = GyroBias();
+  s.accel_bias = AccelBias();
+  return s;
 }
 
 void LioEstimator::EmitPoses(int64_t until_ns, std::vector<spline::TimedPose>* out) {

@@ -88,4 +88,15 @@ EstimatorOptions LoadEstimatorOptions(const Config& c) {
   return o;
 }
 
+SessionOptions LoadSessionOptions(const Config& c, const std::string& out_dir) {
+  SessionOptions o;
+  o.out_dir = out_dir;
+  o.map_voxel = c.Get("output.map_voxel", o.map_voxel);
+  o.max_map_points = c.Get("output.max_map_points", o.max_map_points);
+  if (!(o.map_voxel > 0.0) || o.max_map_points <= 0) {
+    throw ConfigError("config " + c.Source() + ": output.map_voxel and output.max_map_points must be > 0");
+  }
+  return o;
+}
+
 }  // namespace clic::estimator

@@ -1,0 +1,84 @@
+#pragma once
+/// clic_node: the live estimator. Subscribes to the IMU and every configured LiDAR, orders their
+/// messages in a MessageCache and drives the same Session as clic_offline; publishes odometry
+/// (every IMU sample, predicted past the last solved window, and every window), the path, tf
+/// (map -> odom -> base, base -> sensors), the current deskewed scan and the local map; saves
+/// trajectory.tum (as it goes), timing.json and map.pcd at shutdown and on ~save_map.
+#include <nav_msgs/Path.h>
+#include <ros/ros.h>
+#include <sensor_msgs/Imu.h>
+#include <sensor_msgs/PointCloud2.h>
+#include <std_srvs/Trigger.h>
+#include <tf2_ros/static_transform_broadcaster.h>
+#include <tf2_ros/transform_broadcaster.h>
+
+#include <chrono>
+#include <memory>
+#include <optional>
+#include <variant>
+
+#include "clic/common/message_cache.h"
+#include "clic/estimator/session.h"
+#include "clic/ros/sensor_setup.h"
+
+namespace clic::ros_shell {
+
+/// ROS-side options of the node (config keys ros.*).
+struct NodeOptions {
+  std::string map_frame = "map";
+  std::string odom_frame = "odom";
+  std::string base_frame = "base_link";
+  std::vector<std::string> lidar_frames;  ///< per LiDAR (default lidar<N>)
+  double cache_delay_s = 0.02;            ///< jitter tolerance of the message cache
+  double map_publish_period_s = 1.0;      ///< the local map is published this often
+  double map_publish_voxel = 0.5;         ///< ... voxel-filtered to this (m)
+  bool publish_imu_rate_odometry = true;
+};
+
+class ClicNode {
+ public:
+  /// Reads ~config_file (required), ~out, and every other private parameter as a config
+  /// override (~estimator/eta -> estimator.eta). Throws std::runtime_error / ConfigError on a bad
+  /// config (the caller logs it and exits).
+  ClicNode(ros::NodeHandle nh, ros::NodeHandle pnh);
+  ~ClicNode();
+  /// Flushes the cache and writes every output (idempotent).
+  void Finish();
+  /// Wall time of the last message received (for an idle shutdown).
+  std::chrono::steady_clock::time_point LastMessage() const { return last_message_; }
+  bool ReceivedData() const { return received_; }
+
+ private:
+  using Item = std::variant<ImuSample, LidarScan>;
+  void OnImu(const sensor_msgs::Imu::ConstPtr& msg);
+  void OnCloud(int lidar, const sensor_msgs::PointCloud2::ConstPtr& msg);
+  void Drain(bool flush);
+  void PublishWindow();
+  void PublishPredicted(const ImuSample& imu);
+  void PublishMap(const ros::TimerEvent&);
+  bool SaveMap(std_srvs::Trigger::Request&, std_srvs::Trigger::Response& res);
+  void SendStaticTransforms(const estimator::EstimatorOptions& options);
+
+  ros::NodeHandle nh_, pnh_;
+  Logger log_;
+  NodeOptions node_;
+  SensorSetup setup_;
+  std::string out_dir_;
+  std::unique_ptr<estimator::Session> session_;
+  std::vector<PointCloudConverter> converters_;
+  std::unique_ptr<MessageCache<Item>> cache_;
+  ros::Subscriber imu_sub_;
+  std::vector<ros::Subscriber> lidar_subs_;
+  ros::Publisher odom_pub_, window_odom_pub_, path_pub_, scan_pub_, map_pub_;
+  ros::ServiceServer save_map_srv_;
+  ros::Timer map_timer_;
+  tf2_ros::TransformBroadcaster tf_;
+  tf2_ros::StaticTransformBroadcaster static_tf_;
+  nav_msgs::Path path_;
+  int64_t published_scan_end_ = 0;
+  double busy_s_ = 0.0;
+  bool finished_ = false, received_ = false;
+  std::chrono::steady_clock::time_point last_message_ = std::chrono::steady_clock::now();
+};
+
+}  // namespace clic::ros_shell

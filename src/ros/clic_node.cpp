@@ -1,0 +1,291 @@
+#include "clic/ros/clic_node.h"
+
+#include <geometry_msgs/TransformStamped.h>
+#include <nav_msgs/Odometry.h>
+#include <sensor_msgs/point_cloud2_iterator.h>
+
+#include <algorithm>
+#include <filesystem>
+#include <set>
+#include <sstream>
+#include <stdexcept>
+
+#include "clic/estimator/options_io.h"
+#include "clic/lidar/global_map.h"
+#include "clic/ros/rosconsole_sink.h"
+#include "clic/ros/time_conversions.h"
+
+namespace clic::ros_shell {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+/// Private parameters that belong to the node itself, not to the config.
+const std::set<std::string> kNodeParams = {"config_file", "out", "setup", "idle_timeout"};
+
+/// YAML text of a ROS parameter value (for a config override).
+std::string ToYaml(const XmlRpc::XmlRpcValue& v) {
+  std::ostringstream os;
+  switch (v.getType()) {
+    case XmlRpc::XmlRpcValue::TypeBoolean: return static_cast<bool>(v) ? "true" : "false";
+    case XmlRpc::XmlRpcValue::TypeInt: return std::to_string(static_cast<int>(v));
+    case XmlRpc::XmlRpcValue::TypeDouble: os.precision(17); os << static_cast<double>(v); return os.str();
+    case XmlRpc::XmlRpcValue::TypeString: return static_cast<std::string>(v);
+    case XmlRpc::XmlRpcValue::TypeArray: {
+      os << "[";
+      for (int i = 0; i < v.size(); ++i) os << (i ? ", " : "") << ToYaml(v[i]);
+      os << "]";
+      return os.str();
+    }
+    default: throw std::runtime_error("unsupported parameter type for a config override");
+  }
+}
+
+/// Every private parameter other than the node's own as "dotted.key=value".
+std::vector<std::string> ParamOverrides(const ros::NodeHandle& pnh) {
+  std::vector<std::string> names, out;
+  ros::param::getParamNames(names);
+  const std::string prefix = pnh.getNamespace() + "/";
+  for (const std::string& name : names) {
+    if (name.rfind(prefix, 0) != 0) continue;
+    std::string key = name.substr(prefix.size());
+    if (kNodeParams.count(key)) continue;
+    XmlRpc::XmlRpcValue value;
+    if (!ros::param::get(name, value)) continue;
+    std::replace(key.begin(), key.end(), '/', '.');
+    out.push_back(key + "=" + ToYaml(value));
+  }
+  return out;
+}
+
+NodeOptions LoadNodeOptions(const Config& cfg, size_t lidars) {
+  NodeOptions o;
+  o.map_frame = cfg.Get("ros.map_frame", o.map_frame);
+  o.odom_frame = cfg.Get("ros.odom_frame", o.odom_frame);
+  o.base_frame = cfg.Get("ros.base_frame", o.base_frame);
+  for (size_t i = 0; i < lidars; ++i) {
+    o.lidar_frames.push_back(cfg.Get("lidars." + std::to_string(i) + ".frame_id", "lidar" + std::to_string(i)));
+  }
+  o.cache_delay_s = cfg.Get("ros.cache_delay_s", o.cache_delay_s);
+  o.map_publish_period_s = cfg.Get("ros.map_publish_period_s", o.map_publish_period_s);
+  o.map_publish_voxel = cfg.Get("ros.map_publish_voxel", o.map_publish_voxel);
+  o.publish_imu_rate_odometry = cfg.Get("ros.publish_imu_rate_odometry", o.publish_imu_rate_odometry);
+  return o;
+}
+
+sensor_msgs::PointCloud2 ToCloud(const std::vector<Eigen::Vector3f>& points, const std::string& frame, const ros::Time& stamp) {
+  sensor_msgs::PointCloud2 cloud;
+  cloud.header.frame_id = frame;
+  cloud.header.stamp = stamp;
+  sensor_msgs::PointCloud2Modifier modifier(cloud);
+  modifier.setPointCloud2FieldsByString(1, "xyz");
+  modifier.resize(points.size());
+  sensor_msgs::PointCloud2Iterator<float> x(cloud, "x"), y(cloud, "y"), z(cloud, "z");
+  for (const Eigen::Vector3f& p : points) {
+    *x = p.x(), *y = p.y(), *z = p.z();
+    ++x, ++y, ++z;
+  }
+  return cloud;
+}
+
+geometry_msgs::TransformStamped ToTransform(const Eigen::Isometry3d& T, const std::string& parent, const std::string& child,
+                                            const ros::Time& stamp) {
+  geometry_msgs::TransformStamped t;
+  t.header.stamp = stamp;
+  t.header.frame_id = parent;
+  t.child_frame_id = child;
+  const Eigen::Quaterniond q(T.linear());
+  t.transform.translation.x = T.translation().x();
+  t.transform.translation.y = T.translation().y();
+  t.transform.translation.z = T.translation().z();
+  t.transform.rotation.x = q.x();
+  t.transform.rotation.y = q.y();
+  t.transform.rotation.z = q.z();
+  t.transform.rotation.w = q.w();
+  return t;
+}
+
+nav_msgs::Odometry ToOdometry(const estimator::LioEstimator::State& s, const Eigen::Vector3d& w_body, const NodeOptions& o) {
+  nav_msgs::Odometry odom;
+  odom.header.stamp = FromNs(s.t_ns);
+  odom.header.frame_id = o.odom_frame;
+  odom.child_frame_id = o.base_frame;
+  odom.pose.pose.position.x = s.p_w_i.x();
+  odom.pose.pose.position.y = s.p_w_i.y();
+  odom.pose.pose.position.z = s.p_w_i.z();
+  odom.pose.pose.orientation.x = s.q_w_i.x();
+  odom.pose.pose.orientation.y = s.q_w_i.y();
+  odom.pose.pose.orientation.z = s.q_w_i.z();
+  odom.pose.pose.orientation.w = s.q_w_i.w();
+  const Eigen::Vector3d v_body = s.q_w_i.conjugate() * s.v_w;  // REP-105: twist in the child frame
+  odom.twist.twist.linear.x = v_body.x();
+  odom.twist.twist.linear.y = v_body.y();
+  odom.twist.twist.linear.z = v_body.z();
+  odom.twist.twist.angular.x = w_body.x();
+  odom.twist.twist.angular.y = w_body.y();
+  odom.twist.twist.angular.z = w_body.z();
+  return odom;
+}
+
+}  // namespace
+
+ClicNode::ClicNode(ros::NodeHandle nh, ros::NodeHandle pnh)
+    : nh_(nh), pnh_(pnh), log_(MakeRosLogger(LogLevel::kInfo)) {
+  std::string config_file, setup;
+  if (!pnh_.getParam("config_file", config_file)) throw std::runtime_error("missing private parameter ~config_file");
+  pnh_.param<std::string>("setup", setup, "clio");
+  if (setup.rfind("clic", 0) == 0) {
+    throw std::runtime_error("setup '" + setup + "' needs the camera (CLIC), which is not available yet (it lands "
+                             "with the camera issue); use the *_clio launch files");
+  }
+  pnh_.param<std::string>("out", out_dir_, (std::filesystem::temp_directory_path() / "clic").string());
+  Config cfg = Config::FromFile(config_file);
+  cfg.ApplyOverrides(ParamOverrides(pnh_));
+  setup_ = LoadSensorSetup(cfg);
+  const estimator::EstimatorOptions options = estimator::LoadEstimatorOptions(cfg);
+  const estimator::SessionOptions session = estimator::LoadSessionOptions(cfg, out_dir_);
+  node_ = LoadNodeOptions(cfg, setup_.lidars.size());
+  cfg.WarnUnused(log_);
+  log_.Info("effective config (", config_file, "):\n", cfg.EffectiveYaml());
+  session_ = std::make_unique<estimator::Session>(options, session, cfg.EffectiveYaml(), log_);
+  for (const auto& l : setup_.lidars) converters_.emplace_back(l, log_);
+  cache_ = std::make_unique<MessageCache<Item>>(1 + static_cast<int>(setup_.lidars.size()), SecToNs(node_.cache_delay_s),
+                                                SecToNs(2.0));
+  odom_pub_ = pnh_.advertise<nav_msgs::Odometry>("odometry", 200);
+  window_odom_pub_ = pnh_.advertise<nav_msgs::Odometry>("window_odometry", 20);
+  path_pub_ = pnh_.advertise<nav_msgs::Path>("path", 2, true);
+  scan_pub_ = pnh_.advertise<sensor_msgs::PointCloud2>("scan", 2);
+  map_pub_ = pnh_.advertise<sensor_msgs::PointCloud2>("local_map", 1, true);
+  imu_sub_ = nh_.subscribe(setup_.imu_topic, 2000, &ClicNode::OnImu, this, ros::TransportHints().tcpNoDelay());
+  for (size_t i = 0; i < setup_.lidar_topics.size(); ++i) {
+    lidar_subs_.push_back(nh_.subscribe<sensor_msgs::PointCloud2>(
+        setup_.lidar_topics[i], 20, [this, i](const sensor_msgs::PointCloud2::ConstPtr& m) { OnCloud(static_cast<int>(i), m); }));
+  }
+  save_map_srv_ = pnh_.advertiseService("save_map", &ClicNode::SaveMap, this);
+  map_timer_ = nh_.createTimer(ros::Duration(node_.map_publish_period_s), &ClicNode::PublishMap, this);
+  path_.header.frame_id = node_.odom_frame;
+  SendStaticTransforms(options);
+  log_.Info("clic_node: IMU on ", setup_.imu_topic, ", ", setup_.lidar_topics.size(), " LiDAR(s); writing to ", out_dir_);
+}
+
+ClicNode::~ClicNode() { Finish(); }
+
+void ClicNode::SendStaticTransforms(const estimator::EstimatorOptions& options) {
+  std::vector<geometry_msgs::TransformStamped> t;
+  t.push_back(ToTransform(Eigen::Isometry3d::Identity(), node_.map_frame, node_.odom_frame, ros::Time(0)));
+  for (size_t i = 0; i < options.lidars.size(); ++i) {
+    t.push_back(ToTransform(options.lidars[i].T_imu_lidar, node_.base_frame, node_.lidar_frames[i], ros::Time(0)));
+  }
+  static_tf_.sendTransform(t);
+}
+
+void ClicNode::OnImu(const sensor_msgs::Imu::ConstPtr& msg) {
+  const auto t0 = Clock::now();
+  last_message_ = t0;
+  received_ = true;
+  ImuSample s;
+  std::string error;
+  if (!ConvertImu(*msg, &s, &error)) {
+    log_.LogOnce(LogLevel::kWarn, "imu:" + error, "IMU message skipped: " + error);
+    return;
+  }
+  cache_->Push(0, s.t_ns, s);
+  Drain(false);
+  busy_s_ += std::chrono::duration<double>(Clock::now() - t0).count();
+}
+
+void ClicNode::OnCloud(int lidar, const sensor_msgs::PointCloud2::ConstPtr& msg) {
+  const auto t0 = Clock::now();
+  last_message_ = t0;
+  received_ = true;
+  LidarScan scan;
+  std::string error;
+  if (converters_[lidar].Convert(*msg, &scan, &error)) {
+    const int64_t key = scan.end_ns;
+    cache_->Push(1 + lidar, key, std::move(scan));
+    Drain(false);
+  }
+  busy_s_ += std::chrono::duration<double>(Clock::now() - t0).count();
+}
+
+void ClicNode::Drain(bool flush) {
+  for (Item& item : flush ? cache_->Flush() : cache_->Pop()) {
+    if (auto* imu = std::get_if<ImuSample>(&item)) {
+      session_->AddImu(*imu);
+      if (session_->Process() > 0) PublishWindow();
+      PublishPredicted(*imu);
+    } else {
+      session_->AddScan(std::get<LidarScan>(item));
+      if (session_->Process() > 0) PublishWindow();
+    }
+  }
+}
+
+void ClicNode::PublishPredicted(const ImuSample& imu) {
+  const auto& x = session_->Predicted();
+  if (!x || x->t_ns != imu.t_ns) return;
+  const ros::Time stamp = FromNs(x->t_ns);
+  const Eigen::Isometry3d T = Eigen::Translation3d(x->p_w_i) * x->q_w_i;
+  tf_.sendTransform(ToTransform(T, node_.odom_frame, node_.base_frame, stamp));
+  if (node_.publish_imu_rate_odometry) odom_pub_.publish(ToOdometry(*x, imu.gyro - x->gyro_bias, node_));
+}
+
+void ClicNode::PublishWindow() {
+  const auto state = session_->Estimator().LatestState();
+  if (!state) return;
+  const auto* traj = session_->Estimator().Trajectory();
+  const Eigen::Vector3d w = *traj->AngularVelocity(state->t_ns);
+  window_odom_pub_.publish(ToOdometry(*state, w, node_));
+  for (const spline::TimedPose& p : session_->LastFinalPoses()) {
+    if (path_.poses.empty() || p.t_ns - ToNs(path_.poses.back().header.stamp) >= 100000000) {  // 10 Hz path
+      geometry_msgs::PoseStamped ps;
+      ps.header.frame_id = node_.odom_frame;
+      ps.header.stamp = FromNs(p.t_ns);
+      ps.pose.position.x = p.p_w_b.x();
+      ps.pose.position.y = p.p_w_b.y();
+      ps.pose.position.z = p.p_w_b.z();
+      ps.pose.orientation.x = p.q_w_b.x();
+      ps.pose.orientation.y = p.q_w_b.y();
+      ps.pose.orientation.z = p.q_w_b.z();
+      ps.pose.orientation.w = p.q_w_b.w();
+      path_.poses.push_back(ps);
+    }
+  }
+  path_.header.stamp = FromNs(state->t_ns);
+  path_pub_.publish(path_);
+  const auto& est = session_->Estimator();
+  if (est.LastScanEndNs() != published_scan_end_ && scan_pub_.getNumSubscribers() > 0) {
+    std::vector<Eigen::Vector3f> pts;
+    for (const Eigen::Vector3d& p : est.LastScanWorld()) pts.push_back(p.cast<float>());
+    scan_pub_.publish(ToCloud(pts, node_.odom_frame, FromNs(est.LastScanEndNs())));
+  }
+  published_scan_end_ = est.LastScanEndNs();
+}
+
+void ClicNode::PublishMap(const ros::TimerEvent&) {
+  if (map_pub_.getNumSubscribers() == 0 || !session_->Estimator().Initialized()) return;
+  lidar::GlobalMap filtered(node_.map_publish_voxel, 2000000);
+  std::vector<Eigen::Vector3d> pts;
+  for (const Eigen::Vector3f& p : session_->Estimator().Map().Points()) pts.push_back(p.cast<double>());
+  filtered.Add(pts);
+  const auto state = session_->Estimator().LatestState();
+  map_pub_.publish(ToCloud(filtered.Points(), node_.odom_frame, state ? FromNs(state->t_ns) : ros::Time::now()));
+}
+
+bool ClicNode::SaveMap(std_srvs::Trigger::Request&, std_srvs::Trigger::Response& res) {
+  const std::string path = (std::filesystem::path(out_dir_) / "map.pcd").string();
+  res.success = session_->SaveMap(path);
+  res.message = (res.success ? "wrote " : "cannot write ") + path + " (" + std::to_string(session_->GlobalMap().Size()) +
+                " points)";
+  log_.Info(res.message);
+  return true;
+}
+
+void ClicNode::Finish() {
+  if (finished_ || !session_) return;
+  finished_ = true;
+  Drain(true);
+  session_->Finish(busy_s_);
+}
+
+}  // namespace clic::ros_shell

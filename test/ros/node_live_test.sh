@@ -1,0 +1,76 @@
+#!/usr/bin/env bash
+# clic_node live: its own roscore, a short simulated bag played with --clock, a listener checking
+# the odometry rate, the path and tf, the saved trajectory against clic_offline on the same bag,
+# and Ctrl-C in the middle of a run leaving readable trajectory.tum and map.pcd.
+# Usage: node_live_test.sh SOURCE_DIR BUILD_DIR WORK_DIR
+set -u
+src=$1 build=$2 work=$3
+fail() { echo "FAIL: $*"; cleanup; exit 1; }
+pids=()
+cleanup() { for p in "${pids[@]}"; do kill -INT "$p" 2>/dev/null; done; sleep 1; for p in "${pids[@]}"; do kill -9 "$p" 2>/dev/null; done; }
+trap cleanup EXIT
+export CLIC_BUILD_DIR="$build"
+set --
+source "$src/scripts/env.sh"
+rm -rf "$work" && mkdir -p "$work"
+port=$((11500 + RANDOM % 3000))
+export ROS_MASTER_URI=http://localhost:$port ROS_HOME="$work/ros_home"
+roscore -p "$port" > "$work/roscore.log" 2>&1 & pids+=($!)
+for i in $(seq 50); do rosparam list > /dev/null 2>&1 && break; sleep 0.2; done
+rosparam list > /dev/null 2>&1 || fail "roscore did not start"
+rosparam set /use_sim_time true
+bash "$src/scripts/simulate" --layout viral --scene hall --motion drone --duration 10 --no-camera --seed 5 \
+  --out "$work/seq" > "$work/sim.log" 2>&1 || fail "simulate"
+node="$build/devel/lib/clic/clic_node" cfg="$src/config/viral/clio.yaml" bag="$work/seq/sequence.bag"
+"$build/devel/lib/clic/clic_offline" --config "$cfg" --bag "$bag" --out "$work/offline" --quiet > "$work/offline.log" 2>&1 \
+  || fail "clic_offline"
+
+# 1. A whole run: rates, path, tf, and the same trajectory as offline.
+"$node" __name:=clic _config_file:="$cfg" _out:="$work/live" > "$work/node.log" 2>&1 & node_pid=$!; pids+=($node_pid)
+/usr/bin/python3 "$src/test/ros/check_live.py" --out "$work/check.json" > "$work/check.log" 2>&1 & check_pid=$!; pids+=($check_pid)
+sleep 2
+rosbag play --clock -d 1 -q "$bag" > "$work/play.log" 2>&1 || fail "rosbag play"
+sleep 1
+kill -INT $check_pid $node_pid
+wait $node_pid $check_pid
+cat "$work/check.json"
+/usr/bin/python3 - "$work/check.json" <<'PY' || fail "live checks"
+import json, sys
+c = json.load(open(sys.argv[1]))
+checks = {
+  "IMU-rate odometry (385 Hz)": 370 < c["odometry_rate_hz"] < 400,
+  "window odometry (1 / 0.12 s = 8.33 Hz)": 8.0 < c["window_rate_hz"] < 8.7,
+  "the path grows": c["path_monotonic"] and c["path_final_size"] > 80,
+  "tf odom->base_link equals the odometry": c["tf_checked"] > 20 and c["tf_max_error_m"] < 1e-6,
+  "static tf base_link->lidar0 and map->odom": c["static_tf"],
+  "REP-105 frames": c["frames"] == ["odom", "base_link"],
+}
+bad = [k for k, ok in checks.items() if not ok]
+print("\n".join(("ok   " if ok else "FAIL ") + k for k, ok in checks.items()))
+sys.exit(1 if bad else 0)
+PY
+for f in trajectory.tum timing.json config_used.yaml map.pcd; do [ -s "$work/live/$f" ] || fail "live: missing $f"; done
+diff_m=$(bash "$src/scripts/evaluate" "$work/live/trajectory.tum" "$work/offline/trajectory.tum" --align none | awk '/translation max/ {print $3}')
+echo "live vs offline: max difference $diff_m m"
+# Measured: 0.0000 m (the same code path; only a dropped message could change it). Bound 2 mm.
+awk -v d="$diff_m" 'BEGIN { exit !(d != "" && d < 0.002) }' || fail "live and offline trajectories differ by $diff_m m"
+
+# 2. Ctrl-C in the middle of the bag: every output is written and readable.
+"$node" __name:=clic _config_file:="$cfg" _out:="$work/interrupted" > "$work/node2.log" 2>&1 & node_pid=$!; pids+=($node_pid)
+sleep 2
+rosbag play --clock -d 1 -q -u 5 "$bag" > "$work/play2.log" 2>&1
+kill -INT $node_pid
+wait $node_pid || fail "the node did not exit cleanly on SIGINT: $(tail -3 "$work/node2.log")"
+/usr/bin/python3 - "$work/interrupted" <<'PY' || fail "outputs after Ctrl-C"
+import json, struct, sys
+d = sys.argv[1]
+rows = [l.split() for l in open(d + "/trajectory.tum") if not l.startswith("#")]
+assert len(rows) > 200 and all(len(r) == 8 for r in rows), "trajectory.tum: %d rows" % len(rows)
+[float(x) for r in rows for x in r]
+head = open(d + "/map.pcd", "rb").read().split(b"DATA binary\n")
+n = int([l for l in head[0].split(b"\n") if l.startswith(b"POINTS")][0].split()[1])
+assert n > 1000 and len(head[1]) == 12 * n, "map.pcd: %d points, %d bytes" % (n, len(head[1]))
+json.load(open(d + "/timing.json"))
+print("after Ctrl-C: trajectory.tum %d poses, map.pcd %d points, timing.json readable" % (len(rows), n))
+PY
+echo "clic_node live test passed"
