@@ -17,6 +17,7 @@ option(CLIC_BUILD_BENCHMARKS "Build the benchmark executables (google-benchmark)
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(Ceres 2.1 REQUIRED)
 find_package(yaml-cpp REQUIRED)
+find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs video)
 
 # ---------------------------------------------------------------- catkin (the ROS shell only)
 set(CLIC_CATKIN_COMPONENTS roscpp rosbag std_msgs std_srvs sensor_msgs geometry_msgs nav_msgs tf2_ros)
@@ -50,8 +51,9 @@ add_library(clic_core
   src/core/factor/pose_factors.cpp
   src/core/factor/visual_factor.cpp
   src/core/estimator/imu_initializer.cpp
-  src/core/estimator/lio_estimator.cpp
-  src/core/estimator/lio_window.cpp
+  src/core/estimator/estimator.cpp
+  src/core/estimator/visual_update.cpp
+  src/core/estimator/window.cpp
   src/core/estimator/options_io.cpp
   src/core/estimator/output_files.cpp
   src/core/estimator/session.cpp
@@ -61,12 +63,16 @@ add_library(clic_core
   src/core/lidar/local_map.cpp
   src/core/spline/fit.cpp
   src/core/visual/camera_model.cpp
+  src/core/visual/feature_tracker.cpp
+  src/core/visual/keyframe_window.cpp
+  src/core/visual/triangulation.cpp
 )
 target_include_directories(clic_core PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:include>
 )
-target_link_libraries(clic_core PUBLIC Eigen3::Eigen Ceres::ceres yaml-cpp)
+target_link_libraries(clic_core PUBLIC Eigen3::Eigen Ceres::ceres yaml-cpp PRIVATE opencv_core opencv_imgproc opencv_video)
+target_include_directories(clic_core SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 target_compile_definitions(clic_core PUBLIC $<$<CONFIG:Debug>:EIGEN_INITIALIZE_MATRICES_BY_NAN>)
 set_target_properties(clic_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
 clic_warnings(clic_core)
@@ -97,9 +103,9 @@ clic_warnings(clic_spline_demo)
 
 # ---------------------------------------------------------------- clic_ros: the ROS shell
 if(CLIC_WITH_ROS)
-  find_package(OpenCV REQUIRED COMPONENTS core imgcodecs)
   add_library(clic_ros
     src/ros/clic_node.cpp
+    src/ros/image_conversion.cpp
     src/ros/offline_runner.cpp
     src/ros/pointcloud_conversion.cpp
     src/ros/rosconsole_sink.cpp
@@ -107,7 +113,7 @@ if(CLIC_WITH_ROS)
     src/ros/sim_bag_writer.cpp
   )
   target_include_directories(clic_ros PUBLIC ${catkin_INCLUDE_DIRS})
-  target_link_libraries(clic_ros PUBLIC clic_core clic_sim ${catkin_LIBRARIES} PRIVATE opencv_core opencv_imgcodecs)
+  target_link_libraries(clic_ros PUBLIC clic_core clic_sim ${catkin_LIBRARIES} PRIVATE opencv_core opencv_imgproc opencv_imgcodecs)
   clic_warnings(clic_ros)
 
   add_executable(clic_node src/nodes/node_main.cpp)

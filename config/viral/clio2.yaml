@@ -70,6 +70,7 @@ map:
   knn: 5                     # plane fit of the k nearest map points
   max_neighbor_distance: 1.0 # all within this of the point (m)
   plane_threshold: 0.1       # and within this of the fitted plane (m)
+  min_plane_spread: 0.05     # and spread in 2-D: middle / largest eigenvalue of their scatter (a scan line is no plane)
 
 # --- Ceres Levenberg-Marquardt -----------------------------------------------------------------
 solver:

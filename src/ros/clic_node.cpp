@@ -12,6 +12,7 @@
 
 #include "clic/estimator/options_io.h"
 #include "clic/lidar/global_map.h"
+#include "clic/ros/image_conversion.h"
 #include "clic/ros/rosconsole_sink.h"
 #include "clic/ros/time_conversions.h"
 
@@ -105,7 +106,7 @@ geometry_msgs::TransformStamped ToTransform(const Eigen::Isometry3d& T, const st
   return t;
 }
 
-nav_msgs::Odometry ToOdometry(const estimator::LioEstimator::State& s, const Eigen::Vector3d& w_body, const NodeOptions& o) {
+nav_msgs::Odometry ToOdometry(const estimator::Estimator::State& s, const Eigen::Vector3d& w_body, const NodeOptions& o) {
   nav_msgs::Odometry odom;
   odom.header.stamp = FromNs(s.t_ns);
   odom.header.frame_id = o.odom_frame;
@@ -133,11 +134,7 @@ ClicNode::ClicNode(ros::NodeHandle nh, ros::NodeHandle pnh)
     : nh_(nh), pnh_(pnh), log_(MakeRosLogger(LogLevel::kInfo)) {
   std::string config_file, setup;
   if (!pnh_.getParam("config_file", config_file)) throw std::runtime_error("missing private parameter ~config_file");
-  pnh_.param<std::string>("setup", setup, "clio");
-  if (setup.rfind("clic", 0) == 0) {
-    throw std::runtime_error("setup '" + setup + "' needs the camera (CLIC), which is not available yet (it lands "
-                             "with the camera issue); use the *_clio launch files");
-  }
+  pnh_.param<std::string>("setup", setup, "");
   pnh_.param<std::string>("out", out_dir_, (std::filesystem::temp_directory_path() / "clic").string());
   Config cfg = Config::FromFile(config_file);
   cfg.ApplyOverrides(ParamOverrides(pnh_));
@@ -145,12 +142,23 @@ ClicNode::ClicNode(ros::NodeHandle nh, ros::NodeHandle pnh)
   const estimator::EstimatorOptions options = estimator::LoadEstimatorOptions(cfg);
   const estimator::SessionOptions session = estimator::LoadSessionOptions(cfg, out_dir_);
   node_ = LoadNodeOptions(cfg, setup_.lidars.size());
+  // The launch files name the setup: a mismatch with the config is a user error worth stopping on.
+  if (!setup.empty()) {
+    const bool wants_camera = setup.rfind("clic", 0) == 0;
+    const size_t wants_lidars = setup.back() == '2' ? 2 : 1;
+    if (wants_camera != options.camera.has_value() || wants_lidars != options.lidars.size()) {
+      throw std::runtime_error("setup '" + setup + "' needs " + std::to_string(wants_lidars) + " LiDAR(s) and " +
+                               (wants_camera ? "a camera" : "no camera") + ", but " + config_file + " configures " +
+                               std::to_string(options.lidars.size()) + " LiDAR(s) and " +
+                               (options.camera ? "a camera" : "no camera"));
+    }
+  }
   cfg.WarnUnused(log_);
   log_.Info("effective config (", config_file, "):\n", cfg.EffectiveYaml());
   session_ = std::make_unique<estimator::Session>(options, session, cfg.EffectiveYaml(), log_);
   for (const auto& l : setup_.lidars) converters_.emplace_back(l, log_);
-  cache_ = std::make_unique<MessageCache<Item>>(1 + static_cast<int>(setup_.lidars.size()), SecToNs(node_.cache_delay_s),
-                                                SecToNs(2.0));
+  const int sources = 1 + static_cast<int>(setup_.lidars.size()) + (setup_.camera_topic.empty() ? 0 : 1);
+  cache_ = std::make_unique<MessageCache<Item>>(sources, SecToNs(node_.cache_delay_s), SecToNs(2.0));
   odom_pub_ = pnh_.advertise<nav_msgs::Odometry>("odometry", 200);
   window_odom_pub_ = pnh_.advertise<nav_msgs::Odometry>("window_odometry", 20);
   path_pub_ = pnh_.advertise<nav_msgs::Path>("path", 2, true);
@@ -161,11 +169,21 @@ ClicNode::ClicNode(ros::NodeHandle nh, ros::NodeHandle pnh)
     lidar_subs_.push_back(nh_.subscribe<sensor_msgs::PointCloud2>(
         setup_.lidar_topics[i], 20, [this, i](const sensor_msgs::PointCloud2::ConstPtr& m) { OnCloud(static_cast<int>(i), m); }));
   }
+  if (!setup_.camera_topic.empty()) {
+    landmarks_pub_ = pnh_.advertise<sensor_msgs::PointCloud2>("landmarks", 2);
+    tracked_pub_ = pnh_.advertise<sensor_msgs::Image>("tracked_image", 2);
+    if (setup_.camera_compressed) {
+      image_sub_ = nh_.subscribe(setup_.camera_topic, 20, &ClicNode::OnCompressedImage, this);
+    } else {
+      image_sub_ = nh_.subscribe(setup_.camera_topic, 20, &ClicNode::OnImage, this);
+    }
+  }
   save_map_srv_ = pnh_.advertiseService("save_map", &ClicNode::SaveMap, this);
   map_timer_ = nh_.createTimer(ros::Duration(node_.map_publish_period_s), &ClicNode::PublishMap, this);
   path_.header.frame_id = node_.odom_frame;
   SendStaticTransforms(options);
-  log_.Info("clic_node: IMU on ", setup_.imu_topic, ", ", setup_.lidar_topics.size(), " LiDAR(s); writing to ", out_dir_);
+  log_.Info("clic_node: IMU on ", setup_.imu_topic, ", ", setup_.lidar_topics.size(), " LiDAR(s)",
+            setup_.camera_topic.empty() ? std::string() : ", camera on " + setup_.camera_topic, "; writing to ", out_dir_);
 }
 
 ClicNode::~ClicNode() { Finish(); }
@@ -176,6 +194,7 @@ void ClicNode::SendStaticTransforms(const estimator::EstimatorOptions& options) 
   for (size_t i = 0; i < options.lidars.size(); ++i) {
     t.push_back(ToTransform(options.lidars[i].T_imu_lidar, node_.base_frame, node_.lidar_frames[i], ros::Time(0)));
   }
+  if (options.camera) t.push_back(ToTransform(options.camera->T_imu_cam, node_.base_frame, setup_.camera_frame, ros::Time(0)));
   static_tf_.sendTransform(t);
 }
 
@@ -208,14 +227,57 @@ void ClicNode::OnCloud(int lidar, const sensor_msgs::PointCloud2::ConstPtr& msg)
   busy_s_ += std::chrono::duration<double>(Clock::now() - t0).count();
 }
 
+void ClicNode::OnImage(const sensor_msgs::Image::ConstPtr& msg) {
+  Image image;
+  std::string error;
+  if (!ConvertImage(*msg, &image, &error)) {
+    log_.LogOnce(LogLevel::kWarn, "image:" + error, "image skipped: " + error);
+    return;
+  }
+  PushImage(std::move(image));
+}
+
+void ClicNode::OnCompressedImage(const sensor_msgs::CompressedImage::ConstPtr& msg) {
+  Image image;
+  std::string error;
+  if (!ConvertCompressedImage(*msg, &image, &error)) {
+    log_.LogOnce(LogLevel::kWarn, "image:" + error, "compressed image skipped: " + error);
+    return;
+  }
+  PushImage(std::move(image));
+}
+
+void ClicNode::PushImage(Image image) {
+  const auto t0 = Clock::now();
+  last_message_ = t0;
+  received_ = true;
+  const int64_t key = image.t_ns;
+  cache_->Push(1 + static_cast<int>(setup_.lidars.size()), key, std::move(image));
+  Drain(false);
+  busy_s_ += std::chrono::duration<double>(Clock::now() - t0).count();
+}
+
+void ClicNode::PublishVisual(const Image& image) {
+  if (tracked_pub_.getNumSubscribers() > 0) {
+    sensor_msgs::Image msg = DrawTrackedImage(image, session_->Core().LastTrackedFrame());
+    msg.header.frame_id = setup_.camera_frame;
+    tracked_pub_.publish(msg);
+  }
+}
+
 void ClicNode::Drain(bool flush) {
   for (Item& item : flush ? cache_->Flush() : cache_->Pop()) {
     if (auto* imu = std::get_if<ImuSample>(&item)) {
       session_->AddImu(*imu);
       if (session_->Process() > 0) PublishWindow();
       PublishPredicted(*imu);
+    } else if (auto* scan = std::get_if<LidarScan>(&item)) {
+      session_->AddScan(*scan);
+      if (session_->Process() > 0) PublishWindow();
     } else {
-      session_->AddScan(std::get<LidarScan>(item));
+      const Image& image = std::get<Image>(item);
+      session_->AddImage(image);
+      PublishVisual(image);
       if (session_->Process() > 0) PublishWindow();
     }
   }
@@ -231,9 +293,9 @@ void ClicNode::PublishPredicted(const ImuSample& imu) {
 }
 
 void ClicNode::PublishWindow() {
-  const auto state = session_->Estimator().LatestState();
+  const auto state = session_->Core().LatestState();
   if (!state) return;
-  const auto* traj = session_->Estimator().Trajectory();
+  const auto* traj = session_->Core().Trajectory();
   const Eigen::Vector3d w = *traj->AngularVelocity(state->t_ns);
   window_odom_pub_.publish(ToOdometry(*state, w, node_));
   for (const spline::TimedPose& p : session_->LastFinalPoses()) {
@@ -253,22 +315,27 @@ void ClicNode::PublishWindow() {
   }
   path_.header.stamp = FromNs(state->t_ns);
   path_pub_.publish(path_);
-  const auto& est = session_->Estimator();
+  const auto& est = session_->Core();
   if (est.LastScanEndNs() != published_scan_end_ && scan_pub_.getNumSubscribers() > 0) {
     std::vector<Eigen::Vector3f> pts;
     for (const Eigen::Vector3d& p : est.LastScanWorld()) pts.push_back(p.cast<float>());
     scan_pub_.publish(ToCloud(pts, node_.odom_frame, FromNs(est.LastScanEndNs())));
   }
   published_scan_end_ = est.LastScanEndNs();
+  if (est.HasCamera() && landmarks_pub_.getNumSubscribers() > 0) {
+    std::vector<Eigen::Vector3f> pts;
+    for (const Eigen::Vector3d& p : est.Landmarks()) pts.push_back(p.cast<float>());
+    landmarks_pub_.publish(ToCloud(pts, node_.odom_frame, FromNs(state->t_ns)));
+  }
 }
 
 void ClicNode::PublishMap(const ros::TimerEvent&) {
-  if (map_pub_.getNumSubscribers() == 0 || !session_->Estimator().Initialized()) return;
+  if (map_pub_.getNumSubscribers() == 0 || !session_->Core().Initialized()) return;
   lidar::GlobalMap filtered(node_.map_publish_voxel, 2000000);
   std::vector<Eigen::Vector3d> pts;
-  for (const Eigen::Vector3f& p : session_->Estimator().Map().Points()) pts.push_back(p.cast<double>());
+  for (const Eigen::Vector3f& p : session_->Core().Map().Points()) pts.push_back(p.cast<double>());
   filtered.Add(pts);
-  const auto state = session_->Estimator().LatestState();
+  const auto state = session_->Core().LatestState();
   map_pub_.publish(ToCloud(filtered.Points(), node_.odom_frame, state ? FromNs(state->t_ns) : ros::Time::now()));
 }
 

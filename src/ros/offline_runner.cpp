@@ -15,6 +15,7 @@
 
 #include "clic/estimator/options_io.h"
 #include "clic/estimator/session.h"
+#include "clic/ros/image_conversion.h"
 #include "clic/ros/sensor_setup.h"
 #include "clic/ros/pointcloud_conversion.h"
 #include "clic/ros/time_conversions.h"
@@ -51,6 +52,19 @@ void Dispatch(const rosbag::MessageInstance& m, const SensorSetup& setup, std::v
       return;
     }
     session->AddImu(s);
+    return;
+  }
+  if (m.getTopic() == setup.camera_topic) {
+    Image image;
+    bool ok = false;
+    if (const auto raw = m.instantiate<sensor_msgs::Image>()) ok = ConvertImage(*raw, &image, &error);
+    else if (const auto jpeg = m.instantiate<sensor_msgs::CompressedImage>()) ok = ConvertCompressedImage(*jpeg, &image, &error);
+    else error = "not a sensor_msgs/Image or sensor_msgs/CompressedImage";
+    if (!ok) {
+      log.LogOnce(LogLevel::kWarn, "image:" + error, "image on " + m.getTopic() + " skipped: " + error);
+      return;
+    }
+    session->AddImage(image);
     return;
   }
   const int lidar = setup.LidarIndex(m.getTopic());
@@ -149,7 +163,7 @@ int RunOffline(const OfflineOptions& o, const Logger& log, const std::atomic<boo
   const double wall = std::chrono::duration<double>(Clock::now() - t_start).count();
   progress.Update(session->DataSeconds(), wall, true);
   session->Finish(wall);
-  return session->Estimator().Initialized() ? 0 : 3;
+  return session->Core().Initialized() ? 0 : 3;
 }
 
 }  // namespace clic::ros_shell

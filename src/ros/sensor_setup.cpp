@@ -5,6 +5,7 @@ namespace clic::ros_shell {
 std::vector<std::string> SensorSetup::Topics() const {
   std::vector<std::string> t = {imu_topic};
   t.insert(t.end(), lidar_topics.begin(), lidar_topics.end());
+  if (!camera_topic.empty()) t.push_back(camera_topic);
   return t;
 }
 
@@ -38,6 +39,14 @@ SensorSetup LoadSensorSetup(const Config& cfg) {
     p.time_field = cfg.Get<std::string>(key + "time_field", "");
     p.time_unit = cfg.Get<std::string>(key + "time_unit", "");
     s.lidars.push_back(p);
+  }
+  if (cfg.Has("camera")) {
+    s.camera_topic = cfg.Require<std::string>("camera.topic");
+    const std::string suffix = "/compressed";
+    const bool ends = s.camera_topic.size() >= suffix.size() &&
+                      s.camera_topic.compare(s.camera_topic.size() - suffix.size(), suffix.size(), suffix) == 0;
+    s.camera_compressed = cfg.Get("camera.compressed", ends);
+    s.camera_frame = cfg.Get("camera.frame_id", s.camera_frame);
   }
   return s;
 }

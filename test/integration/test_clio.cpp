@@ -5,7 +5,7 @@
 #include <Eigen/Geometry>
 
 #include "clic/common/config.h"
-#include "clic/estimator/lio_estimator.h"
+#include "clic/estimator/estimator.h"
 #include "clic/estimator/options_io.h"
 #include "clic/sim/simulator.h"
 
@@ -15,7 +15,7 @@ namespace {
 /// Feeds the simulator's measurements, in recording order, to the estimator.
 class Feeder : public sim::SimSink {
  public:
-  Feeder(estimator::LioEstimator* est, int64_t base) : est_(est), base_(base) {}
+  Feeder(estimator::Estimator* est, int64_t base) : est_(est), base_(base) {}
   void Imu(const sim::ImuSample& s, int64_t, int64_t) override {
     est_->AddImu({base_ + s.t_ns, s.gyro, s.accel});
     Drain();
@@ -51,7 +51,7 @@ class Feeder : public sim::SimSink {
   std::vector<spline::TimedPose> poses;
 
  private:
-  estimator::LioEstimator* est_;
+  estimator::Estimator* est_;
   int64_t base_;
 };
 
@@ -81,7 +81,7 @@ double RunSequence(const std::string& config, const std::string& layout, sim::Sc
   std::string error;
   EXPECT_TRUE(sim.Init(o, &error)) << error;
   const Config cfg = Config::FromFile(std::string(CLIC_SOURCE_DIR) + "/config/" + config);
-  estimator::LioEstimator est(estimator::LoadEstimatorOptions(cfg), Logger(nullptr, LogLevel::kWarn));
+  estimator::Estimator est(estimator::LoadEstimatorOptions(cfg), Logger(nullptr, LogLevel::kWarn));
   Feeder feeder(&est, o.start_stamp_ns);
   sim.Run(&feeder);
   for (const auto& p : est.TakeRemainingPoses()) feeder.poses.push_back(p);

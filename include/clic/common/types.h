@@ -35,4 +35,12 @@ struct LidarScan {
   std::vector<LidarPoint> points;
 };
 
+/// One grey image (mono8, row-major) with its stamp on the camera's clock.
+struct Image {
+  int64_t t_ns = 0;
+  int width = 0;
+  int height = 0;
+  std::vector<uint8_t> data;
+};
+
 }  // namespace clic

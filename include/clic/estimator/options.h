@@ -1,7 +1,8 @@
 #pragma once
-/// Options of the LiDAR-inertial estimator (CLIO / CLIO2), one struct per module with in-class
+/// Options of the estimator (CLIO / CLIO2, and CLIC / CLIC2 with a camera), one struct per module with in-class
 /// defaults; config/<dataset>/<setup>.yaml documents each key.
 #include <Eigen/Geometry>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -9,6 +10,9 @@
 #include "clic/factor/loss.h"
 #include "clic/lidar/feature_extractor.h"
 #include "clic/lidar/local_map.h"
+#include "clic/visual/camera_model.h"
+#include "clic/visual/feature_tracker.h"
+#include "clic/visual/keyframe_window.h"
 
 namespace clic::estimator {
 
@@ -27,6 +31,32 @@ struct ImuOptions {
 struct LidarSensorOptions {
   /// The LiDAR in the IMU frame (LiDAR coordinates -> IMU coordinates).
   Eigen::Isometry3d T_imu_lidar = Eigen::Isometry3d::Identity();
+};
+
+/// The camera of CLIC / CLIC2 (paper Sec. V-B).
+struct CameraOptions {
+  visual::CameraParams params;
+  /// The camera in the IMU frame (camera coordinates -> IMU coordinates).
+  Eigen::Isometry3d T_imu_cam = Eigen::Isometry3d::Identity();
+  /// t_C (s): an image stamped t was exposed at t + t_C on the estimator's clock.
+  double time_offset = 0.0;
+  visual::TrackerOptions tracker;
+  visual::KeyframeOptions keyframes;
+  /// Triangulation: observations needed, the smallest angle between two of the rays (deg), the
+  /// largest reprojection error of any observation (px) and the anchor depth range (m).
+  int min_observations = 3;
+  double min_triangulation_angle_deg = 1.0;
+  double max_reprojection_px = 3.0;
+  double min_depth = 0.3;
+  double max_depth = 150.0;
+  /// Pixel noise of an observation and the robust loss of the reprojection residuals (in sigmas).
+  double sigma_px = 1.5;
+  factor::LossOptions loss{"huber", 2.0};
+  /// After each window an observation farther than this from its projection is an outlier (px).
+  double outlier_px = 4.0;
+  /// The oldest keyframe's landmarks go into the prior (paper Sec. IV-D); false: they are re-anchored
+  /// in their next observation instead and no visual information enters the prior.
+  bool marginalize_landmarks = true;
 };
 
 struct SolverOptions {
@@ -65,6 +95,8 @@ struct EstimatorOptions {
   lidar::FeatureOptions features;
   lidar::LocalMapOptions map;
   SolverOptions solver;
+  /// CLIC: the camera; none for CLIO.
+  std::optional<CameraOptions> camera;
 };
 
 }  // namespace clic::estimator

@@ -5,7 +5,7 @@
 #include <string>
 #include <vector>
 
-#include "clic/estimator/lio_estimator.h"
+#include "clic/estimator/estimator.h"
 
 namespace clic::estimator {
 

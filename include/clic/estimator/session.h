@@ -7,7 +7,7 @@
 #include <optional>
 #include <string>
 
-#include "clic/estimator/lio_estimator.h"
+#include "clic/estimator/estimator.h"
 #include "clic/estimator/output_files.h"
 #include "clic/lidar/global_map.h"
 
@@ -30,13 +30,15 @@ class Session {
 
   void AddImu(const ImuSample& s);
   void AddScan(const LidarScan& scan);
+  /// CLIC: an image (dropped without a camera in the config).
+  void AddImage(const Image& image);
   /// Solves the windows that are ready and writes their final poses; returns how many.
   int Process();
 
   /// The IMU state predicted at the newest IMU sample, from the last solved window (spline) and
   /// the IMU integrated past it; nullopt before the first window.
-  const std::optional<LioEstimator::State>& Predicted() const { return predicted_; }
-  const LioEstimator& Estimator() const { return estimator_; }
+  const std::optional<Estimator::State>& Predicted() const { return predicted_; }
+  const Estimator& Core() const { return estimator_; }
   const lidar::GlobalMap& GlobalMap() const { return global_map_; }
   /// First to last measurement time (s).
   double DataSeconds() const;
@@ -57,11 +59,11 @@ class Session {
   Logger log_;
   std::string config_yaml_;
   double gravity_;
-  LioEstimator estimator_;
+  Estimator estimator_;
   TrajectoryWriter writer_;
   lidar::GlobalMap global_map_;
   std::deque<ImuSample> recent_imu_;  ///< samples past the last solved window
-  std::optional<LioEstimator::State> predicted_;
+  std::optional<Estimator::State> predicted_;
   std::vector<spline::TimedPose> last_final_;
   int64_t first_ns_ = -1, last_ns_ = -1;
   bool finished_ = false;

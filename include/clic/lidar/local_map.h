@@ -29,6 +29,10 @@ struct LocalMapOptions {
   int knn = 5;
   double max_neighbor_distance = 1.0;
   double plane_threshold = 0.1;
+  /// ... and spread in two directions: the middle eigenvalue of their scatter at least this
+  /// fraction of the largest. Neighbours on one scan line (a ring seen from one place: far
+  /// objects, the ground of an open field) fit every plane through that line, most of them wrong.
+  double min_plane_spread = 0.05;
 };
 
 /// n^T x + d = 0 with |n| = 1.

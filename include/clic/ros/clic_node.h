@@ -1,11 +1,14 @@
 #pragma once
-/// clic_node: the live estimator. Subscribes to the IMU and every configured LiDAR, orders their
-/// messages in a MessageCache and drives the same Session as clic_offline; publishes odometry
-/// (every IMU sample, predicted past the last solved window, and every window), the path, tf
-/// (map -> odom -> base, base -> sensors), the current deskewed scan and the local map; saves
-/// trajectory.tum (as it goes), timing.json and map.pcd at shutdown and on ~save_map.
+/// clic_node: the live estimator. Subscribes to the IMU, every configured LiDAR and (CLIC) the
+/// camera, orders their messages in a MessageCache and drives the same Session as clic_offline;
+/// publishes odometry (every IMU sample, predicted past the last solved window, and every
+/// window), the path, tf (map -> odom -> base, base -> sensors), the current deskewed scan, the
+/// local map and (CLIC) the visual landmarks and the tracked image; saves trajectory.tum (as it
+/// goes), timing.json and map.pcd at shutdown and on ~save_map.
 #include <nav_msgs/Path.h>
 #include <ros/ros.h>
+#include <sensor_msgs/CompressedImage.h>
+#include <sensor_msgs/Image.h>
 #include <sensor_msgs/Imu.h>
 #include <sensor_msgs/PointCloud2.h>
 #include <std_srvs/Trigger.h>
@@ -49,8 +52,12 @@ class ClicNode {
   bool ReceivedData() const { return received_; }
 
  private:
-  using Item = std::variant<ImuSample, LidarScan>;
+  using Item = std::variant<ImuSample, LidarScan, Image>;
   void OnImu(const sensor_msgs::Imu::ConstPtr& msg);
+  void OnImage(const sensor_msgs::Image::ConstPtr& msg);
+  void OnCompressedImage(const sensor_msgs::CompressedImage::ConstPtr& msg);
+  void PushImage(Image image);
+  void PublishVisual(const Image& image);
   void OnCloud(int lidar, const sensor_msgs::PointCloud2::ConstPtr& msg);
   void Drain(bool flush);
   void PublishWindow();
@@ -67,9 +74,9 @@ class ClicNode {
   std::unique_ptr<estimator::Session> session_;
   std::vector<PointCloudConverter> converters_;
   std::unique_ptr<MessageCache<Item>> cache_;
-  ros::Subscriber imu_sub_;
+  ros::Subscriber imu_sub_, image_sub_;
   std::vector<ros::Subscriber> lidar_subs_;
-  ros::Publisher odom_pub_, window_odom_pub_, path_pub_, scan_pub_, map_pub_;
+  ros::Publisher odom_pub_, window_odom_pub_, path_pub_, scan_pub_, map_pub_, landmarks_pub_, tracked_pub_;
   ros::ServiceServer save_map_srv_;
   ros::Timer map_timer_;
   tf2_ros::TransformBroadcaster tf_;

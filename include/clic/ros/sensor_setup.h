@@ -13,6 +13,11 @@ struct SensorSetup {
   std::string imu_topic;
   std::vector<std::string> lidar_topics;
   std::vector<PointCloudOptions> lidars;
+  /// CLIC: camera.topic (empty without a camera section); CompressedImage if camera.compressed
+  /// (default: the topic ends in "/compressed"), else Image.
+  std::string camera_topic;
+  bool camera_compressed = false;
+  std::string camera_frame = "camera";
   /// Every topic to read, IMU first.
   std::vector<std::string> Topics() const;
   /// Index of the LiDAR on `topic`, -1 if none.
@@ -20,7 +25,7 @@ struct SensorSetup {
 };
 
 /// Reads imu.topic and lidars.N.{topic, stamp (scan_start | scan_end), scan_period, time_field,
-/// time_unit}; throws ConfigError on a missing or bad key.
+/// time_unit} and camera.{topic, compressed, frame_id}; throws ConfigError on a missing or bad key.
 SensorSetup LoadSensorSetup(const Config& cfg);
 
 }  // namespace clic::ros_shell

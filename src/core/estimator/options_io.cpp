@@ -45,6 +45,7 @@ void LoadMap(const Config& c, lidar::LocalMapOptions* o) {
   o->knn = c.Get("map.knn", o->knn);
   o->max_neighbor_distance = c.Get("map.max_neighbor_distance", o->max_neighbor_distance);
   o->plane_threshold = c.Get("map.plane_threshold", o->plane_threshold);
+  o->min_plane_spread = c.Get("map.min_plane_spread", o->min_plane_spread);
 }
 
 void LoadSolver(const Config& c, SolverOptions* o) {
@@ -53,6 +54,73 @@ void LoadSolver(const Config& c, SolverOptions* o) {
   o->linear_solver = c.Get("solver.linear_solver", o->linear_solver);
   o->threads = c.Get("solver.threads", o->threads);
   o->initial_trust_region_radius = c.Get("solver.initial_trust_region_radius", o->initial_trust_region_radius);
+}
+
+/// A 4x4 transform of the config as an isometry; its rotation must be orthonormal (1e-3).
+Eigen::Isometry3d LoadTransform(const Config& c, const std::string& key) {
+  const Eigen::Matrix4d m = c.Require<Eigen::Matrix4d>(key);
+  const Eigen::Matrix3d R = m.topLeftCorner<3, 3>();
+  if (!((R.transpose() * R - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff() < 1e-3) || !(R.determinant() > 0.0)) {
+    throw ConfigError("config " + c.Source() + ": " + key + ": the rotation part is not a rotation matrix");
+  }
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  T.linear() = Eigen::Quaterniond(R).normalized().toRotationMatrix();
+  T.translation() = m.topRightCorner<3, 1>();
+  return T;
+}
+
+void LoadTracker(const Config& c, visual::TrackerOptions* o) {
+  o->max_features = c.Get("tracker.max_features", o->max_features);
+  o->min_distance = c.Get("tracker.min_distance", o->min_distance);
+  o->quality = c.Get("tracker.quality", o->quality);
+  o->block_size = c.Get("tracker.block_size", o->block_size);
+  o->pyramid_levels = c.Get("tracker.pyramid_levels", o->pyramid_levels);
+  o->window = c.Get("tracker.window", o->window);
+  o->max_fb_error = c.Get("tracker.max_fb_error", o->max_fb_error);
+  o->ransac_threshold = c.Get("tracker.ransac_threshold", o->ransac_threshold);
+  o->equalize = c.Get("tracker.equalize", o->equalize);
+  o->border = c.Get("tracker.border", o->border);
+  if (o->max_features < 8 || !(o->min_distance >= 0.0) || o->window < 5 || o->pyramid_levels < 0 ||
+      !(o->ransac_threshold > 0.0) || !(o->max_fb_error > 0.0)) {
+    throw ConfigError("config " + c.Source() + ": tracker: max_features >= 8, window >= 5, pyramid_levels >= 0, "
+                      "min_distance >= 0, ransac_threshold and max_fb_error > 0 are required");
+  }
+}
+
+CameraOptions LoadCamera(const Config& c) {
+  CameraOptions o;
+  o.params.model = c.Require<std::string>("camera.model");
+  o.params.width = c.Require<int>("camera.width");
+  o.params.height = c.Require<int>("camera.height");
+  o.params.intrinsics = c.Require<std::vector<double>>("camera.intrinsics");
+  std::string error;
+  if (!visual::MakeCameraModel(o.params, &error)) throw ConfigError("config " + c.Source() + ": camera: " + error);
+  o.T_imu_cam = LoadTransform(c, "camera.T_imu_cam");
+  o.time_offset = c.Get("camera.time_offset", o.time_offset);
+  o.tracker.mask_radius = c.Get("camera.mask_radius", o.tracker.mask_radius);
+  LoadTracker(c, &o.tracker);
+  o.keyframes.window_size = c.Get("visual.window_size", o.keyframes.window_size);
+  o.keyframes.min_parallax_px = c.Get("visual.min_parallax_px", o.keyframes.min_parallax_px);
+  o.keyframes.min_tracked = c.Get("visual.min_tracked", o.keyframes.min_tracked);
+  o.min_observations = c.Get("visual.min_observations", o.min_observations);
+  o.min_triangulation_angle_deg = c.Get("visual.min_triangulation_angle_deg", o.min_triangulation_angle_deg);
+  o.max_reprojection_px = c.Get("visual.max_reprojection_px", o.max_reprojection_px);
+  o.min_depth = c.Get("visual.min_depth", o.min_depth);
+  o.max_depth = c.Get("visual.max_depth", o.max_depth);
+  o.sigma_px = c.Get("visual.sigma_px", o.sigma_px);
+  o.loss.type = c.Get("visual.loss.type", o.loss.type);
+  o.loss.scale = c.Get("visual.loss.scale", o.loss.scale);
+  o.outlier_px = c.Get("visual.outlier_px", o.outlier_px);
+  o.marginalize_landmarks = c.Get("visual.marginalize_landmarks", o.marginalize_landmarks);
+  if (o.keyframes.window_size < 3 || o.min_observations < 2 || !(o.sigma_px > 0.0) || !(o.min_depth > 0.0) ||
+      !(o.max_depth > o.min_depth) || !(o.max_reprojection_px > 0.0) || !(o.outlier_px > 0.0)) {
+    throw ConfigError("config " + c.Source() + ": visual: window_size >= 3, min_observations >= 2, sigma_px, "
+                      "max_reprojection_px, outlier_px > 0 and 0 < min_depth < max_depth are required");
+  }
+  ceres::LossFunction* loss = nullptr;
+  if (!factor::MakeLoss(o.loss, &loss, &error)) throw ConfigError("config " + c.Source() + ": visual.loss: " + error);
+  delete loss;
+  return o;
 }
 
 }  // namespace
@@ -78,9 +146,10 @@ EstimatorOptions LoadEstimatorOptions(const Config& c) {
   LoadSolver(c, &o.solver);
   for (size_t i = 0; i < c.Size("lidars"); ++i) {
     LidarSensorOptions l;
-    l.T_imu_lidar.matrix() = c.Require<Eigen::Matrix4d>("lidars." + std::to_string(i) + ".T_imu_lidar");
+    l.T_imu_lidar = LoadTransform(c, "lidars." + std::to_string(i) + ".T_imu_lidar");
     o.lidars.push_back(l);
   }
+  if (c.Has("camera")) o.camera = LoadCamera(c);
   std::string error;
   ceres::LossFunction* loss = nullptr;
   if (!factor::MakeLoss(o.lidar_loss, &loss, &error)) throw ConfigError("config " + c.Source() + ": estimator.lidar_loss: " + error);

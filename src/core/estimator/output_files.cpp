@@ -31,12 +31,18 @@ bool WriteTiming(const std::string& path, const Timing& timing, double wall_s, d
     const auto it = timing.stage_s.find(name);
     return it == timing.stage_s.end() ? 0.0 : it->second;
   };
-  const double named = stage("local_map") + stage("trajectory_update") + stage("prior_update");
+  const bool visual = timing.images > 0;
+  const double named = stage("local_map") + stage("trajectory_update") + stage("prior_update") +
+                       stage("visual_frontend") + stage("visual_update");
   out << std::setprecision(6) << std::fixed;
   out << "{\n  \"stages\": {\n";
   out << "    \"local_map\": " << stage("local_map") << ",\n";
   out << "    \"trajectory_update\": " << stage("trajectory_update") << ",\n";
   out << "    \"prior_update\": " << stage("prior_update") << ",\n";
+  if (visual) {
+    out << "    \"visual_frontend\": " << stage("visual_frontend") << ",\n";
+    out << "    \"visual_update\": " << stage("visual_update") << ",\n";
+  }
   out << "    \"others\": " << std::max(0.0, wall_s - named) << "\n  },\n";
   out << "  \"total\": " << wall_s << ",\n";
   out << "  \"data_duration\": " << data_s << ",\n";
@@ -44,6 +50,12 @@ bool WriteTiming(const std::string& path, const Timing& timing, double wall_s, d
   out << "  \"windows\": " << timing.windows << ",\n";
   out << "  \"lidar_factors\": " << timing.lidar_factors << ",\n";
   out << "  \"imu_factors\": " << timing.imu_factors << ",\n";
+  if (visual) {
+    out << "  \"images\": " << timing.images << ",\n";
+    out << "  \"visual_factors\": " << timing.visual_factors << ",\n";
+    out << "  \"landmarks_triangulated\": " << timing.landmarks_triangulated << ",\n";
+    out << "  \"visual_outliers\": " << timing.visual_outliers << ",\n";
+  }
   out << "  \"solves\": " << timing.solves << ",\n";
   out << "  \"solver_iterations\": " << timing.solver_iterations << ",\n";
   out << "  \"unconverged_solves\": " << timing.unconverged << "\n}\n";

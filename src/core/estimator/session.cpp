@@ -17,7 +17,7 @@ std::string MakeOutDir(const std::string& dir) {
 }
 
 /// One IMU step of the state (bias-corrected rate and specific force, world gravity -z).
-void Propagate(const ImuSample& s, double gravity, LioEstimator::State* x) {
+void Propagate(const ImuSample& s, double gravity, Estimator::State* x) {
   const double dt = NsToSec(s.t_ns - x->t_ns);
   if (dt <= 0.0) return;
   const Eigen::Vector3d a = x->q_w_i * (s.accel - x->accel_bias) + Eigen::Vector3d(0.0, 0.0, -gravity);
@@ -58,6 +58,12 @@ void Session::AddScan(const LidarScan& scan) {
   if (first_ns_ < 0) first_ns_ = scan.start_ns;
   last_ns_ = std::max(last_ns_, scan.end_ns);
   estimator_.AddScan(scan);
+}
+
+void Session::AddImage(const Image& image) {
+  if (first_ns_ < 0) first_ns_ = image.t_ns;
+  last_ns_ = std::max(last_ns_, image.t_ns);
+  estimator_.AddImage(image);
 }
 
 int Session::Process() {

@@ -1,4 +1,4 @@
-// LioEstimator: one window -- new control points (Fig. 5), association, Levenberg-Marquardt,
+// Estimator: one window -- new control points (Fig. 5), association, Levenberg-Marquardt,
 // marginalization (Eq. 22-24).
 #include <ceres/ceres.h>
 
@@ -8,7 +8,7 @@
 #include "clic/factor/imu_factor.h"
 #include "clic/factor/lidar_factor.h"
 #include "clic/factor/pose_factors.h"
-#include "lio_window.h"
+#include "window.h"
 
 namespace clic::estimator {
 namespace {
@@ -50,7 +50,7 @@ Eigen::Vector3d IntegrateVelocity(const std::vector<ImuSample>& imu, int64_t beg
 
 }  // namespace
 
-void LioEstimator::Solve(int64_t w) {
+void Estimator::Solve(int64_t w) {
   Window win;
   win.index = w;
   win.begin_ns = WindowStart(w);
@@ -77,6 +77,11 @@ void LioEstimator::Solve(int64_t w) {
   auto t = Clock::now();
   ExtendAndInitialize(w, &win);
   timing_.stage_s["trajectory_update"] += Seconds(t);
+  if (camera_) {
+    t = Clock::now();
+    UpdateVisualWindow(&win);
+    timing_.stage_s["visual_update"] += Seconds(t);
+  }
   for (int round = 0; round < std::max(1, o_.solver.association_rounds); ++round) {
     t = Clock::now();
     Associate(&win);
@@ -84,6 +89,12 @@ void LioEstimator::Solve(int64_t w) {
     t = Clock::now();
     Optimize(&win, o_.solver.max_iterations);
     timing_.stage_s["trajectory_update"] += Seconds(t);
+  }
+  if (camera_) {
+    t = Clock::now();
+    RemoveVisualOutliers(&win);
+    SlideVisualWindow(&win);
+    timing_.stage_s["visual_update"] += Seconds(t);
   }
   t = Clock::now();
   Marginalize(&win);
@@ -98,7 +109,7 @@ void LioEstimator::Solve(int64_t w) {
   timing_.imu_factors += static_cast<int64_t>(win.imu.size());
 }
 
-void LioEstimator::ExtendAndInitialize(int64_t w, Window* win) {
+void Estimator::ExtendAndInitialize(int64_t w, Window* win) {
   spline::CubicTrajectory& traj = *trajectory_;
   const int64_t first_new = static_cast<int64_t>(traj.NumKnots());
   while (static_cast<int64_t>(traj.NumKnots()) <= win->last_knot) {
@@ -190,7 +201,7 @@ void LioEstimator::ExtendAndInitialize(int64_t w, Window* win) {
   ceres::Solve(so, &problem, &summary);
 }
 
-void LioEstimator::Associate(Window* win) const {
+void Estimator::Associate(Window* win) const {
   const spline::CubicTrajectory& traj = *trajectory_;
   win->lidar.clear();
   win->lidar_owned.clear();
@@ -222,13 +233,13 @@ void LioEstimator::Associate(Window* win) const {
   }
 }
 
-void LioEstimator::Optimize(Window* win, int max_iterations) {
+void Estimator::Optimize(Window* win, int max_iterations) {
   ceres::Problem::Options po;
   po.cost_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
   po.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
   po.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
   ceres::Problem problem(po);
-  for (const auto* list : {&win->fixed, &win->lidar}) {
+  for (const auto* list : {&win->fixed, &win->lidar, &win->visual}) {
     for (const auto& r : *list) {
       problem.AddResidualBlock(const_cast<ceres::CostFunction*>(r.cost), const_cast<ceres::LossFunction*>(r.loss), r.blocks);
     }
@@ -237,6 +248,20 @@ void LioEstimator::Optimize(Window* win, int max_iterations) {
   for (int64_t k = win->first_knot; k <= win->last_knot; ++k) {
     double* q = traj.RotationKnot(k).coeffs().data();
     if (problem.HasParameterBlock(q)) problem.SetManifold(q, so3_.get());
+  }
+  // Visual factors reach knots outside the window: in the problem, held constant (Sec. V-B2).
+  for (int64_t k : win->constant_knots) {
+    double* q = traj.RotationKnot(k).coeffs().data();
+    problem.SetManifold(q, so3_.get());
+    problem.SetParameterBlockConstant(q);
+    problem.SetParameterBlockConstant(traj.PositionKnot(k).data());
+  }
+  if (camera_ && problem.HasParameterBlock(q_ic_.coeffs().data())) {
+    problem.SetManifold(q_ic_.coeffs().data(), so3_.get());
+    problem.SetParameterBlockConstant(q_ic_.coeffs().data());
+    problem.SetParameterBlockConstant(t_ic_.data());
+    problem.SetParameterBlockConstant(&camera_time_offset_);
+    for (double* rho : win->rho_blocks) problem.SetParameterLowerBound(rho, 0, 1e-4);
   }
   for (size_t i = 0; i < q_il_.size(); ++i) {
     if (!problem.HasParameterBlock(q_il_[i].coeffs().data())) continue;
@@ -258,7 +283,7 @@ void LioEstimator::Optimize(Window* win, int max_iterations) {
   timing_.unconverged += summary.termination_type == ceres::NO_CONVERGENCE;
 }
 
-void LioEstimator::Marginalize(Window* win) {
+void Estimator::Marginalize(Window* win) {
   spline::CubicTrajectory& traj = *trajectory_;
   factor::Marginalizer m;
   for (int64_t k = win->first_knot; k <= win->last_knot; ++k) m.SetQuaternion(traj.RotationKnot(k).coeffs().data());

@@ -1,14 +1,23 @@
 #pragma once
-/// The LiDAR-inertial continuous-time fixed-lag smoother (CLIO with one LiDAR, CLIO2 with more;
-/// paper Sec. IV, V-A, V-C1). Fed with plain structs in time order; owns the trajectory, the
-/// biases, the marginalization prior and the local map.
+/// The continuous-time fixed-lag smoother: LiDAR-inertial (CLIO with one LiDAR, CLIO2 with more;
+/// paper Sec. IV, V-A, V-C1) and, with a camera, LiDAR-inertial-camera (CLIC, CLIC2; Sec. V-B).
+/// Fed with plain structs in time order; owns the trajectory, the biases, the marginalization
+/// prior, the local map and the visual keyframe window.
 ///
 /// Windows: window w covers [T_w, T_w+1), T_w = t0 + w * eta * dt, and is solved once every
 /// LiDAR has delivered its points up to T_w+1 and the IMU has passed it. Its active control
 /// points are the knots w*eta .. w*eta + eta + 2 (Eq. 26: eta + k - 1 of them). After the solve,
 /// the eta oldest of them and the previous window's bias leave: they are marginalized into a
 /// prior on the 3 knots the next window shares and on the current bias.
+///
+/// Camera (visual_update.cpp): each image is tracked when it arrives (the gyro predicts the
+/// features' motion); a window takes the frames exposed before its end into the keyframe window,
+/// marginalizes the landmarks of a keyframe that leaves it into a prior folded into the next LI
+/// prior, triangulates landmarks from the current spline, and adds reprojection factors to the
+/// same problem. Only the window's control points move; other knots that visual factors touch
+/// are held constant (paper Sec. V-B2).
 #include <deque>
+#include <limits>
 #include <map>
 #include <memory>
 #include <optional>
@@ -22,6 +31,8 @@
 #include "clic/estimator/options.h"
 #include "clic/factor/marginalization.h"
 #include "clic/spline/fit.h"
+#include "clic/visual/feature_tracker.h"
+#include "clic/visual/keyframe_window.h"
 
 namespace clic::estimator {
 
@@ -32,6 +43,7 @@ struct Timing {
   int64_t lidar_factors = 0;
   int64_t imu_factors = 0;
   int64_t solves = 0, solver_iterations = 0, unconverged = 0;
+  int64_t images = 0, visual_factors = 0, visual_outliers = 0, landmarks_triangulated = 0;
   double Total() const {
     double t = 0.0;
     for (const auto& [name, s] : stage_s) t += s;
@@ -39,14 +51,16 @@ struct Timing {
   }
 };
 
-class LioEstimator {
+class Estimator {
  public:
-  LioEstimator(const EstimatorOptions& options, Logger logger);
-  ~LioEstimator();
+  Estimator(const EstimatorOptions& options, Logger logger);
+  ~Estimator();
 
   /// Measurements, in time order per sensor (older or duplicated ones are dropped and counted).
   void AddImu(const ImuSample& s);
   void AddScan(const LidarScan& scan);
+  /// CLIC: an image (its stamp on the camera clock); ignored without a camera in the options.
+  void AddImage(const Image& image);
   /// Solves every window whose data is complete; returns how many were solved.
   int Process();
 
@@ -77,6 +91,11 @@ class LioEstimator {
   const spline::CubicTrajectory* Trajectory() const { return trajectory_ ? &*trajectory_ : nullptr; }
   const Timing& Timings() const { return timing_; }
   const lidar::LocalMap& Map() const;
+  bool HasCamera() const { return camera_ != nullptr; }
+  /// The features of the last tracked image (empty without a camera).
+  const visual::TrackedFrame& LastTrackedFrame() const { return last_tracked_; }
+  /// World positions of the triangulated landmarks of the keyframe window.
+  std::vector<Eigen::Vector3d> Landmarks() const;
   /// The current biases (of the last solved window).
   Eigen::Vector3d GyroBias() const;
   Eigen::Vector3d AccelBias() const;
@@ -91,7 +110,13 @@ class LioEstimator {
     int64_t end_ns;
     std::vector<LidarPoint> points;
   };
-  struct Window;  // the factors of one window (defined in the .cpp)
+  struct Window;  // the factors of one window (defined in window.h)
+  struct Frame {  ///< a tracked image waiting for its window
+    int64_t t_ns;  ///< stamp (camera clock)
+    std::vector<uint64_t> ids;
+    std::vector<Eigen::Vector2d> uv;
+    std::vector<Eigen::Vector3d> bearings;
+  };
 
   int64_t WindowStart(int64_t w) const { return t0_ + w * window_ns_; }
   bool Ready(int64_t w) const;
@@ -102,6 +127,17 @@ class LioEstimator {
   void Marginalize(Window* win);
   void UpdateMap(int64_t final_ns);
   void EmitPoses(int64_t until_ns, std::vector<spline::TimedPose>* out);
+  // visual_update.cpp
+  void UpdateVisualWindow(Window* win);
+  void MarginalizeOldestKeyframe(Window* win);
+  void Triangulate();
+  void AddVisualFactors(Window* win);
+  void RemoveVisualOutliers(Window* win);
+  void SlideVisualWindow(Window* win);
+  std::optional<Eigen::Isometry3d> CameraPose(int64_t stamp_ns) const;
+  std::optional<double> TransferAnchor(const visual::Landmark& l) const;
+  std::optional<Eigen::Quaterniond> GyroRotation(int64_t from_ns, int64_t to_ns) const;
+  int64_t ImageTime(int64_t stamp_ns) const;
   Bias& BiasOf(int64_t w) { return biases_[static_cast<size_t>(w - bias_base_)]; }
 
   EstimatorOptions o_;
@@ -130,6 +166,18 @@ class LioEstimator {
   std::vector<std::vector<Eigen::Vector3d>> new_keyscans_;
   std::vector<Eigen::Vector3d> last_scan_w_;
   int64_t last_scan_end_ns_ = 0;
+  // camera
+  std::shared_ptr<const visual::CameraModel> camera_;
+  std::unique_ptr<visual::FeatureTracker> tracker_;
+  std::unique_ptr<visual::KeyframeWindow> keyframes_;
+  Eigen::Quaterniond q_ic_ = Eigen::Quaterniond::Identity();
+  Eigen::Vector3d t_ic_ = Eigen::Vector3d::Zero();
+  double camera_time_offset_ = 0.0;
+  std::deque<Frame> frames_;          ///< tracked, not yet in a window
+  std::deque<ImuSample> recent_gyro_;  ///< the last second of IMU samples (feature prediction)
+  int64_t last_image_ns_ = std::numeric_limits<int64_t>::min();  ///< stamp of the newest image
+  visual::TrackedFrame last_tracked_;
+  int64_t dropped_images_ = 0;
 };
 
 }  // namespace clic::estimator

@@ -1,16 +1,16 @@
 #pragma once
-// Internal: the factors of one LiDAR-inertial window (see LioEstimator).
+// Internal: the factors of one window (see Estimator).
 #include <ceres/cost_function.h>
 #include <ceres/loss_function.h>
 
 #include <memory>
 #include <vector>
 
-#include "clic/estimator/lio_estimator.h"
+#include "clic/estimator/estimator.h"
 
 namespace clic::estimator {
 
-struct LioEstimator::Window {
+struct Estimator::Window {
   int64_t index = 0;
   int64_t begin_ns = 0, end_ns = 0;
   int64_t first_knot = 0, last_knot = 0;  ///< active control points (inclusive)
@@ -26,6 +26,15 @@ struct LioEstimator::Window {
   std::vector<Residual> fixed;  ///< IMU, bias, anchors and the prior: the same in every round
   std::vector<Residual> lidar;  ///< point-to-plane, rebuilt by each association
   std::vector<std::unique_ptr<ceres::CostFunction>> lidar_owned;
+  /// Reprojection factors (landmark id, frame stamp of the observation); not marginalized with
+  /// the LI window: their landmarks stay in the keyframe window.
+  std::vector<Residual> visual;
+  std::vector<std::pair<uint64_t, int64_t>> visual_obs;
+  std::vector<std::unique_ptr<ceres::CostFunction>> visual_owned;
+  std::unique_ptr<ceres::LossFunction> visual_loss;
+  std::vector<double*> rho_blocks;  ///< inverse distances in the problem
+  std::vector<int64_t> constant_knots;
+  int keyframes_to_marginalize = 0;  ///< oldest keyframes that leave after the solve  ///< knots of visual factors outside [first_knot, last_knot]
   int solver_iterations = 0;
   int64_t num_associated = 0;  ///< points with a plane in the last association
 };

@@ -1,19 +1,20 @@
-// LioEstimator: buffering, window scheduling, the local map and the output poses.
+// Estimator: buffering, window scheduling, the local map and the output poses.
 // The per-window problem (initialization of new knots, association, solve, marginalization) is in
-// lio_window.cpp.
-#include "clic/estimator/lio_estimator.h"
+// window.cpp.
+#include "clic/estimator/estimator.h"
 
 #include <algorithm>
 #include <chrono>
+#include <stdexcept>
 
-#include "lio_window.h"
+#include "window.h"
 #include "clic/factor/so3_manifold.h"
 #include "clic/lidar/deskew.h"
 #include "clic/lidar/feature_extractor.h"
 
 namespace clic::estimator {
 
-LioEstimator::LioEstimator(const EstimatorOptions& options, Logger logger)
+Estimator::Estimator(const EstimatorOptions& options, Logger logger)
     : o_(options),
       log_(std::move(logger)),
       initializer_(options.init, log_),
@@ -27,22 +28,36 @@ LioEstimator::LioEstimator(const EstimatorOptions& options, Logger logger)
     q_il_.emplace_back(l.T_imu_lidar.linear());
     t_il_.push_back(l.T_imu_lidar.translation());
   }
+  if (o_.camera) {
+    std::string error;
+    camera_ = visual::MakeCameraModel(o_.camera->params, &error);
+    if (!camera_) throw std::invalid_argument("camera: " + error);
+    tracker_ = std::make_unique<visual::FeatureTracker>(o_.camera->tracker, camera_);
+    keyframes_ = std::make_unique<visual::KeyframeWindow>(o_.camera->keyframes);
+    q_ic_ = Eigen::Quaterniond(o_.camera->T_imu_cam.linear()).normalized();
+    t_ic_ = o_.camera->T_imu_cam.translation();
+    camera_time_offset_ = o_.camera->time_offset;
+  }
 }
 
-LioEstimator::~LioEstimator() = default;
+Estimator::~Estimator() = default;
 
-const lidar::LocalMap& LioEstimator::Map() const { return *map_; }
-Eigen::Vector3d LioEstimator::GyroBias() const { return biases_.empty() ? Eigen::Vector3d::Zero() : biases_.back().gyro; }
-Eigen::Vector3d LioEstimator::AccelBias() const {
+const lidar::LocalMap& Estimator::Map() const { return *map_; }
+Eigen::Vector3d Estimator::GyroBias() const { return biases_.empty() ? Eigen::Vector3d::Zero() : biases_.back().gyro; }
+Eigen::Vector3d Estimator::AccelBias() const {
   return biases_.empty() ? Eigen::Vector3d::Zero() : biases_.back().accel;
 }
 
-void LioEstimator::AddImu(const ImuSample& s) {
+void Estimator::AddImu(const ImuSample& s) {
   if (!imu_.empty() && s.t_ns <= imu_.back().t_ns) {
     if (++dropped_imu_ == 1) log_.Warn("IMU sample at ", s.t_ns, " ns is not newer than the previous one: dropped");
     return;
   }
   imu_.push_back(s);
+  if (camera_) {
+    recent_gyro_.push_back(s);
+    while (recent_gyro_.front().t_ns < s.t_ns - SecToNs(1.0)) recent_gyro_.pop_front();
+  }
   if (init_) return;
   init_ = initializer_.Add(s);
   if (!init_) {
@@ -53,6 +68,7 @@ void LioEstimator::AddImu(const ImuSample& s) {
       while (!f.empty() && f.front().t_ns < keep_from) f.pop_front();
     }
     while (!pending_.empty() && pending_.front().end_ns < keep_from - SecToNs(1.0)) pending_.pop_front();
+    while (!frames_.empty() && ImageTime(frames_.front().t_ns) < keep_from) frames_.pop_front();
     return;
   }
   t0_ = init_->t_ns;
@@ -64,7 +80,7 @@ void LioEstimator::AddImu(const ImuSample& s) {
   while (!imu_.empty() && imu_.front().t_ns < t0_) imu_.pop_front();
 }
 
-void LioEstimator::AddScan(const LidarScan& scan) {
+void Estimator::AddScan(const LidarScan& scan) {
   const auto t_start = std::chrono::steady_clock::now();
   if (scan.lidar < 0 || scan.lidar >= static_cast<int>(o_.lidars.size())) {
     if (++dropped_scans_ == 1) log_.Error("scan of LiDAR ", scan.lidar, " but only ", o_.lidars.size(), " are configured");
@@ -82,7 +98,7 @@ void LioEstimator::AddScan(const LidarScan& scan) {
   timing_.stage_s["others"] += std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
 }
 
-bool LioEstimator::Ready(int64_t w) const {
+bool Estimator::Ready(int64_t w) const {
   if (!trajectory_ || imu_.empty()) return false;
   const int64_t end = WindowStart(w + 1);
   if (imu_.back().t_ns < end) return false;
@@ -92,10 +108,15 @@ bool LioEstimator::Ready(int64_t w) const {
   for (int64_t e : lidar_end_ns_) {
     if (e < end && !waited) return false;
   }
+  // The camera too: the frames exposed before the end should be in (again unless it is silent).
+  if (camera_ && !waited &&
+      (last_image_ns_ == std::numeric_limits<int64_t>::min() || ImageTime(last_image_ns_) < end)) {
+    return false;
+  }
   return true;
 }
 
-int LioEstimator::Process() {
+int Estimator::Process() {
   int solved = 0;
   while (Ready(next_window_)) {
     Solve(next_window_++);
@@ -104,7 +125,7 @@ int LioEstimator::Process() {
   return solved;
 }
 
-void LioEstimator::UpdateMap(int64_t final_ns) {
+void Estimator::UpdateMap(int64_t final_ns) {
   // Scans whose every point has its final pose enter the map (if they are keyscans).
   while (!pending_.empty() && pending_.front().end_ns < final_ns) {
     const Pending& scan = pending_.front();
@@ -125,13 +146,13 @@ void LioEstimator::UpdateMap(int64_t final_ns) {
   }
 }
 
-std::vector<std::vector<Eigen::Vector3d>> LioEstimator::TakeNewKeyscans() {
+std::vector<std::vector<Eigen::Vector3d>> Estimator::TakeNewKeyscans() {
   std::vector<std::vector<Eigen::Vector3d>> out;
   out.swap(new_keyscans_);
   return out;
 }
 
-std::optional<LioEstimator::State> LioEstimator::LatestState() const {
+std::optional<Estimator::State> Estimator::LatestState() const {
   if (!trajectory_ || next_window_ == 0) return std::nullopt;
   State s;
   s.t_ns = WindowStart(next_window_);
@@ -145,7 +166,7 @@ std::optional<LioEstimator::State> LioEstimator::LatestState() const {
   return s;
 }
 
-void LioEstimator::EmitPoses(int64_t until_ns, std::vector<spline::TimedPose>* out) {
+void Estimator::EmitPoses(int64_t until_ns, std::vector<spline::TimedPose>* out) {
   const int64_t step = SecToNs(1.0 / o_.output_rate_hz);
   for (; next_output_ns_ < until_ns; next_output_ns_ += step) {
     const auto pose = trajectory_->PoseAt(next_output_ns_);
@@ -154,13 +175,13 @@ void LioEstimator::EmitPoses(int64_t until_ns, std::vector<spline::TimedPose>* o
   }
 }
 
-std::vector<spline::TimedPose> LioEstimator::TakeFinalPoses() {
+std::vector<spline::TimedPose> Estimator::TakeFinalPoses() {
   std::vector<spline::TimedPose> out;
   if (trajectory_) EmitPoses(final_ns_, &out);
   return out;
 }
 
-std::vector<spline::TimedPose> LioEstimator::TakeRemainingPoses() {
+std::vector<spline::TimedPose> Estimator::TakeRemainingPoses() {
   std::vector<spline::TimedPose> out;
   if (trajectory_ && next_window_ > 0) EmitPoses(WindowStart(next_window_) + 1, &out);
   return out;

@@ -1,0 +1,305 @@
+// Estimator: the camera (paper Sec. V-B) -- tracking on arrival, the keyframe window, landmark
+// triangulation from the spline, reprojection factors and the marginalization of keyframes.
+#include <ceres/ceres.h>
+
+#include <chrono>
+#include <set>
+
+#include "clic/factor/visual_factor.h"
+#include "clic/visual/triangulation.h"
+#include "window.h"
+
+namespace clic::estimator {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double Seconds(Clock::time_point since) { return std::chrono::duration<double>(Clock::now() - since).count(); }
+
+}  // namespace
+
+int64_t Estimator::ImageTime(int64_t stamp_ns) const { return stamp_ns + SecToNs(camera_time_offset_); }
+
+std::optional<Eigen::Isometry3d> Estimator::CameraPose(int64_t stamp_ns) const {
+  if (!trajectory_) return std::nullopt;
+  const auto pose = trajectory_->PoseAt(ImageTime(stamp_ns));
+  if (!pose) return std::nullopt;
+  return Eigen::Isometry3d(Eigen::Translation3d(pose->p_w_b + pose->q_w_b * t_ic_) * (pose->q_w_b * q_ic_));
+}
+
+std::optional<Eigen::Quaterniond> Estimator::GyroRotation(int64_t from_ns, int64_t to_ns) const {
+  if (recent_gyro_.empty() || recent_gyro_.front().t_ns > from_ns || to_ns <= from_ns) return std::nullopt;
+  const Eigen::Vector3d bg = GyroBias();
+  Eigen::Quaterniond R = Eigen::Quaterniond::Identity();
+  for (size_t k = 0; k < recent_gyro_.size(); ++k) {
+    const int64_t a = std::max(from_ns, recent_gyro_[k].t_ns);
+    const int64_t b = k + 1 < recent_gyro_.size() ? std::min(to_ns, recent_gyro_[k + 1].t_ns) : to_ns;
+    if (b <= a) continue;  // the last sample's rate holds past it
+    R = R * so3::Exp(((recent_gyro_[k].gyro - bg) * NsToSec(b - a)).eval());
+  }
+  return R.normalized();
+}
+
+void Estimator::AddImage(const Image& image) {
+  if (!camera_) return;
+  const auto t_start = Clock::now();
+  if (image.t_ns <= last_image_ns_) {
+    log_.LogOnce(LogLevel::kWarn, "image-order", "an image not newer than the previous one was dropped");
+    ++dropped_images_;
+    return;
+  }
+  if (image.width != camera_->Width() || image.height != camera_->Height() ||
+      image.data.size() != static_cast<size_t>(image.width) * static_cast<size_t>(image.height)) {
+    log_.LogOnce(LogLevel::kError, "image-size",
+                 "an image of " + std::to_string(image.width) + "x" + std::to_string(image.height) +
+                     " but camera.width/height say " + std::to_string(camera_->Width()) + "x" +
+                     std::to_string(camera_->Height()) + ": images of another size are dropped");
+    ++dropped_images_;
+    return;
+  }
+  std::optional<Eigen::Quaterniond> R_prev_cur;
+  if (last_image_ns_ != std::numeric_limits<int64_t>::min()) {
+    const auto R_imu = GyroRotation(ImageTime(last_image_ns_), ImageTime(image.t_ns));
+    if (R_imu) R_prev_cur = q_ic_.conjugate() * *R_imu * q_ic_;
+  }
+  last_image_ns_ = image.t_ns;
+  last_tracked_ = tracker_->Track(image, R_prev_cur);
+  Frame f;
+  f.t_ns = image.t_ns;
+  for (const visual::Feature& feature : last_tracked_.features) {
+    Eigen::Vector3d bearing;
+    if (!camera_->Lift(feature.uv, &bearing)) continue;
+    f.ids.push_back(feature.id);
+    f.uv.push_back(feature.uv);
+    f.bearings.push_back(bearing);
+  }
+  frames_.push_back(std::move(f));
+  while (frames_.size() > 400) frames_.pop_front();  // bounded before the initialization
+  ++timing_.images;
+  timing_.stage_s["visual_frontend"] += Seconds(t_start);
+}
+
+std::optional<double> Estimator::TransferAnchor(const visual::Landmark& l) const {
+  const auto T_a = CameraPose(l.obs[0].frame_ns);
+  const auto T_b = CameraPose(l.obs[1].frame_ns);
+  if (!T_a || !T_b || !(l.rho > 0.0)) return std::nullopt;
+  const Eigen::Vector3d p_b = T_b->inverse() * (*T_a * (l.obs[0].bearing / l.rho));
+  const double d = l.obs[1].bearing.dot(p_b);
+  if (!(d >= o_.camera->min_depth && d <= o_.camera->max_depth)) return std::nullopt;
+  return 1.0 / d;
+}
+
+void Estimator::UpdateVisualWindow(Window* win) {
+  const CameraOptions& c = *o_.camera;
+  ceres::LossFunction* loss = nullptr;
+  std::string error;
+  factor::MakeLoss(c.loss, &loss, &error);  // validated when the options were loaded
+  win->visual_loss.reset(loss);
+  const auto transfer = [this](const visual::Landmark& l) { return TransferAnchor(l); };
+  while (!frames_.empty() && ImageTime(frames_.front().t_ns) < win->end_ns) {
+    const Frame f = std::move(frames_.front());
+    frames_.pop_front();
+    const auto T_w_c = CameraPose(f.t_ns);
+    if (!T_w_c) continue;  // before the initialization
+    const auto slide = keyframes_->Add(f.t_ns, Eigen::Quaterniond(T_w_c->linear()), f.ids, f.uv, f.bearings);
+    if (slide == visual::KeyframeWindow::Slide::kMarginalizeOldest) {
+      ++win->keyframes_to_marginalize;  // after the solve, at the optimized state
+    } else if (slide == visual::KeyframeWindow::Slide::kDropSecondNewest) {
+      keyframes_->DropSecondNewest(transfer);
+    }
+  }
+  Triangulate();
+  AddVisualFactors(win);
+}
+
+void Estimator::Triangulate() {
+  const CameraOptions& c = *o_.camera;
+  const double min_angle = c.min_triangulation_angle_deg * M_PI / 180.0;
+  for (auto& [id, l] : keyframes_->Landmarks()) {
+    if (l.triangulated || static_cast<int>(l.obs.size()) < c.min_observations) continue;
+    std::vector<Eigen::Isometry3d> poses;
+    std::vector<Eigen::Vector3d> bearings;
+    for (const visual::Observation& ob : l.obs) {
+      const auto T = CameraPose(ob.frame_ns);
+      if (!T) break;
+      poses.push_back(*T);
+      bearings.push_back(ob.bearing);
+    }
+    if (poses.size() != l.obs.size() || visual::MaxRayAngle(poses, bearings) < min_angle) continue;
+    const auto p_w = visual::TriangulateRays(poses, bearings);
+    bool ok = p_w.has_value();
+    for (size_t k = 0; ok && k < poses.size(); ++k) {
+      const Eigen::Vector3d p_c = poses[k].inverse() * *p_w;
+      Eigen::Vector2d uv;
+      ok = bearings[k].dot(p_c) > 0.0 && camera_->Project(p_c, &uv) && (uv - l.obs[k].uv).norm() <= c.max_reprojection_px;
+    }
+    const double depth = ok ? bearings[0].dot(poses[0].inverse() * *p_w) : 0.0;
+    if (!ok || depth < c.min_depth || depth > c.max_depth) {
+      ++l.failures;
+      continue;
+    }
+    l.rho = 1.0 / depth;
+    l.triangulated = true;
+
+    ++timing_.landmarks_triangulated;
+  }
+}
+
+namespace {
+
+/// Where a frame stamp falls on the knot grid for ReprojectionFactor (segment by the exposure
+/// time, offset from the stamp: the factor adds t_C itself).
+std::optional<factor::SplineTime> FrameTime(const spline::CubicTrajectory& traj, int64_t stamp_ns, int64_t image_ns) {
+  const auto sp = traj.Locate(image_ns);
+  if (!sp) return std::nullopt;
+  return factor::SplineTime{sp->segment, static_cast<double>(stamp_ns - traj.KnotTimeNs(sp->segment))};
+}
+
+/// A frame whose pose mixes held and active control points would let the reprojection error of a
+/// mostly held pose move the active ones through a small B-spline weight (an amplified, unstable
+/// pull on the velocity): only frames entirely held or entirely active are used.
+bool Unmixed(const factor::SplineTime& t, int64_t first_knot, int64_t last_knot) {
+  return t.segment + 3 < first_knot || (t.segment >= first_knot && t.segment + 3 <= last_knot);
+}
+
+}  // namespace
+
+void Estimator::AddVisualFactors(Window* win) {
+  const CameraOptions& c = *o_.camera;
+  spline::CubicTrajectory& traj = *trajectory_;
+  const double dt = static_cast<double>(dt_ns_);
+  std::set<int64_t> constant_knots;
+  for (auto& [id, l] : keyframes_->Landmarks()) {
+    if (!l.triangulated || l.obs.size() < 2) continue;
+    std::vector<factor::SplineTime> times;
+    bool active = false;
+    for (const visual::Observation& ob : l.obs) {
+      const auto t = FrameTime(traj, ob.frame_ns, ImageTime(ob.frame_ns));
+      if (!t) break;
+      times.push_back(*t);
+      active = active || t->segment + 3 >= win->first_knot;
+    }
+    if (!active || times.size() != l.obs.size()) continue;
+    // A frame whose pose mixes held and active control points would let the reprojection error of
+    // a mostly held pose move the active ones with a small B-spline weight (an amplified, unstable
+    // pull): only frames entirely held or entirely active are used.
+    const auto frame_ok = [&](const factor::SplineTime& t) { return Unmixed(t, win->first_knot, win->last_knot); };
+    if (!frame_ok(times[0])) continue;
+    const size_t before = win->visual.size();
+    for (size_t k = 1; k < l.obs.size(); ++k) {
+      if (!frame_ok(times[k])) continue;
+      auto cost = std::make_unique<factor::ReprojectionFactor>(times[0], times[k], dt, l.obs[0].bearing, l.obs[k].uv,
+                                                               camera_, c.sigma_px);
+      std::vector<double*> blocks;
+      for (int64_t knot : cost->Knots()) blocks.push_back(traj.RotationKnot(knot).coeffs().data());
+      for (int64_t knot : cost->Knots()) blocks.push_back(traj.PositionKnot(knot).data());
+      blocks.insert(blocks.end(), {q_ic_.coeffs().data(), t_ic_.data(), &l.rho, &camera_time_offset_});
+      for (int64_t knot : cost->Knots()) {
+        if (knot < win->first_knot || knot > win->last_knot) constant_knots.insert(knot);
+      }
+      win->visual.push_back({cost.get(), win->visual_loss.get(), std::move(blocks)});
+      win->visual_obs.emplace_back(id, l.obs[k].frame_ns);
+      win->visual_owned.push_back(std::move(cost));
+    }
+    if (win->visual.size() > before) win->rho_blocks.push_back(&l.rho);
+  }
+  win->constant_knots.assign(constant_knots.begin(), constant_knots.end());
+  timing_.visual_factors += static_cast<int64_t>(win->visual.size());
+}
+
+void Estimator::MarginalizeOldestKeyframe(Window* win) {
+  const CameraOptions& c = *o_.camera;
+  spline::CubicTrajectory& traj = *trajectory_;
+  const double dt = static_cast<double>(dt_ns_);
+  factor::Marginalizer m;
+  std::vector<std::unique_ptr<ceres::CostFunction>> costs;  // must outlive Marginalize()
+  std::vector<double*> drop;
+  for (uint64_t id : keyframes_->AnchoredInOldest()) {
+    visual::Landmark& l = keyframes_->Landmarks().at(id);
+    std::vector<factor::SplineTime> times;
+    bool active = false;
+    for (const visual::Observation& ob : l.obs) {
+      const auto t = FrameTime(traj, ob.frame_ns, ImageTime(ob.frame_ns));
+      if (!t) break;
+      times.push_back(*t);
+      active = active || t->segment + 3 >= win->first_knot;
+    }
+    if (!active || times.size() != l.obs.size() || l.obs.size() < 2) continue;  // nothing to keep
+    if (!Unmixed(times[0], win->first_knot, win->last_knot)) continue;
+    for (size_t k = 1; k < l.obs.size(); ++k) {
+      if (!Unmixed(times[k], win->first_knot, win->last_knot)) continue;
+      auto cost = std::make_unique<factor::ReprojectionFactor>(times[0], times[k], dt, l.obs[0].bearing, l.obs[k].uv,
+                                                               camera_, c.sigma_px);
+      std::vector<double*> blocks;
+      for (int64_t knot : cost->Knots()) {
+        double* q = traj.RotationKnot(knot).coeffs().data();
+        blocks.push_back(q);
+        if (knot < win->first_knot) m.SetConstant(q);
+        else m.SetQuaternion(q);
+      }
+      for (int64_t knot : cost->Knots()) {
+        double* p = traj.PositionKnot(knot).data();
+        blocks.push_back(p);
+        if (knot < win->first_knot) m.SetConstant(p);
+      }
+      blocks.insert(blocks.end(), {q_ic_.coeffs().data(), t_ic_.data(), &l.rho, &camera_time_offset_});
+      m.AddFactor(cost.get(), win->visual_loss.get(), blocks);
+      costs.push_back(std::move(cost));
+    }
+    drop.push_back(&l.rho);
+  }
+  if (drop.empty()) return;
+  m.SetConstant(q_ic_.coeffs().data());
+  m.SetConstant(t_ic_.data());
+  m.SetConstant(&camera_time_offset_);
+  std::unique_ptr<factor::PriorFactor> prior = m.Marginalize(drop);
+  if (!prior) return;
+  win->fixed.push_back({prior.get(), nullptr, prior->Addresses()});
+  win->owned.push_back(std::move(prior));
+}
+
+void Estimator::SlideVisualWindow(Window* win) {
+  // Landmarks anchored in the oldest keyframe: marginalized into the prior (their information is
+  // kept there, so they must not live on: re-anchoring them would count their observations twice),
+  // or, with visual.marginalize_landmarks false, moved to their next observation.
+  const bool marginalize = o_.camera->marginalize_landmarks;
+  const auto transfer = [this, marginalize](const visual::Landmark& l) {
+    return marginalize ? std::optional<double>() : TransferAnchor(l);
+  };
+  for (int k = 0; k < win->keyframes_to_marginalize; ++k) {
+    if (marginalize) MarginalizeOldestKeyframe(win);
+    keyframes_->RemoveOldest(transfer);
+  }
+}
+
+void Estimator::RemoveVisualOutliers(Window* win) {
+  const CameraOptions& c = *o_.camera;
+  std::vector<std::pair<uint64_t, int64_t>> outliers;
+  for (size_t i = 0; i < win->visual.size(); ++i) {
+    const auto& r = win->visual[i];
+    double residual[2];
+    const bool ok = r.cost->Evaluate(r.blocks.data(), residual, nullptr);
+    if (!ok || Eigen::Vector2d(residual[0], residual[1]).norm() * c.sigma_px > c.outlier_px) {
+      outliers.push_back(win->visual_obs[i]);
+    }
+  }
+  std::vector<uint64_t> bad;
+  for (const auto& [id, l] : keyframes_->Landmarks()) {
+    if (l.triangulated && !(l.rho >= 1.0 / c.max_depth && l.rho <= 1.0 / c.min_depth)) bad.push_back(id);
+  }
+  for (const auto& [id, frame_ns] : outliers) keyframes_->RemoveObservation(id, frame_ns);
+  for (uint64_t id : bad) keyframes_->RemoveLandmark(id);
+  timing_.visual_outliers += static_cast<int64_t>(outliers.size() + bad.size());
+}
+
+std::vector<Eigen::Vector3d> Estimator::Landmarks() const {
+  std::vector<Eigen::Vector3d> out;
+  if (!keyframes_) return out;
+  for (const auto& [id, l] : keyframes_->Landmarks()) {
+    if (!l.triangulated || !(l.rho > 0.0)) continue;
+    const auto T = CameraPose(l.obs[0].frame_ns);
+    if (T) out.push_back(*T * (l.obs[0].bearing / l.rho));
+  }
+  return out;
+}
+
+}  // namespace clic::estimator

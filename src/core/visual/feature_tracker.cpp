@@ -1,0 +1,289 @@
+// The KLT feature tracker (see feature_tracker.h). The outlier test is an essential-matrix
+// RANSAC on the features' unit bearings (8-point, angular residuals, the threshold in pixels at
+// the image centre), like VINS-Mono's fundamental matrix on a virtual pinhole but valid for
+// fisheye rays beyond 90 deg.
+#include "clic/visual/feature_tracker.h"
+
+#include <opencv2/imgproc.hpp>
+#include <opencv2/video/tracking.hpp>
+
+#include <Eigen/SVD>
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+#include <random>
+
+namespace clic::visual {
+namespace {
+
+/// Pixels per radian of the camera at its principal point (the angular scale of a pixel error).
+double PixelsPerRadian(const CameraModel& camera) {
+  Eigen::Vector2d c, d;
+  const double eps = 1e-3;
+  if (!camera.Project(Eigen::Vector3d(0.0, 0.0, 1.0), &c) ||
+      !camera.Project(Eigen::Vector3d(std::sin(eps), 0.0, std::cos(eps)), &d)) {
+    return 460.0;
+  }
+  return (d - c).norm() / eps;
+}
+
+/// The essential matrix of 8 or more bearing pairs (f2^T E f1 = 0), least squares, projected to
+/// the essential manifold.
+Eigen::Matrix3d EssentialFromBearings(const std::vector<Eigen::Vector3d>& f1, const std::vector<Eigen::Vector3d>& f2,
+                                      const std::vector<int>& idx) {
+  Eigen::MatrixXd A(static_cast<Eigen::Index>(idx.size()), 9);
+  for (size_t r = 0; r < idx.size(); ++r) {
+    const Eigen::Vector3d& a = f1[static_cast<size_t>(idx[r])];
+    const Eigen::Vector3d& b = f2[static_cast<size_t>(idx[r])];
+    for (int i = 0; i < 3; ++i) {
+      for (int j = 0; j < 3; ++j) A(static_cast<Eigen::Index>(r), 3 * i + j) = b(i) * a(j);
+    }
+  }
+  Eigen::JacobiSVD<Eigen::MatrixXd> svd(A, Eigen::ComputeFullV);
+  const Eigen::VectorXd e = svd.matrixV().col(8);
+  Eigen::Matrix3d E;
+  E << e(0), e(1), e(2), e(3), e(4), e(5), e(6), e(7), e(8);
+  Eigen::JacobiSVD<Eigen::Matrix3d> s(E, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  const double sigma = 0.5 * (s.singularValues()(0) + s.singularValues()(1));
+  return s.matrixU() * Eigen::Vector3d(sigma, sigma, 0.0).asDiagonal() * s.matrixV().transpose();
+}
+
+/// Angular distance (rad, as sin) of each ray from the other's epipolar plane; the larger one.
+double EpipolarError(const Eigen::Matrix3d& E, const Eigen::Vector3d& f1, const Eigen::Vector3d& f2) {
+  const Eigen::Vector3d n2 = E * f1, n1 = E.transpose() * f2;
+  const double d = std::abs(f2.dot(n2));
+  const double a = n2.norm(), b = n1.norm();
+  if (a < 1e-12 || b < 1e-12) return 0.0;  // degenerate E (no translation): consistent with every pair
+  return std::max(d / a, d / b);
+}
+
+}  // namespace
+
+struct FeatureTracker::Impl {
+  TrackerOptions o;
+  std::shared_ptr<const CameraModel> camera;
+  cv::Ptr<cv::CLAHE> clahe;
+  cv::Mat valid;  ///< 255 where features may be (border, fisheye circle)
+  cv::Mat prev;
+  std::vector<cv::Mat> prev_pyramid;
+  std::vector<cv::Point2f> pts;
+  std::vector<uint64_t> ids;
+  std::vector<int> lengths;
+  uint64_t next_id = 0;
+  double pixels_per_radian = 460.0;
+  std::mt19937 rng{12345};
+
+  bool Valid(const cv::Point2f& p) const {
+    const int u = static_cast<int>(std::lround(p.x)), v = static_cast<int>(std::lround(p.y));
+    if (u < 0 || v < 0 || u >= valid.cols || v >= valid.rows) return false;
+    return valid.at<uint8_t>(v, u) != 0;
+  }
+
+  void MakeMask(int width, int height) {
+    valid = cv::Mat(height, width, CV_8UC1, cv::Scalar(0));
+    const int b = static_cast<int>(std::ceil(o.border));
+    if (width > 2 * b && height > 2 * b) valid(cv::Rect(b, b, width - 2 * b, height - 2 * b)).setTo(255);
+    if (o.mask_radius > 0.0) {
+      Eigen::Vector2d c;
+      if (!camera->Project(Eigen::Vector3d(0.0, 0.0, 1.0), &c)) c = Eigen::Vector2d(width / 2.0, height / 2.0);
+      cv::Mat circle(height, width, CV_8UC1, cv::Scalar(0));
+      cv::circle(circle, cv::Point(static_cast<int>(std::lround(c.x())), static_cast<int>(std::lround(c.y()))),
+                 static_cast<int>(o.mask_radius), cv::Scalar(255), cv::FILLED);
+      cv::bitwise_and(valid, circle, valid);
+    }
+  }
+
+  /// Where the previous features should land if the camera only rotates by R_prev_cur.
+  std::vector<cv::Point2f> Predict(const Eigen::Quaterniond& R_prev_cur) const {
+    std::vector<cv::Point2f> out = pts;
+    const Eigen::Matrix3d R_cur_prev = R_prev_cur.conjugate().toRotationMatrix();
+    for (size_t i = 0; i < pts.size(); ++i) {
+      Eigen::Vector3d f;
+      Eigen::Vector2d uv;
+      if (!camera->Lift(Eigen::Vector2d(pts[i].x, pts[i].y), &f)) continue;
+      if (!camera->Project(R_cur_prev * f, &uv) || !camera->InImage(uv)) continue;
+      out[i] = cv::Point2f(static_cast<float>(uv.x()), static_cast<float>(uv.y()));
+    }
+    return out;
+  }
+
+  /// RANSAC inliers of the essential matrix between the two sets of pixels (all if < 8 or on failure).
+  std::vector<uint8_t> Ransac(const std::vector<cv::Point2f>& a, const std::vector<cv::Point2f>& b) {
+    const size_t n = a.size();
+    std::vector<uint8_t> inlier(n, 1);
+    std::vector<Eigen::Vector3d> f1(n), f2(n);
+    std::vector<int> usable;
+    for (size_t i = 0; i < n; ++i) {
+      if (camera->Lift(Eigen::Vector2d(a[i].x, a[i].y), &f1[i]) && camera->Lift(Eigen::Vector2d(b[i].x, b[i].y), &f2[i])) {
+        usable.push_back(static_cast<int>(i));
+      } else {
+        inlier[i] = 0;
+      }
+    }
+    if (usable.size() < 12) return inlier;
+    const double threshold = o.ransac_threshold / pixels_per_radian;
+    std::vector<int> best;
+    std::vector<int> sample(8);
+    int iterations = 200;  // lowered as the consensus grows: 99 % to draw one all-inlier sample
+    for (int iter = 0; iter < iterations; ++iter) {
+      for (int& s : sample) s = usable[std::uniform_int_distribution<size_t>(0, usable.size() - 1)(rng)];
+      const Eigen::Matrix3d E = EssentialFromBearings(f1, f2, sample);
+      std::vector<int> inliers;
+      for (int i : usable) {
+        if (EpipolarError(E, f1[static_cast<size_t>(i)], f2[static_cast<size_t>(i)]) < threshold) inliers.push_back(i);
+      }
+      if (inliers.size() > best.size()) {
+        best.swap(inliers);
+        const double w = static_cast<double>(best.size()) / static_cast<double>(usable.size());
+        const double all_inliers = std::pow(w, 8);
+        if (all_inliers > 1.0 - 1e-9) break;
+        const double needed = std::ceil(std::log(0.01) / std::log1p(-all_inliers)) + 1.0;
+        if (needed < iterations) iterations = static_cast<int>(needed);
+      }
+    }
+    if (best.size() >= 8) {  // refit on the consensus, final classification
+      const Eigen::Matrix3d E = EssentialFromBearings(f1, f2, best);
+      std::vector<int> refit;
+      for (int i : usable) {
+        if (EpipolarError(E, f1[static_cast<size_t>(i)], f2[static_cast<size_t>(i)]) < threshold) refit.push_back(i);
+      }
+      if (refit.size() >= best.size()) best.swap(refit);
+    }
+    for (int i : usable) inlier[static_cast<size_t>(i)] = 0;
+    for (int i : best) inlier[static_cast<size_t>(i)] = 1;
+    return inlier;
+  }
+};
+
+FeatureTracker::FeatureTracker(const TrackerOptions& options, std::shared_ptr<const CameraModel> camera)
+    : impl_(std::make_unique<Impl>()) {
+  impl_->o = options;
+  impl_->camera = std::move(camera);
+  if (options.equalize) impl_->clahe = cv::createCLAHE(3.0, cv::Size(8, 8));
+  impl_->MakeMask(impl_->camera->Width(), impl_->camera->Height());
+  impl_->pixels_per_radian = PixelsPerRadian(*impl_->camera);
+}
+
+FeatureTracker::~FeatureTracker() = default;
+
+TrackedFrame FeatureTracker::Track(const Image& image, const std::optional<Eigen::Quaterniond>& R_prev_cur) {
+  Impl& s = *impl_;
+  stats_ = TrackerStats();
+  TrackedFrame out;
+  out.t_ns = image.t_ns;
+  if (image.width != s.camera->Width() || image.height != s.camera->Height() ||
+      image.data.size() != static_cast<size_t>(image.width) * static_cast<size_t>(image.height)) {
+    return out;  // the caller checks the size; an image of another size resets nothing
+  }
+  const cv::Mat raw(image.height, image.width, CV_8UC1, const_cast<uint8_t*>(image.data.data()));
+  cv::Mat cur;
+  if (s.clahe) s.clahe->apply(raw, cur);
+  else cur = raw.clone();
+
+  const cv::Size window(s.o.window, s.o.window);
+  const cv::TermCriteria criteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 30, 0.01);
+  // One pyramid per image, shared by the forward and backward passes and the next image.
+  std::vector<cv::Mat> pyramid;
+  cv::buildOpticalFlowPyramid(cur, pyramid, window, s.o.pyramid_levels);
+  if (!s.pts.empty() && !s.prev_pyramid.empty()) {
+    std::vector<cv::Point2f> next = R_prev_cur ? s.Predict(*R_prev_cur) : s.pts;
+    std::vector<uint8_t> status, back_status;
+    std::vector<float> err;
+    cv::calcOpticalFlowPyrLK(s.prev_pyramid, pyramid, s.pts, next, status, err, window, s.o.pyramid_levels, criteria,
+                             cv::OPTFLOW_USE_INITIAL_FLOW);
+    std::vector<cv::Point2f> back = s.pts;
+    cv::calcOpticalFlowPyrLK(pyramid, s.prev_pyramid, next, back, back_status, err, window, s.o.pyramid_levels, criteria,
+                             cv::OPTFLOW_USE_INITIAL_FLOW);
+    std::vector<cv::Point2f> kept_prev, kept;
+    std::vector<uint64_t> kept_ids;
+    std::vector<int> kept_len;
+    for (size_t i = 0; i < s.pts.size(); ++i) {
+      const cv::Point2f d = back[i] - s.pts[i];
+      if (!status[i] || !back_status[i] || d.dot(d) > s.o.max_fb_error * s.o.max_fb_error || !s.Valid(next[i])) {
+        ++stats_.lost_klt;
+        continue;
+      }
+      kept_prev.push_back(s.pts[i]);
+      kept.push_back(next[i]);
+      kept_ids.push_back(s.ids[i]);
+      kept_len.push_back(s.lengths[i] + 1);
+    }
+    const std::vector<uint8_t> inlier = s.Ransac(kept_prev, kept);
+    s.pts.clear();
+    s.ids.clear();
+    s.lengths.clear();
+    for (size_t i = 0; i < kept.size(); ++i) {
+      if (!inlier[i]) {
+        ++stats_.rejected_ransac;
+        continue;
+      }
+      s.pts.push_back(kept[i]);
+      s.ids.push_back(kept_ids[i]);
+      s.lengths.push_back(kept_len[i]);
+    }
+    stats_.tracked = static_cast<int>(s.pts.size());
+  } else {
+    s.pts.clear();
+    s.ids.clear();
+    s.lengths.clear();
+  }
+
+  // Keep the longest tracks where features crowd, then top up with new corners away from them.
+  std::vector<size_t> order(s.pts.size());
+  std::iota(order.begin(), order.end(), 0);
+  std::stable_sort(order.begin(), order.end(), [&](size_t a, size_t b) { return s.lengths[a] > s.lengths[b]; });
+  cv::Mat mask = s.valid.clone();
+  const int radius = static_cast<int>(std::lround(s.o.min_distance));
+  std::vector<cv::Point2f> pts;
+  std::vector<uint64_t> ids;
+  std::vector<int> lengths;
+  for (size_t i : order) {
+    const cv::Point p(static_cast<int>(std::lround(s.pts[i].x)), static_cast<int>(std::lround(s.pts[i].y)));
+    if (mask.at<uint8_t>(p.y, p.x) == 0) continue;  // Valid() was checked: p is inside the image
+    pts.push_back(s.pts[i]);
+    ids.push_back(s.ids[i]);
+    lengths.push_back(s.lengths[i]);
+    cv::circle(mask, p, radius, cv::Scalar(0), cv::FILLED);
+  }
+  const int wanted = s.o.max_features - static_cast<int>(pts.size());
+  if (wanted > 0) {
+    std::vector<cv::Point2f> corners;
+    if (s.o.detect_half_resolution) {
+      // Shi-Tomasi on the image downsampled by 2 (a quarter of the pixels), then sub-pixel on the
+      // full image: pixel i of the half image covers full pixels 2i and 2i + 1.
+      cv::Mat half, half_mask;
+      cv::pyrDown(cur, half);
+      cv::resize(mask, half_mask, half.size(), 0.0, 0.0, cv::INTER_NEAREST);
+      cv::goodFeaturesToTrack(half, corners, wanted, s.o.quality, 0.5 * s.o.min_distance, half_mask, s.o.block_size);
+      for (cv::Point2f& c : corners) c = 2.0f * c + cv::Point2f(0.5f, 0.5f);
+    } else {
+      cv::goodFeaturesToTrack(cur, corners, wanted, s.o.quality, s.o.min_distance, mask, s.o.block_size);
+    }
+    if (!corners.empty()) {
+      const int half_window = s.o.detect_half_resolution ? 3 : 2;
+      cv::cornerSubPix(cur, corners, cv::Size(half_window, half_window), cv::Size(-1, -1),
+                       cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 10, 0.01));
+    }
+    for (const cv::Point2f& c : corners) {
+      if (!s.Valid(c)) continue;
+      const cv::Point p(static_cast<int>(std::lround(c.x)), static_cast<int>(std::lround(c.y)));
+      if (mask.at<uint8_t>(p.y, p.x) == 0) continue;  // moved next to a kept feature
+      pts.push_back(c);
+      ids.push_back(s.next_id++);
+      lengths.push_back(1);
+      ++stats_.detected;
+    }
+  }
+  s.pts.swap(pts);
+  s.ids.swap(ids);
+  s.lengths.swap(lengths);
+  s.prev = cur;
+  s.prev_pyramid = std::move(pyramid);
+  out.features.reserve(s.pts.size());
+  for (size_t i = 0; i < s.pts.size(); ++i) {
+    out.features.push_back({s.ids[i], Eigen::Vector2d(s.pts[i].x, s.pts[i].y), s.lengths[i]});
+  }
+  return out;
+}
+
+}  // namespace clic::visual
