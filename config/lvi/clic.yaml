@@ -90,18 +90,19 @@ map:
 solver:
   max_iterations: 6          # iterations per solve
   association_rounds: 2      # associate, solve, re-associate, solve again (paper: 2)
-  linear_solver: dense_normal_cholesky  # or dense_qr, dense_schur, sparse_normal_cholesky (SuiteSparse)
+  linear_solver: dense_schur  # eliminates the inverse distances first; or dense_normal_cholesky, dense_qr, sparse_normal_cholesky
   threads: 1                 # the single estimator thread of the benchmarks
   initial_trust_region_radius: 1.0e8  # LM's first damping: small (the window starts near its optimum)
 
 # --- visual front end: Shi-Tomasi corners tracked by KLT (paper Sec. V-B1) -----------------------
 tracker:
   max_features: 150        # features kept per image
-  min_distance: 25        # minimum distance between features (px)
+  min_distance: 25           # minimum distance between features (px)
+  min_new_features: 15       # new corners are searched for when at least this many are missing
   quality: 0.01              # Shi-Tomasi quality level, relative to the best corner
   block_size: 3              # corner detector block (px)
   pyramid_levels: 3          # KLT pyramid levels
-  window: 21                 # KLT window (px)
+  window: 15                 # KLT window (px)
   max_fb_error: 0.5          # forward-backward check: a feature tracked back farther than this is lost (px)
   ransac_threshold: 1.0      # essential-matrix RANSAC on bearings: px on a virtual focal of 460 px
   equalize: true             # CLAHE histogram equalization before tracking

@@ -36,6 +36,8 @@ ArgParser MakeParser() {
   p.Option("speed", "cruise speed in m/s (0: the motion's default)", std::string("0"));
   p.Option("shake", "handheld shaking scale (1: up to ~3 rad/s)", std::string("1"));
   p.Option("still", "seconds standing still at the start", std::string("2"));
+  p.Option("clearance", "open_field: only ground within this distance of the path (m; 0: LiDAR range + 10)",
+           std::string("0"));
   p.Option("threads", "worker threads for ray casting", std::string("2"));
   p.Option("start-stamp", "header stamp (s) of the first instant", std::string("1600000000"));
   return p;
@@ -72,6 +74,7 @@ bool ToOptions(const ArgParser& p, SimulatorOptions* o, std::string* error) {
       !p.GetDouble("camera-offset", &o->camera_time_offset, error) ||
       !p.GetDouble("lidar-offset", &o->lidar_time_offset, error) || !p.GetDouble("speed", &o->motion.speed, error) ||
       !p.GetDouble("shake", &o->motion.shake, error) || !p.GetDouble("still", &o->motion.still_s, error) ||
+      !p.GetDouble("clearance", &o->open_field_clearance, error) ||
       !p.GetInt("threads", &threads, error) || !p.GetDouble("start-stamp", &start_stamp, error)) {
     return false;
   }
@@ -168,7 +171,7 @@ void WriteSummary(const clic::sim::Simulator& sim, const ArgParser& args, const 
   YAML::Emitter y;
   y << YAML::BeginMap << YAML::Key << "command" << YAML::Value << YAML::BeginMap;
   for (const char* k : {"layout", "scene", "motion", "duration", "seed", "lidars", "bias-scale", "imu-offset",
-                        "camera-offset", "lidar-offset", "speed", "shake", "still", "start-stamp"}) {
+                        "camera-offset", "lidar-offset", "speed", "shake", "still", "clearance", "start-stamp"}) {
     y << YAML::Key << k << YAML::Value << args.Get(k);
   }
   y << YAML::Key << "no-camera" << YAML::Value << args.FlagSet("no-camera") << YAML::Key << "noise-free"

@@ -69,7 +69,7 @@ bool Simulator::Init(const SimulatorOptions& options, std::string* error) {
   scene.seed = o_.seed;
   double max_range = 0.0;
   for (const LidarSpec& l : layout_.lidars) max_range = std::max(max_range, l.max_range);
-  scene.open_field_min_distance = max_range + 10.0;
+  scene.open_field_min_distance = o_.open_field_clearance > 0.0 ? o_.open_field_clearance : max_range + 10.0;
   scene.clearance = o_.scene == ScenePreset::kHall ? 1.2 : 2.5;
   for (size_t k = 0; k < platform.size(); k += 40) scene.path.push_back(platform[k].p_w_b);
   scene_ = BuildScene(scene, error);

@@ -43,6 +43,8 @@ struct VisualCase {
   Eigen::Quaterniond q_ic;
   Eigen::Vector3d t_ic;
   double rho = 0.2, t_c = 0.0;
+  Eigen::Vector3d bearing;  ///< the anchor observation's unit bearing
+  Eigen::Vector2d uv;       ///< the target observation (px)
   std::unique_ptr<ReprojectionFactor> factor;
   std::vector<double*> params;
   std::set<const double*> quats;
@@ -71,6 +73,8 @@ VisualCase Make(std::mt19937& rng, test::RotationCase c, const std::shared_ptr<c
   Eigen::Vector2d uv;
   EXPECT_TRUE(cam->Project(T_w_cb.inverse() * x_w, &uv));
   uv += pixel_noise * test::RandomVector(rng).head<2>();
+  s.bearing = x_ca.normalized();
+  s.uv = uv;
   s.factor = std::make_unique<ReprojectionFactor>(anchor, target, kDtNs, x_ca.normalized(), uv, cam, 1.5);
   for (int64_t knot : s.factor->Knots()) s.params.push_back(s.knots.q[knot].coeffs().data());
   for (int64_t knot : s.factor->Knots()) s.params.push_back(s.knots.p[knot].data());
@@ -113,6 +117,48 @@ TEST(ReprojectionFactor, ResidualVanishesAtTheTrueStateAndScalesWithTheNoise) {
   VisualCase shared = Make(rng, test::RotationCase::kRandom, cam, {1, 0.2 * kDtNs}, {2, 0.6 * kDtNs}, 0.0, 0.0);
   EXPECT_EQ(shared.factor->Knots().size(), 5u);  // knots 1..5: segments 1 and 2 share three
   EXPECT_LT(test::EvaluateResiduals(*shared.factor, shared.params).norm(), 1e-8);
+}
+
+/// The camera pose of a frame of a case, as the factor computes it.
+Eigen::Isometry3d CameraPose(const VisualCase& s, const SplineTime& t) {
+  spline::CubicTrajectory traj(static_cast<int64_t>(kDtNs), 0);
+  for (size_t i = 0; i < s.knots.q.size(); ++i) traj.PushKnot(s.knots.q[i], s.knots.p[i]);
+  const auto pose = *traj.PoseAt(static_cast<int64_t>(t.segment * kDtNs + t.rel_ns + s.t_c * 1e9));
+  return Eigen::Isometry3d(Eigen::Translation3d(pose.p_w_b) * pose.q_w_b * Eigen::Translation3d(s.t_ic) * s.q_ic);
+}
+
+TEST(HeldFramesReprojectionFactor, AgreesWithTheSplineFactorAndItsJacobian) {
+  std::mt19937 rng(103);
+  for (const char* camera : {"viral", "lvi"}) {
+    const auto cam = Camera(camera);
+    for (const auto& [a, b] : std::vector<std::pair<SplineTime, SplineTime>>{{{1, 0.3 * kDtNs}, {6, 0.1 * kDtNs}},
+                                                                               {{2, 0.0}, {3, 0.5 * kDtNs}}}) {
+      VisualCase s = Make(rng, test::RotationCase::kRandom, cam, a, b, 2e-3, 2.0);
+      const Eigen::Isometry3d T_cb_ca = CameraPose(s, b).inverse() * CameraPose(s, a);
+      const HeldFramesReprojectionFactor held(T_cb_ca, s.bearing, s.uv, cam, 1.5);
+      for (double scale : {1.0, 0.7, 1.6}) {  // also away from the true inverse distance
+        double rho = s.rho * scale;
+        std::vector<double*> spline_params = s.params;
+        spline_params[spline_params.size() - 2] = &rho;
+        const Eigen::Vector2d r_spline = test::EvaluateResiduals(*s.factor, spline_params);
+        const Eigen::Vector2d r_held = test::EvaluateResiduals(held, {&rho});
+        EXPECT_LT((r_spline - r_held).norm(), 1e-9) << camera << " scale " << scale;
+        // rho's column of the spline factor, asked for alone (the other Jacobians not requested).
+        const int blocks = static_cast<int>(spline_params.size());
+        std::vector<double*> jac(blocks, nullptr);
+        double j_spline[2], j_held[2], r[2];
+        jac[blocks - 2] = j_spline;
+        ASSERT_TRUE(s.factor->Evaluate(spline_params.data(), r, jac.data()));
+        double* jh[1] = {j_held};
+        double const* ph[1] = {&rho};
+        ASSERT_TRUE(held.Evaluate(ph, r, jh));
+        EXPECT_NEAR(j_spline[0], j_held[0], 1e-7 * (1.0 + std::abs(j_held[0])));
+        EXPECT_NEAR(j_spline[1], j_held[1], 1e-7 * (1.0 + std::abs(j_held[1])));
+      }
+      const auto check = test::CheckJacobians(held, {&s.rho}, {});
+      EXPECT_LT(check.max_error, 1e-6) << check.report;
+    }
+  }
 }
 
 }  // namespace

@@ -132,6 +132,15 @@ class Estimator {
   void MarginalizeOldestKeyframe(Window* win);
   void Triangulate();
   void AddVisualFactors(Window* win);
+  /// The reprojection residual of a landmark's observation k, in the held-frames form when both
+  /// frames lie before the window; knots: the spline knots it touches (none when held).
+  struct VisualResidual {
+    std::unique_ptr<ceres::CostFunction> cost;
+    std::vector<double*> blocks;
+    std::vector<int64_t> knots;
+  };
+  VisualResidual MakeVisualResidual(visual::Landmark& l, size_t k, const std::vector<factor::SplineTime>& times,
+                                    int64_t first_knot);
   void RemoveVisualOutliers(Window* win);
   void SlideVisualWindow(Window* win);
   std::optional<Eigen::Isometry3d> CameraPose(int64_t stamp_ns) const;

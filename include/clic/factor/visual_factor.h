@@ -16,6 +16,9 @@
 /// Parameter blocks: the union of both frames' rotation knots, then of their position knots,
 /// q_I_C (4), t_I_C (3), rho (1), t_C (1, seconds).
 #include <ceres/cost_function.h>
+#include <ceres/sized_cost_function.h>
+
+#include <Eigen/Geometry>
 
 #include <memory>
 
@@ -39,6 +42,26 @@ class ReprojectionFactor final : public ceres::CostFunction {
   double dt_ns_;
   KnotUnion knots_;
   Eigen::Vector3d f_a_;
+  Eigen::Vector2d z_b_;
+  std::shared_ptr<const visual::CameraModel> camera_;
+  double w_;
+};
+
+/// The same residual when both frames' poses, the extrinsic and t_C are held (the common case of
+/// an observation in an older keyframe): with T_Cb_Ca = (T_G_Cb)^-1 T_G_Ca fixed,
+///   r = W (pi(R_ba f_a / rho + t_ba) - z_b),   dr/drho = -W J_pi R_ba f_a / rho^2,
+/// one parameter block (rho) instead of the knots', and no spline evaluation. It agrees with
+/// ReprojectionFactor at the poses it was built from.
+class HeldFramesReprojectionFactor final : public ceres::SizedCostFunction<2, 1> {
+ public:
+  HeldFramesReprojectionFactor(const Eigen::Isometry3d& T_cb_ca, const Eigen::Vector3d& bearing_a,
+                               const Eigen::Vector2d& uv_b, std::shared_ptr<const visual::CameraModel> camera,
+                               double sigma_px);
+  bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override;
+
+ private:
+  Eigen::Matrix3d R_ba_;
+  Eigen::Vector3d t_ba_, f_a_;
   Eigen::Vector2d z_b_;
   std::shared_ptr<const visual::CameraModel> camera_;
   double w_;

@@ -34,6 +34,9 @@ struct SimulatorOptions {
   double camera_time_offset = 0.0;
   double lidar_time_offset = 0.0;
   std::vector<Dropout> dropouts;
+  /// open_field: nothing but the ground within this distance of the path (m); <= 0: the LiDARs'
+  /// maximum range + 10 m, so that they see the ground only.
+  double open_field_clearance = 0.0;
   /// Header stamp of true time 0 (ns); Unix-like by default.
   int64_t start_stamp_ns = 1600000000LL * 1000000000LL;
   /// Knot spacing of the ground-truth spline (s) and rate of ground_truth.tum (Hz).

@@ -18,6 +18,9 @@ struct TrackerOptions {
   /// Features kept per image, and the minimum distance between them (px).
   int max_features = 150;
   double min_distance = 25.0;
+  /// New corners are searched for only when at least this many are missing (detection is the
+  /// costliest step; a few missing features are topped up a few images later).
+  int min_new_features = 15;
   /// Shi-Tomasi quality level (relative to the best corner) and block size.
   double quality = 0.01;
   int block_size = 3;

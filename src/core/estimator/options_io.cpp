@@ -72,6 +72,7 @@ Eigen::Isometry3d LoadTransform(const Config& c, const std::string& key) {
 void LoadTracker(const Config& c, visual::TrackerOptions* o) {
   o->max_features = c.Get("tracker.max_features", o->max_features);
   o->min_distance = c.Get("tracker.min_distance", o->min_distance);
+  o->min_new_features = c.Get("tracker.min_new_features", o->min_new_features);
   o->quality = c.Get("tracker.quality", o->quality);
   o->block_size = c.Get("tracker.block_size", o->block_size);
   o->pyramid_levels = c.Get("tracker.pyramid_levels", o->pyramid_levels);

@@ -161,12 +161,39 @@ bool Unmixed(const factor::SplineTime& t, int64_t first_knot, int64_t last_knot)
   return t.segment + 3 < first_knot || (t.segment >= first_knot && t.segment + 3 <= last_knot);
 }
 
+/// Both frames entirely before the window: their poses are held (and so are the extrinsic and t_C,
+/// which this issue does not estimate), so the residual depends on rho alone.
+bool Held(const factor::SplineTime& t, int64_t first_knot) { return t.segment + 3 < first_knot; }
+
 }  // namespace
 
-void Estimator::AddVisualFactors(Window* win) {
+Estimator::VisualResidual Estimator::MakeVisualResidual(visual::Landmark& l, size_t k,
+                                                        const std::vector<factor::SplineTime>& times,
+                                                        int64_t first_knot) {
   const CameraOptions& c = *o_.camera;
+  VisualResidual out;
+  if (Held(times[0], first_knot) && Held(times[k], first_knot)) {
+    const auto T_a = CameraPose(l.obs[0].frame_ns), T_b = CameraPose(l.obs[k].frame_ns);
+    if (T_a && T_b) {
+      out.cost = std::make_unique<factor::HeldFramesReprojectionFactor>(T_b->inverse() * *T_a, l.obs[0].bearing,
+                                                                        l.obs[k].uv, camera_, c.sigma_px);
+      out.blocks = {&l.rho};
+      return out;
+    }
+  }
   spline::CubicTrajectory& traj = *trajectory_;
-  const double dt = static_cast<double>(dt_ns_);
+  auto cost = std::make_unique<factor::ReprojectionFactor>(times[0], times[k], static_cast<double>(dt_ns_),
+                                                           l.obs[0].bearing, l.obs[k].uv, camera_, c.sigma_px);
+  for (int64_t knot : cost->Knots()) out.blocks.push_back(traj.RotationKnot(knot).coeffs().data());
+  for (int64_t knot : cost->Knots()) out.blocks.push_back(traj.PositionKnot(knot).data());
+  out.blocks.insert(out.blocks.end(), {q_ic_.coeffs().data(), t_ic_.data(), &l.rho, &camera_time_offset_});
+  out.knots = cost->Knots();
+  out.cost = std::move(cost);
+  return out;
+}
+
+void Estimator::AddVisualFactors(Window* win) {
+  spline::CubicTrajectory& traj = *trajectory_;
   std::set<int64_t> constant_knots;
   for (auto& [id, l] : keyframes_->Landmarks()) {
     if (!l.triangulated || l.obs.size() < 2) continue;
@@ -187,18 +214,13 @@ void Estimator::AddVisualFactors(Window* win) {
     const size_t before = win->visual.size();
     for (size_t k = 1; k < l.obs.size(); ++k) {
       if (!frame_ok(times[k])) continue;
-      auto cost = std::make_unique<factor::ReprojectionFactor>(times[0], times[k], dt, l.obs[0].bearing, l.obs[k].uv,
-                                                               camera_, c.sigma_px);
-      std::vector<double*> blocks;
-      for (int64_t knot : cost->Knots()) blocks.push_back(traj.RotationKnot(knot).coeffs().data());
-      for (int64_t knot : cost->Knots()) blocks.push_back(traj.PositionKnot(knot).data());
-      blocks.insert(blocks.end(), {q_ic_.coeffs().data(), t_ic_.data(), &l.rho, &camera_time_offset_});
-      for (int64_t knot : cost->Knots()) {
+      VisualResidual r = MakeVisualResidual(l, k, times, win->first_knot);
+      for (int64_t knot : r.knots) {
         if (knot < win->first_knot || knot > win->last_knot) constant_knots.insert(knot);
       }
-      win->visual.push_back({cost.get(), win->visual_loss.get(), std::move(blocks)});
+      win->visual.push_back({r.cost.get(), win->visual_loss.get(), std::move(r.blocks)});
       win->visual_obs.emplace_back(id, l.obs[k].frame_ns);
-      win->visual_owned.push_back(std::move(cost));
+      win->visual_owned.push_back(std::move(r.cost));
     }
     if (win->visual.size() > before) win->rho_blocks.push_back(&l.rho);
   }
@@ -207,9 +229,7 @@ void Estimator::AddVisualFactors(Window* win) {
 }
 
 void Estimator::MarginalizeOldestKeyframe(Window* win) {
-  const CameraOptions& c = *o_.camera;
   spline::CubicTrajectory& traj = *trajectory_;
-  const double dt = static_cast<double>(dt_ns_);
   factor::Marginalizer m;
   std::vector<std::unique_ptr<ceres::CostFunction>> costs;  // must outlive Marginalize()
   std::vector<double*> drop;
@@ -227,23 +247,19 @@ void Estimator::MarginalizeOldestKeyframe(Window* win) {
     if (!Unmixed(times[0], win->first_knot, win->last_knot)) continue;
     for (size_t k = 1; k < l.obs.size(); ++k) {
       if (!Unmixed(times[k], win->first_knot, win->last_knot)) continue;
-      auto cost = std::make_unique<factor::ReprojectionFactor>(times[0], times[k], dt, l.obs[0].bearing, l.obs[k].uv,
-                                                               camera_, c.sigma_px);
-      std::vector<double*> blocks;
-      for (int64_t knot : cost->Knots()) {
+      VisualResidual r = MakeVisualResidual(l, k, times, win->first_knot);
+      for (int64_t knot : r.knots) {
         double* q = traj.RotationKnot(knot).coeffs().data();
-        blocks.push_back(q);
-        if (knot < win->first_knot) m.SetConstant(q);
-        else m.SetQuaternion(q);
-      }
-      for (int64_t knot : cost->Knots()) {
         double* p = traj.PositionKnot(knot).data();
-        blocks.push_back(p);
-        if (knot < win->first_knot) m.SetConstant(p);
+        if (knot < win->first_knot) {
+          m.SetConstant(q);
+          m.SetConstant(p);
+        } else {
+          m.SetQuaternion(q);
+        }
       }
-      blocks.insert(blocks.end(), {q_ic_.coeffs().data(), t_ic_.data(), &l.rho, &camera_time_offset_});
-      m.AddFactor(cost.get(), win->visual_loss.get(), blocks);
-      costs.push_back(std::move(cost));
+      m.AddFactor(r.cost.get(), win->visual_loss.get(), r.blocks);
+      costs.push_back(std::move(r.cost));
     }
     drop.push_back(&l.rho);
   }

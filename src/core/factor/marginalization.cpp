@@ -102,6 +102,11 @@ void Marginalizer::AddFactor(const ceres::CostFunction* cost, const ceres::LossF
 void SchurComplement(const Eigen::MatrixXd& H, const Eigen::VectorXd& b, int kept_size, Eigen::MatrixXd* H_star,
                      Eigen::VectorXd* b_star) {
   const int m = static_cast<int>(H.rows()) - kept_size;
+  if (m == 0) {  // nothing marginalized: the information as it is
+    *H_star = H;
+    *b_star = b;
+    return;
+  }
   const Eigen::MatrixXd Hmm_inv = PseudoInverse(H.bottomRightCorner(m, m), 1e-12);
   const Eigen::MatrixXd Hkm = H.topRightCorner(kept_size, m);
   *H_star = H.topLeftCorner(kept_size, kept_size) - Hkm * Hmm_inv * Hkm.transpose();  // Eq. (23)

@@ -66,8 +66,18 @@ bool ReprojectionFactor::Evaluate(double const* const* parameters, double* resid
   const double inv_dt = 1e9 / dt_ns_;
   const bool jac = jacobians != nullptr;
   const bool rates = jac && jacobians[2 * n + 3] != nullptr;
-  const FrameState a = EvalFrame(parameters, knots_, time_[0].segment, time_[0].U(t_c, dt_ns_), inv_dt, jac, rates);
-  const FrameState b = EvalFrame(parameters, knots_, time_[1].segment, time_[1].U(t_c, dt_ns_), inv_dt, jac, rates);
+  // A frame's knot Jacobians only when one of its knots is asked for (held frames are common).
+  bool knot_jac[2] = {false, false};
+  for (int k = 0; jac && k < 2; ++k) {
+    for (int m = 0; m < kOrder; ++m) {
+      const int i = knots_.Local(time_[k].segment, m);
+      knot_jac[k] = knot_jac[k] || jacobians[i] != nullptr || jacobians[n + i] != nullptr;
+    }
+  }
+  const FrameState a =
+      EvalFrame(parameters, knots_, time_[0].segment, time_[0].U(t_c, dt_ns_), inv_dt, knot_jac[0], rates);
+  const FrameState b =
+      EvalFrame(parameters, knots_, time_[1].segment, time_[1].U(t_c, dt_ns_), inv_dt, knot_jac[1], rates);
   const Eigen::Matrix3d R_ic = q_ic.toRotationMatrix();
   const Eigen::Vector3d x_ca = f_a_ / rho;
   const Eigen::Vector3d q = R_ic * x_ca + t_ic;  // the landmark in the anchor IMU frame
@@ -84,9 +94,11 @@ bool ReprojectionFactor::Evaluate(double const* const* parameters, double* resid
   const Mat23 B = A * b.R.transpose();            // d r / d x_G
   const Mat23 d_eps[2] = {-B * a.R * so3::Hat(q), A * so3::Hat(y_b)};
   const Mat23 d_pos[2] = {B, -B};
-  std::vector<Mat23> J_r(n, Mat23::Zero()), J_p(n, Mat23::Zero());
+  Mat23 J_r[2 * kOrder], J_p[2 * kOrder];  // n <= 2 kOrder knots
+  for (int i = 0; i < n; ++i) J_r[i].setZero(), J_p[i].setZero();
   const FrameState* frames[2] = {&a, &b};
   for (int k = 0; k < 2; ++k) {
+    if (!knot_jac[k]) continue;
     for (int m = 0; m < kOrder; ++m) {
       const int i = knots_.Local(time_[k].segment, m);
       J_r[i] += d_eps[k] * frames[k]->J_rot.d_knot[m];
@@ -117,6 +129,34 @@ bool ReprojectionFactor::Evaluate(double const* const* parameters, double* resid
     const Eigen::Vector3d dx_g = a.R * so3::Hat(a.w) * q + a.v;
     const Eigen::Vector3d dy_b = -so3::Hat(b.w) * y_b + b.R.transpose() * (dx_g - b.v);
     SetJacobian<2, 1>((A * dy_b).eval(), jacobians[2 * n + 3]);
+  }
+  return true;
+}
+
+HeldFramesReprojectionFactor::HeldFramesReprojectionFactor(const Eigen::Isometry3d& T_cb_ca,
+                                                           const Eigen::Vector3d& bearing_a, const Eigen::Vector2d& uv_b,
+                                                           std::shared_ptr<const visual::CameraModel> camera,
+                                                           double sigma_px)
+    : R_ba_(T_cb_ca.linear()),
+      t_ba_(T_cb_ca.translation()),
+      f_a_(bearing_a.normalized()),
+      z_b_(uv_b),
+      camera_(std::move(camera)),
+      w_(1.0 / sigma_px) {}
+
+bool HeldFramesReprojectionFactor::Evaluate(double const* const* parameters, double* residuals,
+                                            double** jacobians) const {
+  const double rho = parameters[0][0];
+  const Eigen::Vector3d x_cb = R_ba_ * (f_a_ / rho) + t_ba_;
+  Eigen::Vector2d uv;
+  Mat23 J_pi;
+  const bool jac = jacobians && jacobians[0];
+  if (!camera_->Project(x_cb, &uv, jac ? &J_pi : nullptr)) return false;
+  Eigen::Map<Eigen::Vector2d> r(residuals);
+  r = w_ * (uv - z_b_);
+  if (jac) {
+    Eigen::Map<Eigen::Vector2d> J(jacobians[0]);
+    J = -w_ * J_pi * R_ba_ * f_a_ / (rho * rho);
   }
   return true;
 }

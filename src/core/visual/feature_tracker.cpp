@@ -246,13 +246,14 @@ TrackedFrame FeatureTracker::Track(const Image& image, const std::optional<Eigen
     cv::circle(mask, p, radius, cv::Scalar(0), cv::FILLED);
   }
   const int wanted = s.o.max_features - static_cast<int>(pts.size());
-  if (wanted > 0) {
+  if (wanted > 0 && (wanted >= s.o.min_new_features || pts.empty())) {
     std::vector<cv::Point2f> corners;
     if (s.o.detect_half_resolution) {
       // Shi-Tomasi on the image downsampled by 2 (a quarter of the pixels), then sub-pixel on the
       // full image: pixel i of the half image covers full pixels 2i and 2i + 1.
       cv::Mat half, half_mask;
-      cv::pyrDown(cur, half);
+      if (pyramid.size() > 2) half = pyramid[2];  // level 1 of the KLT pyramid (with derivatives: [I0 dI0 I1 ...])
+      else cv::pyrDown(cur, half);
       cv::resize(mask, half_mask, half.size(), 0.0, 0.0, cv::INTER_NEAREST);
       cv::goodFeaturesToTrack(half, corners, wanted, s.o.quality, 0.5 * s.o.min_distance, half_mask, s.o.block_size);
       for (cv::Point2f& c : corners) c = 2.0f * c + cv::Point2f(0.5f, 0.5f);
