@@ -2,12 +2,11 @@
   <!-- NTU VIRAL, CLIC2: both OS1-16, the IMU and the left camera.
        roslaunch clic viral_clic2.launch bag:=/path/to/sequence.bag [rviz:=false] [out:=DIR] [rate:=1.0]
        Without bag:= the node waits for the live topics. -->
-  <!-- The camera part (CLIC) is not available yet: the node says so and exits. -->
   <arg name="bag" default="" doc="bag to play with rosbag play --clock (optional)"/>
   <arg name="rviz" default="true" doc="start rviz with rviz/clic.rviz"/>
   <arg name="out" default="/tmp/clic/viral_clic2" doc="output folder: trajectory.tum, timing.json, config_used.yaml, map.pcd"/>
   <arg name="rate" default="1.0" doc="rosbag play rate"/>
-  <arg name="config" default="$(find clic)/config/viral/clio.yaml" doc="config file"/>
+  <arg name="config" default="$(find clic)/config/viral/clic2.yaml" doc="config file"/>
   <param name="use_sim_time" value="$(eval bag != '')"/>
   <node pkg="clic" type="clic_node" name="clic" output="screen" required="true">
     <param name="config_file" value="$(arg config)"/>

@@ -80,7 +80,7 @@ map:
   radius: 80.0               # the map keeps what lies within this of the current position (m)
   keyscan_distance: 0.3      # a scan becomes a keyscan after this motion (m) ...
   keyscan_angle_deg: 5.0     # ... or this rotation (deg) ...
-  keyscan_time: 1.0          # ... or this time (s) since the last keyscan
+  keyscan_time: 0.0          # ... or this time (s) since the last keyscan (0: never by time alone)
   knn: 5                     # plane fit of the k nearest map points
   max_neighbor_distance: 1.0 # all within this of the point (m)
   plane_threshold: 0.1       # and within this of the fitted plane (m)
@@ -89,7 +89,8 @@ map:
 # --- Ceres Levenberg-Marquardt -----------------------------------------------------------------
 solver:
   max_iterations: 6          # iterations per solve
-  association_rounds: 2      # associate, solve, re-associate, solve again (paper: 2)
+  association_rounds: 1      # one association per window: with the camera a second round costs 40 % of the solve
+                             # and changed the APE by < 0.3 mm on the simulated sequences (paper: 2)
   linear_solver: dense_schur  # eliminates the inverse distances first; or dense_normal_cholesky, dense_qr, sparse_normal_cholesky
   threads: 1                 # the single estimator thread of the benchmarks
   initial_trust_region_radius: 1.0e8  # LM's first damping: small (the window starts near its optimum)

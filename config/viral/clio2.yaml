@@ -66,7 +66,7 @@ map:
   radius: 80.0               # the map keeps what lies within this of the current position (m)
   keyscan_distance: 0.3      # a scan becomes a keyscan after this motion (m) ...
   keyscan_angle_deg: 5.0     # ... or this rotation (deg) ...
-  keyscan_time: 1.0          # ... or this time (s) since the last keyscan
+  keyscan_time: 0.0          # ... or this time (s) since the last keyscan (0: never by time alone)
   knn: 5                     # plane fit of the k nearest map points
   max_neighbor_distance: 1.0 # all within this of the point (m)
   plane_threshold: 0.1       # and within this of the fitted plane (m)

@@ -45,6 +45,12 @@ Eigen::Matrix2d RandomMatrix(std::mt19937& rng) {
   return m;
 }
 
+Eigen::Matrix2d RandomMatrixFixed() {
+  Eigen::Matrix2d m;
+  m << 1.1, -0.3, 0.2, 0.8;
+  return m;
+}
+
 void Solve(ceres::Problem* problem) {
   ceres::Solver::Options o;
   o.linear_solver_type = ceres::DENSE_QR;
@@ -231,6 +237,30 @@ TEST(Marginalization, RobustLossIsLinearizedLikeCeres) {
   const Eigen::MatrixXd Hr = pr->SqrtInformation().transpose() * pr->SqrtInformation();
   const Eigen::MatrixXd Hp = pp->SqrtInformation().transpose() * pp->SqrtInformation();
   EXPECT_LT((Hr - rho[1] * Hp).norm(), 1e-12);
+}
+
+TEST(Marginalization, NothingMarginalizedKeepsTheFactorsOwnModel) {
+  // With no block to eliminate (or held ones only), the prior is the factors' Gauss-Newton model.
+  Eigen::Vector2d x(0.3, -1.0), y(0.5, 0.2), held(1.0, 1.0);
+  const LinearFactor f({Eigen::Matrix2d::Identity(), Eigen::Matrix2d::Identity() * 2.0}, Eigen::Vector2d(1.0, 3.0));
+  const LinearFactor g({RandomMatrixFixed(), Eigen::Matrix2d::Identity()}, Eigen::Vector2d(-0.5, 0.25));
+  Marginalizer m;
+  m.AddFactor(&f, nullptr, {x.data(), y.data()});
+  m.AddFactor(&g, nullptr, {x.data(), held.data()});
+  m.SetConstant(held.data());
+  const auto prior = m.Marginalize({});
+  ASSERT_TRUE(prior);
+  // J and r of both factors over (x, y).
+  Eigen::Matrix<double, 4, 4> J = Eigen::Matrix<double, 4, 4>::Zero();
+  J.block<2, 2>(0, 0) = Eigen::Matrix2d::Identity();
+  J.block<2, 2>(0, 2) = 2.0 * Eigen::Matrix2d::Identity();
+  J.block<2, 2>(2, 0) = RandomMatrixFixed();
+  Eigen::Vector4d r;
+  r << test::EvaluateResiduals(f, {x.data(), y.data()}), test::EvaluateResiduals(g, {x.data(), held.data()});
+  const Eigen::MatrixXd S = prior->SqrtInformation();
+  EXPECT_LT((S.transpose() * S - J.transpose() * J).norm(), 1e-10);
+  const Eigen::VectorXd r_prior = test::EvaluateResiduals(*prior, prior->Addresses());
+  EXPECT_LT((S.transpose() * r_prior - J.transpose() * r).norm(), 1e-10);
 }
 
 TEST(Loss, MakesTheConfiguredLossOrExplainsTheError) {

@@ -71,7 +71,14 @@ TEST(LocalMap, KeyscansPruningAndDensityAreBounded) {
   EXPECT_TRUE(map.IsKeyscan(100000000, T, 1));  // but a second LiDAR has its own history
   T.translation().x() = 0.5;
   EXPECT_TRUE(map.IsKeyscan(100000000, T));  // moved 0.5 m > 0.3 m
-  EXPECT_TRUE(map.IsKeyscan(2000000000, Eigen::Isometry3d::Identity()));  // 2 s later
+  // Standing still: never by time alone by default; after keyscan_time when it is set.
+  EXPECT_FALSE(map.IsKeyscan(2000000000, Eigen::Isometry3d::Identity()));
+  LocalMapOptions timed = o;
+  timed.keyscan_time = 1.0;
+  LocalMap timed_map(timed);
+  timed_map.AddKeyscan(0, Eigen::Isometry3d::Identity(), {Eigen::Vector3d::Zero()});
+  EXPECT_FALSE(timed_map.IsKeyscan(500000000, Eigen::Isometry3d::Identity()));
+  EXPECT_TRUE(timed_map.IsKeyscan(2000000000, Eigen::Isometry3d::Identity()));  // 2 s later
   map.Prune(Eigen::Vector3d(100, 0, 0));
   EXPECT_EQ(map.NumPoints(), 0u);
   EXPECT_TRUE(map.Empty());

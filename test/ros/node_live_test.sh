@@ -73,4 +73,47 @@ assert n > 1000 and len(head[1]) == 12 * n, "map.pcd: %d points, %d bytes" % (n,
 json.load(open(d + "/timing.json"))
 print("after Ctrl-C: trajectory.tum %d poses, map.pcd %d points, timing.json readable" % (len(rows), n))
 PY
+# 3. CLIC: a short bag with the camera (raw Image, viral layout); the node publishes the landmarks
+# and the tracked image with the features drawn.
+bash "$src/scripts/simulate" --layout viral --scene hall --motion drone --duration 6 --seed 6 \
+  --out "$work/seq_cam" > "$work/sim_cam.log" 2>&1 || fail "simulate with the camera"
+"$node" __name:=clic _config_file:="$src/config/viral/clic.yaml" _setup:=clic _out:="$work/live_clic" \
+  > "$work/node_clic.log" 2>&1 & node_pid=$!; pids+=($node_pid)
+/usr/bin/python3 - "$work/visual.json" > "$work/visual.log" 2>&1 <<'PY' & check_pid=$!; pids+=($check_pid)
+import json, signal, sys
+import rospy
+from sensor_msgs.msg import Image, PointCloud2
+seen = {"landmarks": 0, "landmark_points": 0, "tracked": 0, "encoding": "", "size": [0, 0], "frames": set()}
+def on_landmarks(m):
+    seen["landmarks"] += 1
+    seen["landmark_points"] = max(seen["landmark_points"], m.width * m.height)
+    seen["frames"].add(m.header.frame_id)
+def on_image(m):
+    seen["tracked"] += 1
+    seen["encoding"], seen["size"] = m.encoding, [m.width, m.height]
+rospy.init_node("visual_check", disable_signals=True)
+rospy.Subscriber("/clic/landmarks", PointCloud2, on_landmarks)
+rospy.Subscriber("/clic/tracked_image", Image, on_image)
+def done(*_):
+    seen["frames"] = sorted(seen["frames"])
+    json.dump(seen, open(sys.argv[1], "w"))
+    sys.exit(0)
+signal.signal(signal.SIGINT, done)
+signal.pause()
+PY
+sleep 2
+rosbag play --clock -d 1 -q "$work/seq_cam/sequence.bag" > "$work/play_cam.log" 2>&1 || fail "rosbag play (camera)"
+sleep 1
+kill -INT $check_pid $node_pid
+wait $node_pid $check_pid
+cat "$work/visual.json"; echo
+/usr/bin/python3 - "$work/visual.json" <<'PY' || fail "visual topics: $(tail -3 "$work/node_clic.log")"
+import json, sys
+c = json.load(open(sys.argv[1]))
+# 6 s of 10 Hz images: about 40 after the initialization; landmarks once the drone has moved.
+checks = {"tracked images (bgr8, 752x480)": c["tracked"] > 30 and c["encoding"] == "bgr8" and c["size"] == [752, 480],
+          "landmark clouds in odom": c["landmarks"] > 10 and c["landmark_points"] > 20 and c["frames"] == ["odom"]}
+print("\n".join(("ok   " if ok else "FAIL ") + k for k, ok in checks.items()))
+sys.exit(0 if all(checks.values()) else 1)
+PY
 echo "clic_node live test passed"

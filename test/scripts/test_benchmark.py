@@ -193,7 +193,8 @@ class BenchmarkTest(unittest.TestCase):
         self.assertIn("local map", stdout)
         self.assertIn("trajectory update", stdout)
         stage_row = [line for line in stdout.splitlines() if line.startswith("seq_good ")][1]
-        self.assertEqual(stage_row.split()[2:], ["1.000", "2.000", "0.500", "0.500", "4.000"])
+        # A LiDAR-inertial run has no visual stages: "-" in their columns.
+        self.assertEqual(stage_row.split()[2:], ["1.000", "2.000", "0.500", "-", "-", "0.500", "4.000"])
         markdown = (self.out / "results.md").read_text()
         self.assertIn("| sequence | setup | APE RMSE [m] |", markdown)
         self.assertIn("| seq_fail | clio | - |", markdown)

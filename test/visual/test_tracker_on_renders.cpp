@@ -161,6 +161,7 @@ TEST(TriangulationOnRenders, GroundTruthPosesRecoverDepth) {
     for (const auto& f : r.frames[i].features) tracks[f.id].emplace_back(i, f.uv);
   }
   std::vector<double> rel_errors;
+  int no_surface = 0;  // anchor pixel on a silhouette: its ray misses the scene (no truth to compare)
   for (const auto& [id, obs] : tracks) {
     if (obs.size() < 10) continue;
     std::vector<Eigen::Isometry3d> poses;
@@ -174,13 +175,18 @@ TEST(TriangulationOnRenders, GroundTruthPosesRecoverDepth) {
     if (visual::MaxRayAngle(poses, bearings) < 1.0 * M_PI / 180.0) continue;  // as the estimator requires
     const auto X = SurfacePoint(sim, *model, poses[0], obs[0].second);
     const auto p = visual::TriangulateRays(poses, bearings);
-    ASSERT_TRUE(X && p);
+    ASSERT_TRUE(p);
+    if (!X) {
+      ++no_surface;
+      continue;
+    }
     const double depth = (*X - poses[0].translation()).norm();
     rel_errors.push_back((*p - *X).norm() / depth);
   }
-  std::printf("triangulated %zu landmarks: relative error median %.4f, p90 %.4f\n", rel_errors.size(),
-              Percentile(rel_errors, 0.5), Percentile(rel_errors, 0.9));
+  std::printf("triangulated %zu landmarks (%d on silhouettes): relative error median %.4f, p90 %.4f\n",
+              rel_errors.size(), no_surface, Percentile(rel_errors, 0.5), Percentile(rel_errors, 0.9));
   EXPECT_GT(rel_errors.size(), 30u);
+  EXPECT_LE(no_surface, static_cast<int>(rel_errors.size()) / 10);
   // Measured: 48 landmarks, median 2.9 %, p90 8.3 % (rays >= 1 deg apart over 0.5 s of walking).
   EXPECT_LT(Percentile(rel_errors, 0.5), 0.05);
   EXPECT_LT(Percentile(rel_errors, 0.9), 0.15);

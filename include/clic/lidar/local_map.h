@@ -20,10 +20,12 @@ struct LocalMapOptions {
   double min_spacing = 0.15;
   /// Voxels farther than this from the current position are dropped (m): bounds the memory.
   double radius = 80.0;
-  /// A scan becomes a keyscan after this motion / rotation / time since the last keyscan.
+  /// A scan becomes a keyscan after this motion / rotation / time since the last keyscan
+  /// (keyscan_time 0: never by time alone -- a standing sensor would stack copies of the same
+  /// view, each with its own small pose error, into layered surfaces).
   double keyscan_distance = 0.3;
   double keyscan_angle_deg = 5.0;
-  double keyscan_time = 1.0;
+  double keyscan_time = 0.0;
   /// Plane fit: k nearest points, all within max_neighbor_distance of the query (m; at most a
   /// voxel) and within plane_threshold of the fitted plane (m).
   int knn = 5;

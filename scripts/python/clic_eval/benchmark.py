@@ -33,7 +33,8 @@ PLACEHOLDERS = ("config", "bag", "out", "name")
 RUN_KEYS = {"name", "bag", "config", "ground_truth", "setup", "position_only", "lever_arm", "args"}
 RUN_OUTPUTS = ("trajectory.tum", "timing.json", "config_used.yaml", "ape.json", "ape.png")
 STAGES = (("local_map", "local map"), ("trajectory_update", "trajectory update"),
-          ("prior_update", "prior update"), ("others", "others"))
+          ("prior_update", "prior update"), ("visual_frontend", "visual front end"),
+          ("visual_update", "visual update"), ("others", "others"))
 MAIN_HEADERS = ("sequence", "setup", "APE RMSE [m]", "processing time [s]", "real-time factor",
                 "peak RSS [MiB]", "status")
 STAGE_HEADERS = ("sequence", "setup") + tuple(label for _, label in STAGES) + ("total",)

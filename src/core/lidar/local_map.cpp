@@ -30,7 +30,7 @@ bool LocalMap::IsKeyscan(int64_t t_ns, const Eigen::Isometry3d& T_w_i, int senso
   const Eigen::Isometry3d delta = T_last.inverse() * T_w_i;
   const double angle = Eigen::AngleAxisd(delta.linear()).angle();
   return delta.translation().norm() > o_.keyscan_distance || angle > o_.keyscan_angle_deg * M_PI / 180.0 ||
-         static_cast<double>(t_ns - t_last) * 1e-9 > o_.keyscan_time;
+         (o_.keyscan_time > 0.0 && static_cast<double>(t_ns - t_last) * 1e-9 > o_.keyscan_time);
 }
 
 void LocalMap::Insert(const Eigen::Vector3d& p) {

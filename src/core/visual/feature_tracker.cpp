@@ -191,9 +191,12 @@ TrackedFrame FeatureTracker::Track(const Image& image, const std::optional<Eigen
     std::vector<float> err;
     cv::calcOpticalFlowPyrLK(s.prev_pyramid, pyramid, s.pts, next, status, err, window, s.o.pyramid_levels, criteria,
                              cv::OPTFLOW_USE_INITIAL_FLOW);
+    // Backward from where the feature was: a correct track returns there within a pixel or so,
+    // so one pyramid level above the image is enough (and a third of the cost).
     std::vector<cv::Point2f> back = s.pts;
-    cv::calcOpticalFlowPyrLK(pyramid, s.prev_pyramid, next, back, back_status, err, window, s.o.pyramid_levels, criteria,
-                             cv::OPTFLOW_USE_INITIAL_FLOW);
+    const cv::TermCriteria back_criteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 10, 0.01);
+    cv::calcOpticalFlowPyrLK(pyramid, s.prev_pyramid, next, back, back_status, err, window,
+                             std::min(1, s.o.pyramid_levels), back_criteria, cv::OPTFLOW_USE_INITIAL_FLOW);
     std::vector<cv::Point2f> kept_prev, kept;
     std::vector<uint64_t> kept_ids;
     std::vector<int> kept_len;

@@ -1,0 +1,74 @@
+#pragma once
+// Test support: runs the simulator straight into the estimator (no bag), and the APE of the result.
+#include <Eigen/Geometry>
+
+#include <algorithm>
+#include <cmath>
+#include <vector>
+
+#include "clic/estimator/estimator.h"
+#include "clic/sim/simulator.h"
+
+namespace clic::test {
+
+/// Feeds the simulator's measurements, in recording order, to the estimator.
+class Feeder : public sim::SimSink {
+ public:
+  Feeder(estimator::Estimator* est, int64_t base) : est_(est), base_(base) {}
+  void Imu(const sim::ImuSample& s, int64_t, int64_t) override {
+    est_->AddImu({base_ + s.t_ns, s.gyro, s.accel});
+    Drain();
+  }
+  void Lidar(const sim::LidarScan& scan, int64_t, int64_t) override {
+    LidarScan out;
+    out.lidar = scan.lidar;
+    out.start_ns = base_ + scan.start_ns;
+    out.end_ns = out.start_ns;
+    std::vector<uint32_t> per_ring(64, 0);  // unorganized: the order of appearance within each ring
+    for (size_t i = 0; i < scan.points.size(); ++i) {
+      const sim::LidarPoint& p = scan.points[i];
+      if (!p.valid) continue;
+      LidarPoint q;
+      q.p = p.p;
+      q.intensity = p.intensity;
+      q.t_ns = base_ + p.t_ns;
+      q.ring = p.ring;
+      q.column = scan.height > 1 ? static_cast<uint32_t>(i % scan.width) : per_ring[p.ring]++;
+      out.end_ns = std::max(out.end_ns, q.t_ns);
+      out.points.push_back(q);
+    }
+    out.rings = scan.height > 1 ? scan.height : 16;
+    est_->AddScan(out);
+    Drain();
+  }
+  void Image(const sim::ImageFrame& f, int64_t stamp_ns, int64_t) override {
+    if (!images) return;
+    est_->AddImage(clic::Image{stamp_ns, f.width, f.height, f.pixels});
+    Drain();
+  }
+  void Prism(const Eigen::Vector3d&, int64_t, int64_t) override {}
+  void Drain() {
+    if (est_->Process() == 0) return;
+    for (const auto& p : est_->TakeFinalPoses()) poses.push_back(p);
+  }
+  std::vector<spline::TimedPose> poses;
+  bool images = false;  ///< pass the camera's images on (CLIC)
+
+ private:
+  estimator::Estimator* est_;
+  int64_t base_;
+};
+
+/// APE RMSE (m) after SE(3) alignment (Umeyama, no scale) against the ground-truth spline.
+inline double Ape(const std::vector<spline::TimedPose>& est, const spline::CubicTrajectory& truth, int64_t base) {
+  Eigen::Matrix3Xd a(3, est.size()), b(3, est.size());
+  for (size_t i = 0; i < est.size(); ++i) {
+    a.col(i) = est[i].p_w_b;
+    b.col(i) = truth.PoseAt(est[i].t_ns - base)->p_w_b;
+  }
+  const Eigen::Matrix4d T = Eigen::umeyama(a, b, false);
+  const Eigen::Matrix3Xd aligned = (T.topLeftCorner<3, 3>() * a).colwise() + T.topRightCorner<3, 1>();
+  return std::sqrt((aligned - b).colwise().squaredNorm().mean());
+}
+
+}  // namespace clic::test
