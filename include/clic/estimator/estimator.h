@@ -139,6 +139,9 @@ class Estimator {
     std::vector<double*> blocks;
     std::vector<int64_t> knots;
   };
+  /// The observations' times on the knot grid; false if one is off the spline or none touches an
+  /// active control point (first_knot on).
+  bool ObservationTimes(const visual::Landmark& l, int64_t first_knot, std::vector<factor::SplineTime>* times) const;
   VisualResidual MakeVisualResidual(visual::Landmark& l, size_t k, const std::vector<factor::SplineTime>& times,
                                     int64_t first_knot);
   void RemoveVisualOutliers(Window* win);

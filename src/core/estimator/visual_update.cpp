@@ -192,20 +192,25 @@ Estimator::VisualResidual Estimator::MakeVisualResidual(visual::Landmark& l, siz
   return out;
 }
 
+bool Estimator::ObservationTimes(const visual::Landmark& l, int64_t first_knot,
+                                 std::vector<factor::SplineTime>* times) const {
+  times->clear();
+  bool active = false;
+  for (const visual::Observation& ob : l.obs) {
+    const auto t = FrameTime(*trajectory_, ob.frame_ns, ImageTime(ob.frame_ns));
+    if (!t) return false;
+    times->push_back(*t);
+    active = active || t->segment + 3 >= first_knot;
+  }
+  return active;
+}
+
 void Estimator::AddVisualFactors(Window* win) {
-  spline::CubicTrajectory& traj = *trajectory_;
   std::set<int64_t> constant_knots;
   for (auto& [id, l] : keyframes_->Landmarks()) {
     if (!l.triangulated || l.obs.size() < 2) continue;
     std::vector<factor::SplineTime> times;
-    bool active = false;
-    for (const visual::Observation& ob : l.obs) {
-      const auto t = FrameTime(traj, ob.frame_ns, ImageTime(ob.frame_ns));
-      if (!t) break;
-      times.push_back(*t);
-      active = active || t->segment + 3 >= win->first_knot;
-    }
-    if (!active || times.size() != l.obs.size()) continue;
+    if (!ObservationTimes(l, win->first_knot, &times)) continue;
     // A frame whose pose mixes held and active control points would let the reprojection error of
     // a mostly held pose move the active ones with a small B-spline weight (an amplified, unstable
     // pull): only frames entirely held or entirely active are used.
@@ -236,14 +241,7 @@ void Estimator::MarginalizeOldestKeyframe(Window* win) {
   for (uint64_t id : keyframes_->AnchoredInOldest()) {
     visual::Landmark& l = keyframes_->Landmarks().at(id);
     std::vector<factor::SplineTime> times;
-    bool active = false;
-    for (const visual::Observation& ob : l.obs) {
-      const auto t = FrameTime(traj, ob.frame_ns, ImageTime(ob.frame_ns));
-      if (!t) break;
-      times.push_back(*t);
-      active = active || t->segment + 3 >= win->first_knot;
-    }
-    if (!active || times.size() != l.obs.size() || l.obs.size() < 2) continue;  // nothing to keep
+    if (l.obs.size() < 2 || !ObservationTimes(l, win->first_knot, &times)) continue;  // nothing to keep
     if (!Unmixed(times[0], win->first_knot, win->last_knot)) continue;
     for (size_t k = 1; k < l.obs.size(); ++k) {
       if (!Unmixed(times[k], win->first_knot, win->last_knot)) continue;
