@@ -161,5 +161,32 @@ TEST(HeldFramesReprojectionFactor, AgreesWithTheSplineFactorAndItsJacobian) {
   }
 }
 
+TEST(HeldAnchorReprojectionFactor, AgreesWithTheSplineFactorAndMatchesNumericJacobians) {
+  std::mt19937 rng(104);
+  for (const char* camera : {"viral", "lvi"}) {
+    const auto cam = Camera(camera);
+    for (const auto& [a, b] : std::vector<std::pair<SplineTime, SplineTime>>{{{0, 0.3 * kDtNs}, {6, 0.1 * kDtNs}},
+                                                                               {{1, 0.0}, {5, kDtNs - 1e-3}}}) {
+      for (double t_c : {0.0, 3e-3}) {
+        VisualCase s = Make(rng, test::RotationCase::kRandom, cam, a, b, t_c, 2.0);
+        const Eigen::Isometry3d T_i_c = Eigen::Translation3d(s.t_ic) * s.q_ic;
+        const HeldAnchorReprojectionFactor held(CameraPose(s, a), b, kDtNs, t_c, T_i_c, s.bearing, s.uv, cam, 1.5);
+        std::vector<double*> params;
+        std::set<const double*> quats;
+        for (int m = 0; m < 4; ++m) {
+          params.push_back(s.knots.q[b.segment + m].coeffs().data());
+          quats.insert(params.back());
+        }
+        for (int m = 0; m < 4; ++m) params.push_back(s.knots.p[b.segment + m].data());
+        params.push_back(&s.rho);
+        EXPECT_LT((test::EvaluateResiduals(held, params) - test::EvaluateResiduals(*s.factor, s.params)).norm(), 1e-9)
+            << camera << " t_C " << t_c;
+        const auto check = test::CheckJacobians(held, params, quats);
+        EXPECT_LT(check.max_error, 1e-6) << camera << " t_C " << t_c << "\n" << check.report;
+      }
+    }
+  }
+}
+
 }  // namespace
 }  // namespace clic::factor

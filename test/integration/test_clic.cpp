@@ -87,7 +87,7 @@ TEST(ClicIntegration, CameraHoldsTheOpenFieldWhereTheLidarDegenerates) {
   RecordProperty("clio_ape_rmse_m", ::testing::PrintToString(clio));
   RecordProperty("clic_ape_rmse_m", ::testing::PrintToString(clic));
   std::printf("open field 12 s: CLIO %.3f m, CLIC %.3f m\n", clio, clic);
-  // Measured (seed 1, 12 s, in memory): CLIO 0.181 m, CLIC 0.118 m; the bound sits between them
+  // Measured (seed 1, 12 s, in memory): CLIO 0.181 m, CLIC 0.120 m; the bound sits between them
   // (about 20 % from each). Not robust across seeds yet (see the README): on seeds 2 and 4 CLIC
   // does worse than CLIO.
   EXPECT_LT(clic, 0.15);

@@ -161,8 +161,9 @@ bool Unmixed(const factor::SplineTime& t, int64_t first_knot, int64_t last_knot)
   return t.segment + 3 < first_knot || (t.segment >= first_knot && t.segment + 3 <= last_knot);
 }
 
-/// Both frames entirely before the window: their poses are held (and so are the extrinsic and t_C,
-/// which this issue does not estimate), so the residual depends on rho alone.
+/// A frame entirely before the window: its pose is held (and so are the extrinsic and t_C, which
+/// are not estimated yet). Both frames held: the residual depends on rho alone; the anchor held:
+/// on the target's knots and rho.
 bool Held(const factor::SplineTime& t, int64_t first_knot) { return t.segment + 3 < first_knot; }
 
 }  // namespace
@@ -182,6 +183,19 @@ Estimator::VisualResidual Estimator::MakeVisualResidual(visual::Landmark& l, siz
     }
   }
   spline::CubicTrajectory& traj = *trajectory_;
+  if (Held(times[0], first_knot)) {
+    if (const auto T_a = CameraPose(l.obs[0].frame_ns)) {
+      const Eigen::Isometry3d T_i_c = Eigen::Translation3d(t_ic_) * q_ic_;
+      out.cost = std::make_unique<factor::HeldAnchorReprojectionFactor>(
+          *T_a, times[k], static_cast<double>(dt_ns_), camera_time_offset_, T_i_c, l.obs[0].bearing, l.obs[k].uv,
+          camera_, c.sigma_px);
+      for (int m = 0; m < factor::kOrder; ++m) out.blocks.push_back(traj.RotationKnot(times[k].segment + m).coeffs().data());
+      for (int m = 0; m < factor::kOrder; ++m) out.blocks.push_back(traj.PositionKnot(times[k].segment + m).data());
+      out.blocks.push_back(&l.rho);
+      for (int m = 0; m < factor::kOrder; ++m) out.knots.push_back(times[k].segment + m);
+      return out;
+    }
+  }
   auto cost = std::make_unique<factor::ReprojectionFactor>(times[0], times[k], static_cast<double>(dt_ns_),
                                                            l.obs[0].bearing, l.obs[k].uv, camera_, c.sigma_px);
   for (int64_t knot : cost->Knots()) out.blocks.push_back(traj.RotationKnot(knot).coeffs().data());

@@ -161,4 +161,62 @@ bool HeldFramesReprojectionFactor::Evaluate(double const* const* parameters, dou
   return true;
 }
 
+HeldAnchorReprojectionFactor::HeldAnchorReprojectionFactor(const Eigen::Isometry3d& T_w_ca, const SplineTime& target,
+                                                           double dt_ns, double t_c, const Eigen::Isometry3d& T_i_c,
+                                                           const Eigen::Vector3d& bearing_a, const Eigen::Vector2d& uv_b,
+                                                           std::shared_ptr<const visual::CameraModel> camera,
+                                                           double sigma_px)
+    : R_w_ca_(T_w_ca.linear()),
+      R_ic_(T_i_c.linear()),
+      p_w_ca_(T_w_ca.translation()),
+      t_ic_(T_i_c.translation()),
+      f_a_(bearing_a.normalized()),
+      target_(target),
+      dt_ns_(dt_ns),
+      t_c_(t_c),
+      z_b_(uv_b),
+      camera_(std::move(camera)),
+      w_(1.0 / sigma_px) {
+  set_num_residuals(2);
+  for (int k = 0; k < kOrder; ++k) mutable_parameter_block_sizes()->push_back(4);
+  for (int k = 0; k < kOrder; ++k) mutable_parameter_block_sizes()->push_back(3);
+  mutable_parameter_block_sizes()->push_back(1);
+}
+
+bool HeldAnchorReprojectionFactor::Evaluate(double const* const* parameters, double* residuals,
+                                            double** jacobians) const {
+  const double rho = parameters[2 * kOrder][0];
+  bool knot_jac = false;
+  for (int i = 0; jacobians && i < 2 * kOrder; ++i) knot_jac = knot_jac || jacobians[i] != nullptr;
+  const KnotUnion knots({target_.segment});
+  const FrameState b =
+      EvalFrame(parameters, knots, target_.segment, target_.U(t_c_, dt_ns_), 1e9 / dt_ns_, knot_jac, false);
+  const Eigen::Vector3d x_g = R_w_ca_ * (f_a_ / rho) + p_w_ca_;
+  const Eigen::Vector3d y_b = b.R.transpose() * (x_g - b.p);
+  const Eigen::Vector3d x_cb = R_ic_.transpose() * (y_b - t_ic_);
+  Eigen::Vector2d uv;
+  Mat23 J_pi;
+  if (!camera_->Project(x_cb, &uv, jacobians ? &J_pi : nullptr)) return false;
+  Eigen::Map<Eigen::Vector2d> r(residuals);
+  r = w_ * (uv - z_b_);
+  if (!jacobians) return true;
+  const Mat23 A = w_ * J_pi * R_ic_.transpose();  // d r / d y_b
+  const Mat23 B = A * b.R.transpose();             // d r / d x_G
+  if (knot_jac) {
+    const Mat23 d_eps = A * so3::Hat(y_b);
+    for (int m = 0; m < kOrder; ++m) {
+      if (jacobians[m]) {
+        SetQuatJacobian<2>(Eigen::Quaterniond(Eigen::Map<const Eigen::Quaterniond>(parameters[m])),
+                           (d_eps * b.J_rot.d_knot[m]).eval(), jacobians[m]);
+      }
+      if (jacobians[kOrder + m]) SetJacobian<2, 3>((-B * b.J_pos.weight[m]).eval(), jacobians[kOrder + m]);
+    }
+  }
+  if (jacobians[2 * kOrder]) {
+    const Eigen::Vector2d J = B * (-R_w_ca_ * f_a_ / (rho * rho));
+    SetJacobian<2, 1>(J, jacobians[2 * kOrder]);
+  }
+  return true;
+}
+
 }  // namespace clic::factor
