@@ -24,6 +24,7 @@
 #include <string>
 #include <vector>
 
+#include <ceres/loss_function.h>
 #include <ceres/manifold.h>
 
 #include "clic/common/log.h"
@@ -182,6 +183,7 @@ class Estimator {
   std::shared_ptr<const visual::CameraModel> camera_;
   std::unique_ptr<visual::FeatureTracker> tracker_;
   std::unique_ptr<visual::KeyframeWindow> keyframes_;
+  std::unique_ptr<ceres::LossFunction> visual_loss_;  ///< of every reprojection factor (null: none)
   Eigen::Quaterniond q_ic_ = Eigen::Quaterniond::Identity();
   Eigen::Vector3d t_ic_ = Eigen::Vector3d::Zero();
   double camera_time_offset_ = 0.0;

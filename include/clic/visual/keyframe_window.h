@@ -41,7 +41,6 @@ struct Landmark {
   std::vector<Observation> obs;  ///< one per frame, oldest first; obs.front() is the anchor
   bool triangulated = false;
   double rho = 0.0;              ///< inverse distance along obs.front().bearing (1/m) once triangulated
-  int failures = 0;              ///< triangulation attempts that failed
 };
 
 struct WindowFrame {

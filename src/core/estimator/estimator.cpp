@@ -37,6 +37,9 @@ Estimator::Estimator(const EstimatorOptions& options, Logger logger)
     q_ic_ = Eigen::Quaterniond(o_.camera->T_imu_cam.linear()).normalized();
     t_ic_ = o_.camera->T_imu_cam.translation();
     camera_time_offset_ = o_.camera->time_offset;
+    ceres::LossFunction* loss = nullptr;
+    if (!factor::MakeLoss(o_.camera->loss, &loss, &error)) throw std::invalid_argument("visual.loss: " + error);
+    visual_loss_.reset(loss);  // null for "none"
   }
 }
 

@@ -3,6 +3,16 @@
 namespace clic::estimator {
 namespace {
 
+/// KEY.type and KEY.scale of a robust loss, checked by building it once.
+void LoadLoss(const Config& c, const std::string& key, factor::LossOptions* o) {
+  o->type = c.Get(key + ".type", o->type);
+  o->scale = c.Get(key + ".scale", o->scale);
+  ceres::LossFunction* loss = nullptr;
+  std::string error;
+  if (!factor::MakeLoss(*o, &loss, &error)) throw ConfigError("config " + c.Source() + ": " + key + ": " + error);
+  delete loss;
+}
+
 void LoadImu(const Config& c, ImuOptions* o) {
   o->gyro_noise = c.Require<double>("imu.gyro_noise");
   o->accel_noise = c.Require<double>("imu.accel_noise");
@@ -109,8 +119,7 @@ CameraOptions LoadCamera(const Config& c) {
   o.min_depth = c.Get("visual.min_depth", o.min_depth);
   o.max_depth = c.Get("visual.max_depth", o.max_depth);
   o.sigma_px = c.Get("visual.sigma_px", o.sigma_px);
-  o.loss.type = c.Get("visual.loss.type", o.loss.type);
-  o.loss.scale = c.Get("visual.loss.scale", o.loss.scale);
+  LoadLoss(c, "visual.loss", &o.loss);
   o.outlier_px = c.Get("visual.outlier_px", o.outlier_px);
   o.marginalize_landmarks = c.Get("visual.marginalize_landmarks", o.marginalize_landmarks);
   if (o.keyframes.window_size < 3 || o.min_observations < 2 || !(o.sigma_px > 0.0) || !(o.min_depth > 0.0) ||
@@ -118,9 +127,6 @@ CameraOptions LoadCamera(const Config& c) {
     throw ConfigError("config " + c.Source() + ": visual: window_size >= 3, min_observations >= 2, sigma_px, "
                       "max_reprojection_px, outlier_px > 0 and 0 < min_depth < max_depth are required");
   }
-  ceres::LossFunction* loss = nullptr;
-  if (!factor::MakeLoss(o.loss, &loss, &error)) throw ConfigError("config " + c.Source() + ": visual.loss: " + error);
-  delete loss;
   return o;
 }
 
@@ -131,8 +137,7 @@ EstimatorOptions LoadEstimatorOptions(const Config& c) {
   o.knot_dt = c.Get("estimator.knot_dt", o.knot_dt);
   o.eta = c.Get("estimator.eta", o.eta);
   o.point_sigma = c.Get("estimator.point_sigma", o.point_sigma);
-  o.lidar_loss.type = c.Get("estimator.lidar_loss.type", o.lidar_loss.type);
-  o.lidar_loss.scale = c.Get("estimator.lidar_loss.scale", o.lidar_loss.scale);
+  LoadLoss(c, "estimator.lidar_loss", &o.lidar_loss);
   o.init_velocity_sigma = c.Get("estimator.init_velocity_sigma", o.init_velocity_sigma);
   o.output_rate_hz = c.Get("estimator.output_rate_hz", o.output_rate_hz);
   o.max_points_per_window = c.Get("estimator.max_points_per_window", o.max_points_per_window);
@@ -151,10 +156,6 @@ EstimatorOptions LoadEstimatorOptions(const Config& c) {
     o.lidars.push_back(l);
   }
   if (c.Has("camera")) o.camera = LoadCamera(c);
-  std::string error;
-  ceres::LossFunction* loss = nullptr;
-  if (!factor::MakeLoss(o.lidar_loss, &loss, &error)) throw ConfigError("config " + c.Source() + ": estimator.lidar_loss: " + error);
-  delete loss;
   return o;
 }
 

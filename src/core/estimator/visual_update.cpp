@@ -89,11 +89,6 @@ std::optional<double> Estimator::TransferAnchor(const visual::Landmark& l) const
 }
 
 void Estimator::UpdateVisualWindow(Window* win) {
-  const CameraOptions& c = *o_.camera;
-  ceres::LossFunction* loss = nullptr;
-  std::string error;
-  factor::MakeLoss(c.loss, &loss, &error);  // validated when the options were loaded
-  win->visual_loss.reset(loss);
   const auto transfer = [this](const visual::Landmark& l) { return TransferAnchor(l); };
   while (!frames_.empty() && ImageTime(frames_.front().t_ns) < win->end_ns) {
     const Frame f = std::move(frames_.front());
@@ -133,10 +128,7 @@ void Estimator::Triangulate() {
       ok = bearings[k].dot(p_c) > 0.0 && camera_->Project(p_c, &uv) && (uv - l.obs[k].uv).norm() <= c.max_reprojection_px;
     }
     const double depth = ok ? bearings[0].dot(poses[0].inverse() * *p_w) : 0.0;
-    if (!ok || depth < c.min_depth || depth > c.max_depth) {
-      ++l.failures;
-      continue;
-    }
+    if (!ok || depth < c.min_depth || depth > c.max_depth) continue;  // tried again with more observations
     l.rho = 1.0 / depth;
     l.triangulated = true;
 
@@ -228,16 +220,15 @@ void Estimator::AddVisualFactors(Window* win) {
     // A frame whose pose mixes held and active control points would let the reprojection error of
     // a mostly held pose move the active ones with a small B-spline weight (an amplified, unstable
     // pull): only frames entirely held or entirely active are used.
-    const auto frame_ok = [&](const factor::SplineTime& t) { return Unmixed(t, win->first_knot, win->last_knot); };
-    if (!frame_ok(times[0])) continue;
+    if (!Unmixed(times[0], win->first_knot, win->last_knot)) continue;
     const size_t before = win->visual.size();
     for (size_t k = 1; k < l.obs.size(); ++k) {
-      if (!frame_ok(times[k])) continue;
+      if (!Unmixed(times[k], win->first_knot, win->last_knot)) continue;
       VisualResidual r = MakeVisualResidual(l, k, times, win->first_knot);
       for (int64_t knot : r.knots) {
         if (knot < win->first_knot || knot > win->last_knot) constant_knots.insert(knot);
       }
-      win->visual.push_back({r.cost.get(), win->visual_loss.get(), std::move(r.blocks)});
+      win->visual.push_back({r.cost.get(), visual_loss_.get(), std::move(r.blocks)});
       win->visual_obs.emplace_back(id, l.obs[k].frame_ns);
       win->visual_owned.push_back(std::move(r.cost));
     }
@@ -270,7 +261,7 @@ void Estimator::MarginalizeOldestKeyframe(Window* win) {
           m.SetQuaternion(q);
         }
       }
-      m.AddFactor(r.cost.get(), win->visual_loss.get(), r.blocks);
+      m.AddFactor(r.cost.get(), visual_loss_.get(), r.blocks);
       costs.push_back(std::move(r.cost));
     }
     drop.push_back(&l.rho);

@@ -31,7 +31,6 @@ struct Estimator::Window {
   std::vector<Residual> visual;
   std::vector<std::pair<uint64_t, int64_t>> visual_obs;
   std::vector<std::unique_ptr<ceres::CostFunction>> visual_owned;
-  std::unique_ptr<ceres::LossFunction> visual_loss;
   std::vector<double*> rho_blocks;  ///< inverse distances in the problem
   std::vector<int64_t> constant_knots;
   int keyframes_to_marginalize = 0;  ///< oldest keyframes that leave after the solve  ///< knots of visual factors outside [first_knot, last_knot]
