@@ -30,6 +30,7 @@ estimator:
   output_rate_hz: 100        # poses written to trajectory.tum (Hz)
   max_points_per_window: 1500  # at most this many LiDAR points in one window (subsampled)
   lidar_wait_s: 0.5          # a window waits at most this long for a late or silent LiDAR (s)
+  smoothing_lag_s: 1.0       # marginalized knots within this lag follow each window (fixed-lag smoother); poses are final this much later (s)
 
 # --- static IMU initialization (Sec. V-C1) -----------------------------------------------------
 init:

@@ -108,7 +108,8 @@ TEST(Marginalization, SolvingWithThePriorEqualsSolvingEverything) {
     if (touches) marg.AddFactor(factors[f].get(), nullptr, blocks);
     else rest.push_back(f);
   }
-  std::unique_ptr<PriorFactor> prior = marg.Marginalize({x[0].data(), x[1].data()});
+  Conditional conditional;
+  std::unique_ptr<PriorFactor> prior = marg.Marginalize({x[0].data(), x[1].data()}, {}, &conditional);
   ASSERT_TRUE(prior);
   EXPECT_EQ(prior->Blocks().size(), 3u);  // x2 (odometry), x3 (long range), x4 (long range)
   ceres::Problem::Options po;
@@ -122,6 +123,40 @@ TEST(Marginalization, SolvingWithThePriorEqualsSolvingEverything) {
   }
   Solve(&problem);
   for (int i = 2; i < kStates; ++i) EXPECT_LT((x[i] - full[i]).norm(), 1e-9) << "x" << i;
+  // The backward pass: the marginalized states given the solved ones are those of the full solve.
+  ASSERT_EQ(conditional.gone.size(), 2u);
+  Eigen::VectorXd dx_kept(conditional.KeptTangentSize());
+  int offset = 0;
+  for (const PriorBlock& b : conditional.kept) {
+    dx_kept.segment(offset, b.TangentSize()) = BlockMinus(b, b.address);
+    offset += b.TangentSize();
+  }
+  const Eigen::VectorXd dx_gone = conditional.Gone(dx_kept);
+  for (int i = 0; i < 2; ++i) {
+    const PriorBlock& b = conditional.gone[static_cast<size_t>(i)];
+    ASSERT_EQ(b.address, x[i].data());
+    EXPECT_GT((x[i] - full[i]).norm(), 1e-3) << "x" << i << " should still be at its linearization point";
+    BlockPlus(b, dx_gone.data() + 2 * i, b.address);
+    EXPECT_LT((x[i] - full[i]).norm(), 1e-9) << "x" << i;
+  }
+}
+
+TEST(Marginalization, BlockPlusUndoesBlockMinus) {
+  const Eigen::Quaterniond q0 = Eigen::Quaterniond(Eigen::AngleAxisd(0.7, Eigen::Vector3d(1, 2, -1).normalized()));
+  const Eigen::Quaterniond q = q0 * Eigen::Quaterniond(Eigen::AngleAxisd(0.3, Eigen::Vector3d(-1, 0.5, 2).normalized()));
+  const PriorBlock bq{nullptr, BlockKind::kQuaternion, 4, {q0.x(), q0.y(), q0.z(), q0.w()}};
+  const Eigen::VectorXd dq = BlockMinus(bq, q.coeffs().data());
+  EXPECT_NEAR(dq.norm(), 0.3, 1e-12);
+  Eigen::Quaterniond back;
+  BlockPlus(bq, dq.data(), back.coeffs().data());
+  EXPECT_LT(back.angularDistance(q), 1e-12);
+  const PriorBlock be{nullptr, BlockKind::kEuclidean, 3, {1.0, -2.0, 0.5}};
+  const Eigen::Vector3d p(0.2, 0.3, 0.4);
+  const Eigen::VectorXd dp = BlockMinus(be, p.data());
+  EXPECT_LT((dp - Eigen::Vector3d(-0.8, 2.3, -0.1)).norm(), 1e-15);
+  Eigen::Vector3d p_back;
+  BlockPlus(be, dp.data(), p_back.data());
+  EXPECT_LT((p_back - p).norm(), 1e-15);
 }
 
 /// Numeric Gauss-Newton H, b (tangent space) of a set of factors over `order` blocks.

@@ -4,12 +4,15 @@
 #include <gtest/gtest.h>
 
 #include <cstdio>
+#include <map>
+#include <optional>
 #include <variant>
 
 #include "clic/common/config.h"
 #include "clic/estimator/estimator.h"
 #include "clic/estimator/options_io.h"
 #include "clic/sim/simulator.h"
+#include "clic/visual/feature_tracker.h"
 #include "support/sim_feeder.h"
 
 namespace clic {
@@ -69,6 +72,59 @@ std::unique_ptr<Sequence> OpenField(double duration_s, uint32_t seed) {
   return s;
 }
 
+/// Passes the estimator ideal features: the tracker's own tracks (which corners, for how long) on
+/// the rendered images, each pixel replaced by the projection of the scene point its first
+/// detection saw; a feature whose point is occluded or out of view is left out.
+class IdealFeatureFeeder : public test::Feeder {
+ public:
+  IdealFeatureFeeder(estimator::Estimator* est, const Sequence& seq, const visual::TrackerOptions& options)
+      : Feeder(est, seq.options.start_stamp_ns), est_(est), seq_(seq) {
+    std::string error;
+    model_ = std::shared_ptr<visual::CameraModel>(visual::MakeCameraModel(seq.sim.Layout().camera.params, &error));
+    tracker_ = std::make_unique<visual::FeatureTracker>(options, model_);
+  }
+  void Image(const sim::ImageFrame& f, int64_t stamp_ns, int64_t) override {
+    const auto pose = seq_.sim.GroundTruth().PoseAt(stamp_ns - seq_.options.start_stamp_ns);
+    const Eigen::Isometry3d T_w_c = Eigen::Translation3d(pose->p_w_b) * pose->q_w_b * seq_.sim.Layout().camera.T_imu_cam;
+    std::optional<Eigen::Quaterniond> R_prev_cur;
+    if (prev_) R_prev_cur = Eigen::Quaterniond(prev_->linear().transpose() * T_w_c.linear());
+    prev_ = T_w_c;
+    const visual::TrackedFrame tracked = tracker_->Track(clic::Image{stamp_ns, f.width, f.height, f.pixels}, R_prev_cur);
+    visual::TrackedFrame ideal;
+    ideal.t_ns = stamp_ns;
+    for (const visual::Feature& feature : tracked.features) {
+      auto it = point_.find(feature.id);
+      if (it == point_.end()) it = point_.emplace(feature.id, SurfacePoint(T_w_c, feature.uv)).first;
+      if (!it->second) continue;
+      Eigen::Vector2d uv;
+      if (!model_->Project(T_w_c.inverse() * *it->second, &uv)) continue;
+      const auto seen = SurfacePoint(T_w_c, uv);
+      if (!seen || (*seen - *it->second).norm() > 0.02 * (*it->second - T_w_c.translation()).norm() + 0.02) continue;
+      ideal.features.push_back({feature.id, uv, feature.track_length});
+    }
+    est_->AddTrackedFrame(ideal);
+    Drain();
+  }
+
+ private:
+  std::optional<Eigen::Vector3d> SurfacePoint(const Eigen::Isometry3d& T_w_c, const Eigen::Vector2d& uv) const {
+    Eigen::Vector3d f;
+    if (!model_->Lift(uv, &f)) return std::nullopt;
+    sim::Ray ray;
+    ray.origin = T_w_c.translation();
+    ray.dir = (T_w_c.linear() * f).normalized();
+    sim::SurfaceHit hit;
+    if (!seq_.sim.GetScene().Intersect(ray, 1e-3, 1e4, &hit)) return std::nullopt;
+    return ray.origin + hit.t * ray.dir;
+  }
+  estimator::Estimator* est_;
+  const Sequence& seq_;
+  std::shared_ptr<visual::CameraModel> model_;
+  std::unique_ptr<visual::FeatureTracker> tracker_;
+  std::map<uint64_t, std::optional<Eigen::Vector3d>> point_;
+  std::optional<Eigen::Isometry3d> prev_;
+};
+
 double RunEstimator(const Sequence& seq, const std::string& config, bool images) {
   const Config cfg = Config::FromFile(std::string(CLIC_SOURCE_DIR) + "/config/" + config);
   estimator::Estimator est(estimator::LoadEstimatorOptions(cfg), Logger(nullptr, LogLevel::kWarn));
@@ -87,11 +143,35 @@ TEST(ClicIntegration, CameraHoldsTheOpenFieldWhereTheLidarDegenerates) {
   RecordProperty("clio_ape_rmse_m", ::testing::PrintToString(clio));
   RecordProperty("clic_ape_rmse_m", ::testing::PrintToString(clic));
   std::printf("open field 12 s: CLIO %.3f m, CLIC %.3f m\n", clio, clic);
-  // Measured (seed 1, 12 s, in memory): CLIO 0.181 m, CLIC 0.120 m; the bound sits between them
-  // (about 20 % from each). Not robust across seeds yet (see the README): on seeds 2 and 4 CLIC
-  // does worse than CLIO.
+  // Measured (seed 1, 12 s, in memory): CLIO 0.227 m, CLIC 0.115 m; the bound sits between them.
+  // Not robust across seeds yet (see the README): seeds 2-4 gave CLIC 0.52 / 0.14 / 0.72 m.
   EXPECT_LT(clic, 0.15);
   EXPECT_GT(clio, 0.15);
+}
+
+}  // namespace
+}  // namespace clic
+
+namespace clic {
+namespace {
+
+// The smoother itself, apart from the front end's errors: with ideal pixels the estimate holds the
+// degenerate field. Measured (seed 1, 12 s): 0.044 m with the 1 s smoothing lag, 0.150 m without
+// it (marginalized knots held where they were while the kept ones move on: a step in the
+// trajectory at every window, the velocity 5 % off once vision carries the horizontal motion).
+TEST(ClicIntegration, IdealFeaturesHoldTheOpenFieldWithTheSmoothingLag) {
+  const auto seq = OpenField(12.0, 1);
+  const Config cfg = Config::FromFile(std::string(CLIC_SOURCE_DIR) + "/config/lvi/clic.yaml");
+  const estimator::EstimatorOptions options = estimator::LoadEstimatorOptions(cfg);
+  ASSERT_GT(options.smoothing_lag_s, 0.0);
+  estimator::Estimator est(options, Logger(nullptr, LogLevel::kWarn));
+  IdealFeatureFeeder feeder(&est, *seq, options.camera->tracker);
+  seq->recorded.Replay(&feeder);
+  for (const auto& p : est.TakeRemainingPoses()) feeder.poses.push_back(p);
+  ASSERT_GT(feeder.poses.size(), 1000u);
+  const double ape = test::Ape(feeder.poses, seq->sim.GroundTruth(), seq->options.start_stamp_ns);
+  std::printf("open field 12 s, ideal features: CLIC %.3f m\n", ape);
+  EXPECT_LT(ape, 0.08);
 }
 
 }  // namespace

@@ -62,6 +62,9 @@ class Estimator {
   void AddScan(const LidarScan& scan);
   /// CLIC: an image (its stamp on the camera clock); ignored without a camera in the options.
   void AddImage(const Image& image);
+  /// CLIC with an external front end: the features of an image (stamp on the camera clock, pixels
+  /// as measured), in place of AddImage.
+  void AddTrackedFrame(const visual::TrackedFrame& frame);
   /// Solves every window whose data is complete; returns how many were solved.
   int Process();
 
@@ -126,9 +129,12 @@ class Estimator {
   void Associate(Window* win) const;
   void Optimize(Window* win, int max_iterations);
   void Marginalize(Window* win);
+  /// The backward pass of the fixed-lag smoother over the conditionals in smoothing_.
+  void Smooth();
   void UpdateMap(int64_t final_ns);
   void EmitPoses(int64_t until_ns, std::vector<spline::TimedPose>* out);
   // visual_update.cpp
+  void AddFeatures(const visual::TrackedFrame& tracked);
   void UpdateVisualWindow(Window* win);
   void MarginalizeOldestKeyframe(Window* win);
   void Triangulate();
@@ -167,6 +173,14 @@ class Estimator {
   std::deque<Bias> biases_;
   int64_t bias_base_ = 0;
   std::unique_ptr<factor::PriorFactor> prior_;
+  /// The conditionals of the last marginalizations within the smoothing lag, oldest first, and
+  /// which of their marginalized blocks are control points (written back; biases are not).
+  struct Smoothing {
+    factor::Conditional conditional;
+    std::vector<bool> write;
+  };
+  std::deque<Smoothing> smoothing_;
+  int SmoothingWindows() const;
   std::vector<Eigen::Quaterniond> q_il_;  ///< extrinsics (constant blocks)
   std::vector<Eigen::Vector3d> t_il_;
   double imu_time_offset_ = 0.0;

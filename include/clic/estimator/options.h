@@ -83,6 +83,10 @@ struct EstimatorOptions {
   factor::LossOptions lidar_loss{"huber", 3.0};
   /// Weight of the velocity factor that initializes new control points (m/s).
   double init_velocity_sigma = 0.1;
+  /// Fixed-lag smoothing of the output: after each window the control points marginalized within
+  /// this lag (s) follow the window's update through their Gauss-Newton conditional, and poses are
+  /// final (written) this much later. 0: knots are final once marginalized.
+  double smoothing_lag_s = 1.0;
   /// Poses written to trajectory.tum (Hz).
   double output_rate_hz = 100.0;
   /// At most this many LiDAR points enter one window (evenly subsampled in time beyond it).

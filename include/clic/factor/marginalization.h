@@ -50,6 +50,24 @@ class PriorFactor final : public ceres::CostFunction {
   Eigen::VectorXd r0_;
 };
 
+/// What marginalization integrates out, kept for smoothing: the Gauss-Newton estimate of the
+/// marginalized blocks given the kept ones, dx_m = offset + gain dx_k (tangent differences from the
+/// linearization point: dx_m = -H_mm^-1 (b_m + H_mk dx_k)). Once later windows move the kept
+/// blocks, it moves the marginalized ones along (a fixed-lag smoother's backward pass).
+struct Conditional {
+  std::vector<PriorBlock> kept, gone;
+  Eigen::MatrixXd gain;
+  Eigen::VectorXd offset;
+  int KeptTangentSize() const;
+  /// dx_m of the marginalized blocks (tangent, block after block) for dx_k of the kept ones.
+  Eigen::VectorXd Gone(const Eigen::VectorXd& dx_kept) const { return offset + gain * dx_kept; }
+};
+
+/// x (-) x0 of a block (tangent size): Log(q0^-1 q) for quaternions, x - x0 otherwise.
+Eigen::VectorXd BlockMinus(const PriorBlock& b, const double* x);
+/// x0 (+) dx of a block into x (ambient size).
+void BlockPlus(const PriorBlock& b, const double* dx, double* x);
+
 struct MarginalizationOptions {
   /// Eigenvalues of H* below this are treated as zero (unobservable directions).
   double eigenvalue_threshold = 1e-8;
@@ -68,8 +86,10 @@ class Marginalizer {
   void AddFactor(const ceres::CostFunction* cost, const ceres::LossFunction* loss, std::vector<double*> blocks);
   /// Builds the prior on every other block of the added factors; nullptr if nothing is left or
   /// the linearization fails (a factor does not evaluate).
+  /// With `conditional`, also what is needed to move the marginalized blocks later (see Conditional).
   std::unique_ptr<PriorFactor> Marginalize(const std::vector<double*>& marginalized,
-                                           const MarginalizationOptions& options = {}) const;
+                                           const MarginalizationOptions& options = {},
+                                           Conditional* conditional = nullptr) const;
 
  private:
   struct Factor {

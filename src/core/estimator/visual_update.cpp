@@ -63,9 +63,28 @@ void Estimator::AddImage(const Image& image) {
   }
   last_image_ns_ = image.t_ns;
   last_tracked_ = tracker_->Track(image, R_prev_cur);
+  AddFeatures(last_tracked_);
+  ++timing_.images;
+  timing_.stage_s["visual_frontend"] += Seconds(t_start);
+}
+
+void Estimator::AddTrackedFrame(const visual::TrackedFrame& frame) {
+  if (!camera_) return;
+  if (frame.t_ns <= last_image_ns_) {
+    log_.LogOnce(LogLevel::kWarn, "image-order", "an image not newer than the previous one was dropped");
+    ++dropped_images_;
+    return;
+  }
+  last_image_ns_ = frame.t_ns;
+  last_tracked_ = frame;
+  AddFeatures(frame);
+  ++timing_.images;
+}
+
+void Estimator::AddFeatures(const visual::TrackedFrame& tracked) {
   Frame f;
-  f.t_ns = image.t_ns;
-  for (const visual::Feature& feature : last_tracked_.features) {
+  f.t_ns = tracked.t_ns;
+  for (const visual::Feature& feature : tracked.features) {
     Eigen::Vector3d bearing;
     if (!camera_->Lift(feature.uv, &bearing)) continue;
     f.ids.push_back(feature.id);
@@ -74,8 +93,6 @@ void Estimator::AddImage(const Image& image) {
   }
   frames_.push_back(std::move(f));
   while (frames_.size() > 400) frames_.pop_front();  // bounded before the initialization
-  ++timing_.images;
-  timing_.stage_s["visual_frontend"] += Seconds(t_start);
 }
 
 std::optional<double> Estimator::TransferAnchor(const visual::Landmark& l) const {

@@ -4,6 +4,9 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
+#include <map>
+#include <set>
 
 #include "clic/factor/imu_factor.h"
 #include "clic/factor/lidar_factor.h"
@@ -90,6 +93,9 @@ void Estimator::Solve(int64_t w) {
     Optimize(&win, o_.solver.max_iterations);
     timing_.stage_s["trajectory_update"] += Seconds(t);
   }
+  t = Clock::now();
+  Smooth();
+  timing_.stage_s["prior_update"] += Seconds(t);
   if (camera_) {
     t = Clock::now();
     RemoveVisualOutliers(&win);
@@ -100,8 +106,10 @@ void Estimator::Solve(int64_t w) {
   Marginalize(&win);
   timing_.stage_s["prior_update"] += Seconds(t);
   t = Clock::now();
-  final_ns_ = t0_ + ((w + 1) * o_.eta - 3) * dt_ns_;
-  UpdateMap(final_ns_);
+  // Knots marginalized before the oldest conditional no longer move: segments up to there are final.
+  const int64_t map_ns = t0_ + ((w + 1) * o_.eta - 3) * dt_ns_;
+  final_ns_ = std::max(final_ns_, map_ns - static_cast<int64_t>(smoothing_.size()) * o_.eta * dt_ns_);
+  UpdateMap(map_ns);
   timing_.stage_s["local_map"] += Seconds(t);
   while (!imu_.empty() && imu_.front().t_ns < win.end_ns) imu_.pop_front();
   timing_.windows++;
@@ -304,12 +312,56 @@ void Estimator::Marginalize(Window* win) {
     drop.push_back(BiasOf(win->index - 1).gyro.data());
     drop.push_back(BiasOf(win->index - 1).accel.data());
   }
-  std::unique_ptr<factor::PriorFactor> prior = m.Marginalize(drop);
+  Smoothing s;
+  std::unique_ptr<factor::PriorFactor> prior = m.Marginalize(drop, {}, SmoothingWindows() > 0 ? &s.conditional : nullptr);
   if (!prior) log_.Warn("window ", win->index, ": marginalization failed; the next window starts without a prior");
   prior_ = std::move(prior);
+  if (prior_ && SmoothingWindows() > 0) {
+    const std::set<double*> knots(drop.begin(), drop.begin() + 2 * o_.eta);
+    for (const factor::PriorBlock& b : s.conditional.gone) s.write.push_back(knots.count(b.address) > 0);
+    smoothing_.push_back(std::move(s));
+    while (static_cast<int>(smoothing_.size()) > SmoothingWindows()) smoothing_.pop_front();
+  } else {
+    smoothing_.clear();  // a broken chain: nothing older can be moved consistently
+  }
   if (win->index > 0) {
     biases_.pop_front();
     ++bias_base_;
+  }
+}
+
+int Estimator::SmoothingWindows() const {
+  return static_cast<int>(std::ceil(o_.smoothing_lag_s / NsToSec(window_ns_) - 1e-9));
+}
+
+void Estimator::Smooth() {
+  // Newest first: the kept blocks of the newest conditional are in the window just solved (read
+  // from memory); those of an older one are the marginalized blocks of the next (just computed).
+  std::map<const double*, std::vector<double>> value;
+  for (auto it = smoothing_.rbegin(); it != smoothing_.rend(); ++it) {
+    const factor::Conditional& c = it->conditional;
+    Eigen::VectorXd dx_kept(c.KeptTangentSize());
+    int offset = 0;
+    for (const factor::PriorBlock& b : c.kept) {
+      const double* x = b.x0.data();  // not moved since (no newer conditional holds it)
+      if (it == smoothing_.rbegin()) {
+        x = b.address;
+      } else if (const auto v = value.find(b.address); v != value.end()) {
+        x = v->second.data();
+      }
+      dx_kept.segment(offset, b.TangentSize()) = factor::BlockMinus(b, x);
+      offset += b.TangentSize();
+    }
+    const Eigen::VectorXd dx_gone = c.Gone(dx_kept);
+    offset = 0;
+    for (size_t i = 0; i < c.gone.size(); ++i) {
+      const factor::PriorBlock& b = c.gone[i];
+      std::vector<double> x(static_cast<size_t>(b.size));
+      factor::BlockPlus(b, dx_gone.data() + offset, x.data());
+      if (it->write[i]) std::copy(x.begin(), x.end(), b.address);
+      value[b.address] = std::move(x);
+      offset += b.TangentSize();
+    }
   }
 }
 

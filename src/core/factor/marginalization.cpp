@@ -92,6 +92,34 @@ bool PriorFactor::Evaluate(double const* const* parameters, double* residuals, d
   return true;
 }
 
+// ---------------------------------------------------------------------------------- Conditional
+
+int Conditional::KeptTangentSize() const {
+  int n = 0;
+  for (const PriorBlock& b : kept) n += b.TangentSize();
+  return n;
+}
+
+Eigen::VectorXd BlockMinus(const PriorBlock& b, const double* x) {
+  if (b.kind == BlockKind::kQuaternion) {
+    return so3::Minus(Eigen::Quaterniond(Eigen::Map<const Eigen::Quaterniond>(x)),
+                      Eigen::Quaterniond(Eigen::Map<const Eigen::Quaterniond>(b.x0.data())));
+  }
+  Eigen::VectorXd dx(b.size);
+  for (int k = 0; k < b.size; ++k) dx[k] = x[k] - b.x0[k];
+  return dx;
+}
+
+void BlockPlus(const PriorBlock& b, const double* dx, double* x) {
+  if (b.kind == BlockKind::kQuaternion) {
+    const Eigen::Quaterniond q0(Eigen::Map<const Eigen::Quaterniond>(b.x0.data()));
+    Eigen::Map<Eigen::Quaterniond> q(x);
+    q = so3::Plus(q0, Eigen::Map<const Eigen::Vector3d>(dx));
+    return;
+  }
+  for (int k = 0; k < b.size; ++k) x[k] = b.x0[k] + dx[k];
+}
+
 // ----------------------------------------------------------------------------------- Marginalizer
 
 void Marginalizer::AddFactor(const ceres::CostFunction* cost, const ceres::LossFunction* loss,
@@ -152,7 +180,8 @@ bool Marginalizer::Stack(const Factor& f, const std::map<double*, int>& offset, 
 }
 
 std::unique_ptr<PriorFactor> Marginalizer::Marginalize(const std::vector<double*>& marginalized,
-                                                       const MarginalizationOptions& options) const {
+                                                       const MarginalizationOptions& options,
+                                                       Conditional* conditional) const {
   // Blocks in first-seen order, kept ones first, then the marginalized ones.
   const std::set<double*> drop(marginalized.begin(), marginalized.end());
   std::vector<PriorBlock> kept, gone;
@@ -192,6 +221,14 @@ std::unique_ptr<PriorFactor> Marginalizer::Marginalize(const std::vector<double*
   Eigen::MatrixXd H_star;
   Eigen::VectorXd b_star;
   SchurComplement(H, g, n_kept, &H_star, &b_star);
+  if (conditional) {
+    const int m = n - n_kept;
+    const Eigen::MatrixXd Hmm_inv = PseudoInverse(H.bottomRightCorner(m, m), 1e-12);
+    conditional->kept = kept;
+    conditional->gone = gone;
+    conditional->gain = -Hmm_inv * H.bottomLeftCorner(m, n_kept);
+    conditional->offset = -Hmm_inv * g.tail(m);
+  }
   // S = sqrt(L) V^T, r0 = sqrt(L)^-1 V^T b*: S^T S = H*, S^T r0 = b*.
   const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(0.5 * (H_star + H_star.transpose()));
   const Eigen::ArrayXd lambda = es.eigenvalues().array();
