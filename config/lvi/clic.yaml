@@ -57,6 +57,8 @@ init:
   max_gyro_std: 0.05         # static if every gyro axis' std stays below this (rad/s)
   max_accel_std: 0.3         # ... and every accelerometer axis' std below this (m/s^2)
   max_gravity_error: 0.5     # |mean specific force| within this of the gravity (m/s^2)
+  motion_sigmas: 4.0         # held still (zero velocity) until a window's mean gyro or specific force
+                             # leaves the static period's by this many standard errors (0: not held)
 
 # --- LiDAR features: curvature-based planar points (LOAM-style, per ring) ----------------------
 features:
@@ -112,7 +114,9 @@ tracker:
 
 # --- visual keyframe window, landmarks and reprojection factors (Sec. V-B2) ---------------------
 visual:
-  window_size: 10            # frames in the keyframe window (paper: 10), the newest included
+  window_size: 30            # frames in the keyframe window (paper: 10), the newest included; 30 at 20 Hz:
+                             # longer tracks hold the scale where the LiDAR sees only ground (60 s open field,
+                             # seeds 1-3: 0.66 / 0.35 / 0.78 m with sigma_px 0.7, 1.79 / 1.01 / 2.30 m with 10 and 1.5)
   min_parallax_px: 10.0      # keyframe: rotation-compensated parallax to the last keyframe (px @ 460) ...
   min_tracked: 30            # ... or fewer features shared with it
   min_observations: 3        # triangulate a landmark seen in this many frames ...
@@ -120,7 +124,7 @@ visual:
   max_reprojection_px: 3.0   # every observation of a new landmark within this of its projection (px)
   min_depth: 0.3             # anchor depth range of a landmark (m)
   max_depth: 150.0
-  sigma_px: 1.5              # pixel noise of an observation
+  sigma_px: 0.7              # pixel noise of an observation (the tracker on renders: median 0.2 px per image)
   loss:
     type: huber              # robust loss of the reprojection residuals: huber, cauchy or none
     scale: 2.0               # in sigmas

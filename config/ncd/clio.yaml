@@ -38,6 +38,8 @@ init:
   max_gyro_std: 0.05         # static if every gyro axis' std stays below this (rad/s)
   max_accel_std: 0.3         # ... and every accelerometer axis' std below this (m/s^2)
   max_gravity_error: 0.5     # |mean specific force| within this of the gravity (m/s^2)
+  motion_sigmas: 4.0         # held still (zero velocity) until a window's mean gyro or specific force
+                             # leaves the static period's by this many standard errors (0: not held)
 
 # --- LiDAR features: curvature-based planar points (LOAM-style, per ring) ----------------------
 features:

@@ -141,6 +141,37 @@ TEST(Marginalization, SolvingWithThePriorEqualsSolvingEverything) {
   }
 }
 
+TEST(Marginalization, AConditionalOnlyFactorChangesTheConditionalNotThePrior) {
+  // x0 - x1 - x2: x0 is marginalized; an extra factor on x0 enters the conditional only.
+  std::mt19937 rng(7);
+  std::srand(7);
+  std::vector<Eigen::Vector2d> x(3);
+  for (auto& v : x) v = Eigen::Vector2d::Random();
+  LinearFactor f01({-RandomMatrix(rng), RandomMatrix(rng)}, Eigen::Vector2d::Random());
+  LinearFactor f02({-RandomMatrix(rng), RandomMatrix(rng)}, Eigen::Vector2d::Random());
+  LinearFactor f0({RandomMatrix(rng)}, Eigen::Vector2d::Random());
+  Marginalizer plain, with_extra, all;
+  for (Marginalizer* m : {&plain, &with_extra, &all}) {
+    m->AddFactor(&f01, nullptr, {x[0].data(), x[1].data()});
+    m->AddFactor(&f02, nullptr, {x[0].data(), x[2].data()});
+  }
+  with_extra.AddConditionalFactor(&f0, nullptr, {x[0].data()});
+  all.AddFactor(&f0, nullptr, {x[0].data()});
+  Conditional c_plain, c_extra, c_all;
+  const auto p_plain = plain.Marginalize({x[0].data()}, {}, &c_plain);
+  const auto p_extra = with_extra.Marginalize({x[0].data()}, {}, &c_extra);
+  const auto p_all = all.Marginalize({x[0].data()}, {}, &c_all);
+  ASSERT_TRUE(p_plain && p_extra && p_all);
+  const Eigen::MatrixXd H_plain = p_plain->SqrtInformation().transpose() * p_plain->SqrtInformation();
+  const Eigen::MatrixXd H_extra = p_extra->SqrtInformation().transpose() * p_extra->SqrtInformation();
+  const Eigen::MatrixXd H_all = p_all->SqrtInformation().transpose() * p_all->SqrtInformation();
+  EXPECT_LT((H_extra - H_plain).norm(), 1e-9);  // the prior ignores it
+  EXPECT_GT((H_all - H_plain).norm(), 1e-3);    // (it would change the prior)
+  EXPECT_LT((c_extra.gain - c_all.gain).norm(), 1e-9);  // the conditional has it
+  EXPECT_LT((c_extra.offset - c_all.offset).norm(), 1e-9);
+  EXPECT_GT((c_extra.gain - c_plain.gain).norm(), 1e-3);
+}
+
 TEST(Marginalization, BlockPlusUndoesBlockMinus) {
   const Eigen::Quaterniond q0 = Eigen::Quaterniond(Eigen::AngleAxisd(0.7, Eigen::Vector3d(1, 2, -1).normalized()));
   const Eigen::Quaterniond q = q0 * Eigen::Quaterniond(Eigen::AngleAxisd(0.3, Eigen::Vector3d(-1, 0.5, 2).normalized()));

@@ -44,6 +44,7 @@ struct Timing {
   int64_t lidar_factors = 0;
   int64_t imu_factors = 0;
   int64_t solves = 0, solver_iterations = 0, unconverged = 0;
+  int64_t still_windows = 0;  ///< windows held still after the static initialization
   int64_t images = 0, visual_factors = 0, visual_outliers = 0, landmarks_triangulated = 0;
   double Total() const {
     double t = 0.0;
@@ -127,6 +128,8 @@ class Estimator {
   void Solve(int64_t w);
   void ExtendAndInitialize(int64_t w, Window* win);
   void Associate(Window* win) const;
+  /// Whether the sensor still stands as in its static initialization (latched off at the first motion).
+  bool StillStanding(const Window& win);
   void Optimize(Window* win, int max_iterations);
   void Marginalize(Window* win);
   /// The backward pass of the fixed-lag smoother over the conditionals in smoothing_.
@@ -163,6 +166,7 @@ class Estimator {
   Logger log_;
   ImuInitializer initializer_;
   std::optional<InitialState> init_;
+  bool still_ = true;  ///< no motion since the static initialization (init.motion_sigmas)
   std::optional<spline::CubicTrajectory> trajectory_;
   int64_t t0_ = 0, dt_ns_, window_ns_;
   int64_t next_window_ = 0;

@@ -20,6 +20,10 @@ struct InitializerOptions {
   double max_accel_std = 0.3;
   /// The mean specific force must be within this of the gravity magnitude (m/s^2).
   double max_gravity_error = 0.5;
+  /// After the initialization the sensor is held still (zero-velocity factors) until a window's
+  /// mean gyro or specific force leaves the static period's by more than motion_sigmas standard
+  /// errors on any axis (the first motion; never again after it). 0: not held.
+  double motion_sigmas = 4.0;
   double gravity = 9.81;
 };
 
@@ -29,6 +33,7 @@ struct InitialState {
   Eigen::Vector3d gyro_bias = Eigen::Vector3d::Zero();
   Eigen::Vector3d gyro_std = Eigen::Vector3d::Zero();
   Eigen::Vector3d accel_std = Eigen::Vector3d::Zero();
+  Eigen::Vector3d accel_mean = Eigen::Vector3d::Zero();  ///< mean specific force (body frame)
 };
 
 class ImuInitializer {

@@ -84,6 +84,9 @@ class Marginalizer {
   /// A factor of the problem that touches a marginalized block (cost and loss are not owned and
   /// must outlive Marginalize()).
   void AddFactor(const ceres::CostFunction* cost, const ceres::LossFunction* loss, std::vector<double*> blocks);
+  /// A factor that enters only the Conditional of Marginalize(), not the prior (information used
+  /// again elsewhere, which the prior must not count twice); left out if it does not evaluate.
+  void AddConditionalFactor(const ceres::CostFunction* cost, const ceres::LossFunction* loss, std::vector<double*> blocks);
   /// Builds the prior on every other block of the added factors; nullptr if nothing is left or
   /// the linearization fails (a factor does not evaluate).
   /// With `conditional`, also what is needed to move the marginalized blocks later (see Conditional).
@@ -96,6 +99,7 @@ class Marginalizer {
     const ceres::CostFunction* cost;
     const ceres::LossFunction* loss;
     std::vector<double*> blocks;
+    bool conditional_only = false;
   };
   BlockKind KindOf(double* block) const {
     return quaternions_.count(block) ? BlockKind::kQuaternion : BlockKind::kEuclidean;

@@ -27,6 +27,8 @@ void LoadInit(const Config& c, InitializerOptions* o, double gravity) {
   o->max_gyro_std = c.Get("init.max_gyro_std", o->max_gyro_std);
   o->max_accel_std = c.Get("init.max_accel_std", o->max_accel_std);
   o->max_gravity_error = c.Get("init.max_gravity_error", o->max_gravity_error);
+  o->motion_sigmas = c.Get("init.motion_sigmas", o->motion_sigmas);
+  if (!(o->motion_sigmas >= 0.0)) throw ConfigError("config " + c.Source() + ": init.motion_sigmas must be >= 0");
   o->gravity = gravity;
 }
 

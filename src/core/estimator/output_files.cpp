@@ -50,6 +50,7 @@ bool WriteTiming(const std::string& path, const Timing& timing, double wall_s, d
   out << "  \"windows\": " << timing.windows << ",\n";
   out << "  \"lidar_factors\": " << timing.lidar_factors << ",\n";
   out << "  \"imu_factors\": " << timing.imu_factors << ",\n";
+  out << "  \"still_windows\": " << timing.still_windows << ",\n";
   if (visual) {
     out << "  \"images\": " << timing.images << ",\n";
     out << "  \"visual_factors\": " << timing.visual_factors << ",\n";

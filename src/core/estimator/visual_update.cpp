@@ -263,7 +263,9 @@ void Estimator::MarginalizeOldestKeyframe(Window* win) {
   for (uint64_t id : keyframes_->AnchoredInOldest()) {
     visual::Landmark& l = keyframes_->Landmarks().at(id);
     std::vector<factor::SplineTime> times;
-    if (l.obs.size() < 2 || !ObservationTimes(l, win->first_knot, &times)) continue;  // nothing to keep
+    // Only what the window used: an untriangulated landmark (rho 0, a point at infinity) has no
+    // factors, and marginalizing it would turn its bearings into a rotation prior tied to frozen poses.
+    if (!l.triangulated || l.obs.size() < 2 || !ObservationTimes(l, win->first_knot, &times)) continue;
     if (!Unmixed(times[0], win->first_knot, win->last_knot)) continue;
     for (size_t k = 1; k < l.obs.size(); ++k) {
       if (!Unmixed(times[k], win->first_knot, win->last_knot)) continue;

@@ -18,6 +18,10 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
+/// Velocity noise of the zero-velocity factors while the sensor stands still after its
+/// initialization (m/s).
+constexpr double kStillSigma = 0.005;
+
 double Seconds(Clock::time_point since) { return std::chrono::duration<double>(Clock::now() - since).count(); }
 
 ceres::LinearSolverType ParseSolver(const std::string& name) {
@@ -136,6 +140,14 @@ void Estimator::ExtendAndInitialize(int64_t w, Window* win) {
     blocks.insert(blocks.end(), {bias.gyro.data(), bias.accel.data(), &imu_time_offset_});
     win->fixed.push_back({win->owned.back().get(), nullptr, blocks});
   }
+  if (StillStanding(*win)) {
+    ++timing_.still_windows;
+    for (int64_t seg = std::max<int64_t>(0, win->first_knot); seg + 3 <= win->last_knot; ++seg) {
+      win->owned.push_back(std::make_unique<factor::VelocityFactor>(Eigen::Vector3d::Zero(), 0.5, inv_dt, kStillSigma));
+      const auto blocks = SegmentBlocks(traj, seg);
+      win->fixed.push_back({win->owned.back().get(), nullptr, std::vector<double*>(blocks.begin() + 4, blocks.end())});
+    }
+  }
   const size_t num_imu = win->fixed.size();
   if (w > 0) {
     Bias& prev = BiasOf(w - 1);
@@ -207,6 +219,26 @@ void Estimator::ExtendAndInitialize(int64_t w, Window* win) {
   so.initial_trust_region_radius = o_.solver.initial_trust_region_radius;
   ceres::Solver::Summary summary;
   ceres::Solve(so, &problem, &summary);
+}
+
+bool Estimator::StillStanding(const Window& win) {
+  if (!still_ || !(o_.init.motion_sigmas > 0.0) || win.imu.empty()) return false;
+  Eigen::Vector3d gyro = Eigen::Vector3d::Zero(), accel = Eigen::Vector3d::Zero();
+  for (const ImuSample& s : win.imu) {
+    gyro += s.gyro;
+    accel += s.accel;
+  }
+  const double n = static_cast<double>(win.imu.size());
+  const double k = o_.init.motion_sigmas / std::sqrt(n);  // standard error of a window's mean
+  const Eigen::Array3d dg = (gyro / n - init_->gyro_bias).cwiseAbs().array();
+  const Eigen::Array3d da = (accel / n - init_->accel_mean).cwiseAbs().array();
+  // Floors: an axis that happened to be quiet in the static period must not flag every window.
+  const Eigen::Array3d sg = init_->gyro_std.array().max(1e-4), sa = init_->accel_std.array().max(1e-3);
+  if ((dg > k * sg).any() || (da > k * sa).any()) {
+    still_ = false;
+    log_.Info("first motion at ", NsToSec(win.begin_ns - t0_), " s after the initialization");
+  }
+  return still_;
 }
 
 void Estimator::Associate(Window* win) const {
@@ -313,10 +345,32 @@ void Estimator::Marginalize(Window* win) {
     drop.push_back(BiasOf(win->index - 1).accel.data());
   }
   Smoothing s;
-  std::unique_ptr<factor::PriorFactor> prior = m.Marginalize(drop, {}, SmoothingWindows() > 0 ? &s.conditional : nullptr);
+  const bool smoothing = SmoothingWindows() > 0;
+  if (smoothing) {
+    // With the camera, the conditional that moves the marginalized knots later also follows the
+    // reprojection factors that touch them (landmarks, held knots and extrinsics fixed); the prior
+    // stays LiDAR-inertial: those observations are used again with the knots held.
+    const std::set<double*> gone(drop.begin(), drop.begin() + 2 * o_.eta);
+    for (const auto& r : win->visual) {
+      if (std::any_of(r.blocks.begin(), r.blocks.end(), [&](double* b) { return gone.count(b) > 0; })) {
+        m.AddConditionalFactor(r.cost, r.loss, r.blocks);
+      }
+    }
+    for (double* rho : win->rho_blocks) m.SetConstant(rho);
+    for (int64_t k : win->constant_knots) {
+      m.SetConstant(traj.RotationKnot(k).coeffs().data());
+      m.SetConstant(traj.PositionKnot(k).data());
+    }
+    if (camera_) {
+      m.SetConstant(q_ic_.coeffs().data());
+      m.SetConstant(t_ic_.data());
+      m.SetConstant(&camera_time_offset_);
+    }
+  }
+  std::unique_ptr<factor::PriorFactor> prior = m.Marginalize(drop, {}, smoothing ? &s.conditional : nullptr);
   if (!prior) log_.Warn("window ", win->index, ": marginalization failed; the next window starts without a prior");
   prior_ = std::move(prior);
-  if (prior_ && SmoothingWindows() > 0) {
+  if (prior_ && smoothing && !s.conditional.gone.empty()) {
     const std::set<double*> knots(drop.begin(), drop.begin() + 2 * o_.eta);
     for (const factor::PriorBlock& b : s.conditional.gone) s.write.push_back(knots.count(b.address) > 0);
     smoothing_.push_back(std::move(s));

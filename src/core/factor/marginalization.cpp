@@ -127,6 +127,11 @@ void Marginalizer::AddFactor(const ceres::CostFunction* cost, const ceres::LossF
   factors_.push_back({cost, loss, std::move(blocks)});
 }
 
+void Marginalizer::AddConditionalFactor(const ceres::CostFunction* cost, const ceres::LossFunction* loss,
+                                        std::vector<double*> blocks) {
+  factors_.push_back({cost, loss, std::move(blocks), true});
+}
+
 void SchurComplement(const Eigen::MatrixXd& H, const Eigen::VectorXd& b, int kept_size, Eigen::MatrixXd* H_star,
                      Eigen::VectorXd* b_star) {
   const int m = static_cast<int>(H.rows()) - kept_size;
@@ -204,25 +209,45 @@ std::unique_ptr<PriorFactor> Marginalizer::Marginalize(const std::vector<double*
     }
     if (list == &kept) n_kept = n;
   }
-  // Stack every factor's rows, then H = J^T J and g = J^T r in one product.
-  int rows = 0;
-  for (const Factor& f : factors_) rows += f.cost->num_residuals();
-  Eigen::MatrixXd J = Eigen::MatrixXd::Zero(rows, n);
-  Eigen::VectorXd r(rows);
-  int row = 0;
-  for (const Factor& f : factors_) {
-    if (!Stack(f, offset, row, &J, &r)) return nullptr;
-    row += f.cost->num_residuals();
-  }
-  Eigen::MatrixXd H = Eigen::MatrixXd::Zero(n, n);
-  H.selfadjointView<Eigen::Lower>().rankUpdate(J.transpose());
-  H = H.selfadjointView<Eigen::Lower>();
-  const Eigen::VectorXd g = J.transpose() * r;
+  // Stack every factor's rows (the prior's, then the conditional's own), then H = J^T J and
+  // g = J^T r in one product per group.
+  const auto normal_equations = [&](bool conditional_only, Eigen::MatrixXd* H, Eigen::VectorXd* g) {
+    int rows = 0;
+    for (const Factor& f : factors_) rows += f.conditional_only == conditional_only ? f.cost->num_residuals() : 0;
+    Eigen::MatrixXd J = Eigen::MatrixXd::Zero(rows, n);
+    Eigen::VectorXd r(rows);
+    int row = 0;
+    for (const Factor& f : factors_) {
+      if (f.conditional_only != conditional_only) continue;
+      if (!Stack(f, offset, row, &J, &r)) {
+        if (!conditional_only) return false;
+        // A conditional-only factor that does not evaluate (a landmark behind the camera) is left out.
+        J.middleRows(row, f.cost->num_residuals()).setZero();
+        r.segment(row, f.cost->num_residuals()).setZero();
+      }
+      row += f.cost->num_residuals();
+    }
+    *H = Eigen::MatrixXd::Zero(n, n);
+    H->selfadjointView<Eigen::Lower>().rankUpdate(J.transpose());
+    *H = H->selfadjointView<Eigen::Lower>();
+    *g = J.transpose() * r;
+    return true;
+  };
+  Eigen::MatrixXd H;
+  Eigen::VectorXd g;
+  if (!normal_equations(false, &H, &g)) return nullptr;
   Eigen::MatrixXd H_star;
   Eigen::VectorXd b_star;
   SchurComplement(H, g, n_kept, &H_star, &b_star);
   if (conditional) {
     const int m = n - n_kept;
+    if (std::any_of(factors_.begin(), factors_.end(), [](const Factor& f) { return f.conditional_only; })) {
+      Eigen::MatrixXd H_c;
+      Eigen::VectorXd g_c;
+      normal_equations(true, &H_c, &g_c);
+      H += H_c;  // the prior is built already: H, g are needed only for the conditional now
+      g += g_c;
+    }
     const Eigen::MatrixXd Hmm_inv = PseudoInverse(H.bottomRightCorner(m, m), 1e-12);
     conditional->kept = kept;
     conditional->gone = gone;
