@@ -128,7 +128,7 @@ TEST(Marginalization, SolvingWithThePriorEqualsSolvingEverything) {
   Eigen::VectorXd dx_kept(conditional.KeptTangentSize());
   int offset = 0;
   for (const PriorBlock& b : conditional.kept) {
-    dx_kept.segment(offset, b.TangentSize()) = BlockMinus(b, b.address);
+    BlockMinus(b, b.address, dx_kept.data() + offset);
     offset += b.TangentSize();
   }
   const Eigen::VectorXd dx_gone = conditional.Gone(dx_kept);
@@ -176,14 +176,16 @@ TEST(Marginalization, BlockPlusUndoesBlockMinus) {
   const Eigen::Quaterniond q0 = Eigen::Quaterniond(Eigen::AngleAxisd(0.7, Eigen::Vector3d(1, 2, -1).normalized()));
   const Eigen::Quaterniond q = q0 * Eigen::Quaterniond(Eigen::AngleAxisd(0.3, Eigen::Vector3d(-1, 0.5, 2).normalized()));
   const PriorBlock bq{nullptr, BlockKind::kQuaternion, 4, {q0.x(), q0.y(), q0.z(), q0.w()}};
-  const Eigen::VectorXd dq = BlockMinus(bq, q.coeffs().data());
+  Eigen::Vector3d dq;
+  BlockMinus(bq, q.coeffs().data(), dq.data());
   EXPECT_NEAR(dq.norm(), 0.3, 1e-12);
   Eigen::Quaterniond back;
   BlockPlus(bq, dq.data(), back.coeffs().data());
   EXPECT_LT(back.angularDistance(q), 1e-12);
   const PriorBlock be{nullptr, BlockKind::kEuclidean, 3, {1.0, -2.0, 0.5}};
   const Eigen::Vector3d p(0.2, 0.3, 0.4);
-  const Eigen::VectorXd dp = BlockMinus(be, p.data());
+  Eigen::Vector3d dp;
+  BlockMinus(be, p.data(), dp.data());
   EXPECT_LT((dp - Eigen::Vector3d(-0.8, 2.3, -0.1)).norm(), 1e-15);
   Eigen::Vector3d p_back;
   BlockPlus(be, dp.data(), p_back.data());

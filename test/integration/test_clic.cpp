@@ -13,6 +13,7 @@
 #include "clic/estimator/options_io.h"
 #include "clic/sim/simulator.h"
 #include "clic/visual/feature_tracker.h"
+#include "support/scene_truth.h"
 #include "support/sim_feeder.h"
 
 namespace clic {
@@ -94,11 +95,11 @@ class IdealFeatureFeeder : public test::Feeder {
     ideal.t_ns = stamp_ns;
     for (const visual::Feature& feature : tracked.features) {
       auto it = point_.find(feature.id);
-      if (it == point_.end()) it = point_.emplace(feature.id, SurfacePoint(T_w_c, feature.uv)).first;
+      if (it == point_.end()) it = point_.emplace(feature.id, test::SurfacePoint(seq_.sim, *model_, T_w_c, feature.uv)).first;
       if (!it->second) continue;
       Eigen::Vector2d uv;
       if (!model_->Project(T_w_c.inverse() * *it->second, &uv)) continue;
-      const auto seen = SurfacePoint(T_w_c, uv);
+      const auto seen = test::SurfacePoint(seq_.sim, *model_, T_w_c, uv);
       if (!seen || (*seen - *it->second).norm() > 0.02 * (*it->second - T_w_c.translation()).norm() + 0.02) continue;
       ideal.features.push_back({feature.id, uv, feature.track_length});
     }
@@ -107,16 +108,6 @@ class IdealFeatureFeeder : public test::Feeder {
   }
 
  private:
-  std::optional<Eigen::Vector3d> SurfacePoint(const Eigen::Isometry3d& T_w_c, const Eigen::Vector2d& uv) const {
-    Eigen::Vector3d f;
-    if (!model_->Lift(uv, &f)) return std::nullopt;
-    sim::Ray ray;
-    ray.origin = T_w_c.translation();
-    ray.dir = (T_w_c.linear() * f).normalized();
-    sim::SurfaceHit hit;
-    if (!seq_.sim.GetScene().Intersect(ray, 1e-3, 1e4, &hit)) return std::nullopt;
-    return ray.origin + hit.t * ray.dir;
-  }
   estimator::Estimator* est_;
   const Sequence& seq_;
   std::shared_ptr<visual::CameraModel> model_;

@@ -10,6 +10,7 @@
 #include "clic/sim/simulator.h"
 #include "clic/visual/feature_tracker.h"
 #include "clic/visual/triangulation.h"
+#include "support/scene_truth.h"
 
 namespace clic {
 namespace {
@@ -54,18 +55,7 @@ Rendered RenderAndTrack(const sim::Simulator& sim, double start_s, int count, bo
   return r;
 }
 
-/// The scene point seen at pixel uv from camera T_w_c (nullopt: sky).
-std::optional<Eigen::Vector3d> SurfacePoint(const sim::Simulator& sim, const visual::CameraModel& model,
-                                            const Eigen::Isometry3d& T_w_c, const Eigen::Vector2d& uv) {
-  Eigen::Vector3d f;
-  if (!model.Lift(uv, &f)) return std::nullopt;
-  sim::Ray ray;
-  ray.origin = T_w_c.translation();
-  ray.dir = (T_w_c.linear() * f).normalized();
-  sim::SurfaceHit hit;
-  if (!sim.GetScene().Intersect(ray, 1e-3, 1e4, &hit)) return std::nullopt;
-  return ray.origin + hit.t * ray.dir;
-}
+using test::SurfacePoint;
 
 double Percentile(std::vector<double> v, double q) {
   if (v.empty()) return 0.0;
@@ -126,28 +116,27 @@ sim::Simulator MakeSim(const std::string& layout, sim::ScenePreset scene, sim::M
 
 // Bounds: measured 85.2 % tracked, median 0.20 px, p95 1.01 px (fisheye, shaky walk, 20 Hz);
 // 93.7 %, 0.10 px, 0.77 px (pinhole, drone, 10 Hz); each with a margin for other seeds.
-TEST(TrackerOnRenders, FisheyeHandheldOpenField) {
-  const sim::Simulator sim = MakeSim("lvi", sim::ScenePreset::kOpenField, sim::MotionKind::kHandheld);
+/// Tracks 30 rendered frames of a sequence and checks the score against the bounds.
+void ExpectTracking(const char* name, const sim::Simulator& sim, double min_fraction, double max_median_px,
+                    double max_p95_px) {
   const Rendered r = RenderAndTrack(sim, 3.0, 30, true);
   const TrackScore s = Score(sim, r);
-  std::printf("lvi open field handheld: %.1f %% tracked, error median %.3f px, p95 %.3f px (%d), %.2f ms/frame\n",
+  std::printf("%s: %.1f %% tracked, error median %.3f px, p95 %.3f px (%d), %.2f ms/frame\n", name,
               100 * s.fraction_tracked, s.median_px, s.p95_px, s.checked, r.track_ms);
   EXPECT_GT(s.checked, 1000);
-  EXPECT_GT(s.fraction_tracked, 0.80);
-  EXPECT_LT(s.median_px, 0.3);
-  EXPECT_LT(s.p95_px, 1.5);
+  EXPECT_GT(s.fraction_tracked, min_fraction);
+  EXPECT_LT(s.median_px, max_median_px);
+  EXPECT_LT(s.p95_px, max_p95_px);
+}
+
+TEST(TrackerOnRenders, FisheyeHandheldOpenField) {
+  ExpectTracking("lvi open field handheld", MakeSim("lvi", sim::ScenePreset::kOpenField, sim::MotionKind::kHandheld),
+                 0.80, 0.3, 1.5);
 }
 
 TEST(TrackerOnRenders, PinholeDroneHall) {
-  const sim::Simulator sim = MakeSim("viral", sim::ScenePreset::kHall, sim::MotionKind::kDrone);
-  const Rendered r = RenderAndTrack(sim, 3.0, 30, true);
-  const TrackScore s = Score(sim, r);
-  std::printf("viral hall drone: %.1f %% tracked, error median %.3f px, p95 %.3f px (%d), %.2f ms/frame\n",
-              100 * s.fraction_tracked, s.median_px, s.p95_px, s.checked, r.track_ms);
-  EXPECT_GT(s.checked, 1000);
-  EXPECT_GT(s.fraction_tracked, 0.88);
-  EXPECT_LT(s.median_px, 0.2);
-  EXPECT_LT(s.p95_px, 1.2);
+  ExpectTracking("viral hall drone", MakeSim("viral", sim::ScenePreset::kHall, sim::MotionKind::kDrone), 0.88, 0.2,
+                 1.2);
 }
 
 TEST(TriangulationOnRenders, GroundTruthPosesRecoverDepth) {

@@ -16,6 +16,7 @@
 /// prior, triangulates landmarks from the current spline, and adds reprojection factors to the
 /// same problem. Only the window's control points move; other knots that visual factors touch
 /// are held constant (paper Sec. V-B2).
+#include <array>
 #include <deque>
 #include <limits>
 #include <map>
@@ -137,7 +138,12 @@ class Estimator {
   void UpdateMap(int64_t final_ns);
   void EmitPoses(int64_t until_ns, std::vector<spline::TimedPose>* out);
   // visual_update.cpp
-  void AddFeatures(const visual::TrackedFrame& tracked);
+  /// Whether an image stamp is newer than the last one (logs and counts the drop otherwise).
+  bool NewerImage(int64_t t_ns);
+  /// Takes the features of an accepted image into the frames waiting for their window.
+  void AddFrame(visual::TrackedFrame tracked);
+  /// The camera's calibration blocks, held in every problem: q_IC, t_IC, t_C.
+  std::array<double*, 3> CameraCalibration() { return {q_ic_.coeffs().data(), t_ic_.data(), &camera_time_offset_}; }
   void UpdateVisualWindow(Window* win);
   void MarginalizeOldestKeyframe(Window* win);
   void Triangulate();

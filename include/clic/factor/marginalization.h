@@ -63,8 +63,8 @@ struct Conditional {
   Eigen::VectorXd Gone(const Eigen::VectorXd& dx_kept) const { return offset + gain * dx_kept; }
 };
 
-/// x (-) x0 of a block (tangent size): Log(q0^-1 q) for quaternions, x - x0 otherwise.
-Eigen::VectorXd BlockMinus(const PriorBlock& b, const double* x);
+/// x (-) x0 of a block into dx (tangent size): Log(q0^-1 q) for quaternions, x - x0 otherwise.
+void BlockMinus(const PriorBlock& b, const double* x, double* dx);
 /// x0 (+) dx of a block into x (ambient size).
 void BlockPlus(const PriorBlock& b, const double* dx, double* x);
 

@@ -39,14 +39,17 @@ std::optional<Eigen::Quaterniond> Estimator::GyroRotation(int64_t from_ns, int64
   return R.normalized();
 }
 
+bool Estimator::NewerImage(int64_t t_ns) {
+  if (t_ns > last_image_ns_) return true;
+  log_.LogOnce(LogLevel::kWarn, "image-order", "an image not newer than the previous one was dropped");
+  ++dropped_images_;
+  return false;
+}
+
 void Estimator::AddImage(const Image& image) {
   if (!camera_) return;
   const auto t_start = Clock::now();
-  if (image.t_ns <= last_image_ns_) {
-    log_.LogOnce(LogLevel::kWarn, "image-order", "an image not newer than the previous one was dropped");
-    ++dropped_images_;
-    return;
-  }
+  if (!NewerImage(image.t_ns)) return;
   if (image.width != camera_->Width() || image.height != camera_->Height() ||
       image.data.size() != static_cast<size_t>(image.width) * static_cast<size_t>(image.height)) {
     log_.LogOnce(LogLevel::kError, "image-size",
@@ -61,30 +64,21 @@ void Estimator::AddImage(const Image& image) {
     const auto R_imu = GyroRotation(ImageTime(last_image_ns_), ImageTime(image.t_ns));
     if (R_imu) R_prev_cur = q_ic_.conjugate() * *R_imu * q_ic_;
   }
-  last_image_ns_ = image.t_ns;
-  last_tracked_ = tracker_->Track(image, R_prev_cur);
-  AddFeatures(last_tracked_);
-  ++timing_.images;
+  AddFrame(tracker_->Track(image, R_prev_cur));
   timing_.stage_s["visual_frontend"] += Seconds(t_start);
 }
 
 void Estimator::AddTrackedFrame(const visual::TrackedFrame& frame) {
-  if (!camera_) return;
-  if (frame.t_ns <= last_image_ns_) {
-    log_.LogOnce(LogLevel::kWarn, "image-order", "an image not newer than the previous one was dropped");
-    ++dropped_images_;
-    return;
-  }
-  last_image_ns_ = frame.t_ns;
-  last_tracked_ = frame;
-  AddFeatures(frame);
-  ++timing_.images;
+  if (camera_ && NewerImage(frame.t_ns)) AddFrame(frame);
 }
 
-void Estimator::AddFeatures(const visual::TrackedFrame& tracked) {
+void Estimator::AddFrame(visual::TrackedFrame tracked) {
+  last_image_ns_ = tracked.t_ns;
+  last_tracked_ = std::move(tracked);
+  ++timing_.images;
   Frame f;
-  f.t_ns = tracked.t_ns;
-  for (const visual::Feature& feature : tracked.features) {
+  f.t_ns = last_tracked_.t_ns;
+  for (const visual::Feature& feature : last_tracked_.features) {
     Eigen::Vector3d bearing;
     if (!camera_->Lift(feature.uv, &bearing)) continue;
     f.ids.push_back(feature.id);
@@ -286,9 +280,7 @@ void Estimator::MarginalizeOldestKeyframe(Window* win) {
     drop.push_back(&l.rho);
   }
   if (drop.empty()) return;
-  m.SetConstant(q_ic_.coeffs().data());
-  m.SetConstant(t_ic_.data());
-  m.SetConstant(&camera_time_offset_);
+  for (double* b : CameraCalibration()) m.SetConstant(b);
   std::unique_ptr<factor::PriorFactor> prior = m.Marginalize(drop);
   if (!prior) return;
   win->fixed.push_back({prior.get(), nullptr, prior->Addresses()});

@@ -298,9 +298,7 @@ void Estimator::Optimize(Window* win, int max_iterations) {
   }
   if (camera_ && problem.HasParameterBlock(q_ic_.coeffs().data())) {
     problem.SetManifold(q_ic_.coeffs().data(), so3_.get());
-    problem.SetParameterBlockConstant(q_ic_.coeffs().data());
-    problem.SetParameterBlockConstant(t_ic_.data());
-    problem.SetParameterBlockConstant(&camera_time_offset_);
+    for (double* b : CameraCalibration()) problem.SetParameterBlockConstant(b);
     for (double* rho : win->rho_blocks) problem.SetParameterLowerBound(rho, 0, 1e-4);
   }
   for (size_t i = 0; i < q_il_.size(); ++i) {
@@ -344,15 +342,15 @@ void Estimator::Marginalize(Window* win) {
     drop.push_back(BiasOf(win->index - 1).gyro.data());
     drop.push_back(BiasOf(win->index - 1).accel.data());
   }
+  const std::set<double*> knots(drop.begin(), drop.begin() + 2 * o_.eta);  // the marginalized control points
   Smoothing s;
   const bool smoothing = SmoothingWindows() > 0;
   if (smoothing) {
     // With the camera, the conditional that moves the marginalized knots later also follows the
     // reprojection factors that touch them (landmarks, held knots and extrinsics fixed); the prior
     // stays LiDAR-inertial: those observations are used again with the knots held.
-    const std::set<double*> gone(drop.begin(), drop.begin() + 2 * o_.eta);
     for (const auto& r : win->visual) {
-      if (std::any_of(r.blocks.begin(), r.blocks.end(), [&](double* b) { return gone.count(b) > 0; })) {
+      if (std::any_of(r.blocks.begin(), r.blocks.end(), [&](double* b) { return knots.count(b) > 0; })) {
         m.AddConditionalFactor(r.cost, r.loss, r.blocks);
       }
     }
@@ -362,16 +360,13 @@ void Estimator::Marginalize(Window* win) {
       m.SetConstant(traj.PositionKnot(k).data());
     }
     if (camera_) {
-      m.SetConstant(q_ic_.coeffs().data());
-      m.SetConstant(t_ic_.data());
-      m.SetConstant(&camera_time_offset_);
+      for (double* b : CameraCalibration()) m.SetConstant(b);
     }
   }
   std::unique_ptr<factor::PriorFactor> prior = m.Marginalize(drop, {}, smoothing ? &s.conditional : nullptr);
   if (!prior) log_.Warn("window ", win->index, ": marginalization failed; the next window starts without a prior");
   prior_ = std::move(prior);
   if (prior_ && smoothing && !s.conditional.gone.empty()) {
-    const std::set<double*> knots(drop.begin(), drop.begin() + 2 * o_.eta);
     for (const factor::PriorBlock& b : s.conditional.gone) s.write.push_back(knots.count(b.address) > 0);
     smoothing_.push_back(std::move(s));
     while (static_cast<int>(smoothing_.size()) > SmoothingWindows()) smoothing_.pop_front();
@@ -403,7 +398,7 @@ void Estimator::Smooth() {
       } else if (const auto v = value.find(b.address); v != value.end()) {
         x = v->second.data();
       }
-      dx_kept.segment(offset, b.TangentSize()) = factor::BlockMinus(b, x);
+      factor::BlockMinus(b, x, dx_kept.data() + offset);
       offset += b.TangentSize();
     }
     const Eigen::VectorXd dx_gone = c.Gone(dx_kept);

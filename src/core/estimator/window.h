@@ -32,8 +32,8 @@ struct Estimator::Window {
   std::vector<std::pair<uint64_t, int64_t>> visual_obs;
   std::vector<std::unique_ptr<ceres::CostFunction>> visual_owned;
   std::vector<double*> rho_blocks;  ///< inverse distances in the problem
-  std::vector<int64_t> constant_knots;
-  int keyframes_to_marginalize = 0;  ///< oldest keyframes that leave after the solve  ///< knots of visual factors outside [first_knot, last_knot]
+  std::vector<int64_t> constant_knots;  ///< knots of visual factors outside [first_knot, last_knot]
+  int keyframes_to_marginalize = 0;     ///< oldest keyframes that leave after the solve
   int solver_iterations = 0;
   int64_t num_associated = 0;  ///< points with a plane in the last association
 };

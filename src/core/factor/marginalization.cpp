@@ -60,15 +60,8 @@ bool PriorFactor::Evaluate(double const* const* parameters, double* residuals, d
   Eigen::VectorXd dx(sqrt_h_.cols());
   int offset = 0;
   for (size_t i = 0; i < blocks_.size(); ++i) {
-    const PriorBlock& b = blocks_[i];
-    if (b.kind == BlockKind::kQuaternion) {
-      const Eigen::Quaterniond q(Eigen::Map<const Eigen::Quaterniond>(parameters[i]));
-      const Eigen::Quaterniond q0(Eigen::Map<const Eigen::Quaterniond>(b.x0.data()));
-      dx.segment<3>(offset) = so3::Minus(q, q0);
-    } else {
-      for (int k = 0; k < b.size; ++k) dx[offset + k] = parameters[i][k] - b.x0[k];
-    }
-    offset += b.TangentSize();
+    BlockMinus(blocks_[i], parameters[i], dx.data() + offset);
+    offset += blocks_[i].TangentSize();
   }
   Eigen::Map<Eigen::VectorXd>(residuals, rows) = sqrt_h_ * dx + r0_;
   if (!jacobians) return true;
@@ -100,14 +93,14 @@ int Conditional::KeptTangentSize() const {
   return n;
 }
 
-Eigen::VectorXd BlockMinus(const PriorBlock& b, const double* x) {
+void BlockMinus(const PriorBlock& b, const double* x, double* dx) {
   if (b.kind == BlockKind::kQuaternion) {
-    return so3::Minus(Eigen::Quaterniond(Eigen::Map<const Eigen::Quaterniond>(x)),
-                      Eigen::Quaterniond(Eigen::Map<const Eigen::Quaterniond>(b.x0.data())));
+    Eigen::Map<Eigen::Vector3d> out(dx);
+    out = so3::Minus(Eigen::Quaterniond(Eigen::Map<const Eigen::Quaterniond>(x)),
+                     Eigen::Quaterniond(Eigen::Map<const Eigen::Quaterniond>(b.x0.data())));
+    return;
   }
-  Eigen::VectorXd dx(b.size);
   for (int k = 0; k < b.size; ++k) dx[k] = x[k] - b.x0[k];
-  return dx;
 }
 
 void BlockPlus(const PriorBlock& b, const double* dx, double* x) {
