@@ -116,7 +116,8 @@ class IdealFeatureFeeder : public test::Feeder {
   std::optional<Eigen::Isometry3d> prev_;
 };
 
-double RunEstimator(const Sequence& seq, const std::string& config, bool images) {
+double RunEstimator(const Sequence& seq, const std::string& config, bool images,
+                    std::vector<spline::TimedPose>* poses = nullptr) {
   const Config cfg = Config::FromFile(std::string(CLIC_SOURCE_DIR) + "/config/" + config);
   estimator::Estimator est(estimator::LoadEstimatorOptions(cfg), Logger(nullptr, LogLevel::kWarn));
   test::Feeder feeder(&est, seq.options.start_stamp_ns);
@@ -124,6 +125,7 @@ double RunEstimator(const Sequence& seq, const std::string& config, bool images)
   seq.recorded.Replay(&feeder);
   for (const auto& p : est.TakeRemainingPoses()) feeder.poses.push_back(p);
   EXPECT_GT(feeder.poses.size(), 1000u);
+  if (poses) *poses = feeder.poses;
   return test::Ape(feeder.poses, seq.sim.GroundTruth(), seq.options.start_stamp_ns);
 }
 
@@ -139,6 +141,26 @@ TEST(ClicIntegration, CameraHoldsTheOpenFieldWhereTheLidarDegenerates) {
   // the still start and the visual conditional of the smoother).
   EXPECT_LT(clic, 0.15);
   EXPECT_GT(clio, 0.15);
+}
+
+// The same data gives the same trajectory, to the bit (no dependence on addresses, threads or
+// uninitialized memory). Not a net for every such bug: a read of freed memory (the smoother's
+// conditional once read reprojection factors of landmarks that had left the keyframe window) made
+// two clic_offline runs on one bag part after 13 s, but two runs in one process saw the same heap
+// and agreed; valgrind found that one.
+TEST(ClicIntegration, TwoRunsOnTheSameDataAreIdentical) {
+  const auto seq = OpenField(12.0, 2);
+  std::vector<spline::TimedPose> a, b;
+  RunEstimator(*seq, "lvi/clic.yaml", true, &a);
+  RunEstimator(*seq, "lvi/clic.yaml", true, &b);
+  ASSERT_EQ(a.size(), b.size());
+  size_t first_difference = a.size();
+  for (size_t i = 0; i < a.size() && first_difference == a.size(); ++i) {
+    if (a[i].t_ns != b[i].t_ns || a[i].p_w_b != b[i].p_w_b || !(a[i].q_w_b.coeffs() == b[i].q_w_b.coeffs())) {
+      first_difference = i;
+    }
+  }
+  EXPECT_EQ(first_difference, a.size()) << "the runs part at pose " << first_difference << " of " << a.size();
 }
 
 }  // namespace

@@ -113,6 +113,9 @@ TEST(KeyframeWindow, AnchorTransferAndLandmarkRemoval) {
     l.rho = 0.5;
   }
   ASSERT_EQ(w.AnchoredInOldest().size(), 5u);
+  EXPECT_TRUE(w.Has(1, 30, 10));
+  EXPECT_FALSE(w.Has(1, 30, 20)) << "another anchor";
+  EXPECT_FALSE(w.Has(1, 35, 10)) << "no such observation";
   // Transfer: landmark 0 gets a new inverse distance, the others are dropped by the caller.
   w.RemoveOldest([](const Landmark& l) { return l.id == 0 ? std::optional<double>(0.25) : std::nullopt; });
   ASSERT_EQ(w.Landmarks().size(), 1u);
@@ -121,9 +124,13 @@ TEST(KeyframeWindow, AnchorTransferAndLandmarkRemoval) {
   EXPECT_EQ(l.obs.size(), 3u);
   EXPECT_DOUBLE_EQ(l.rho, 0.25);
   EXPECT_EQ(w.AnchoredInOldest().size(), 1u);
+  EXPECT_FALSE(w.Has(1, 30, 10)) << "dropped";
+  EXPECT_FALSE(w.Has(0, 30, 10)) << "re-anchored: a factor made with the old anchor no longer fits";
+  EXPECT_TRUE(w.Has(0, 30, 20));
   // Removing a non-anchor observation keeps the landmark; removing the anchor ends it.
   w.RemoveObservation(0, 40);
   ASSERT_EQ(w.Landmarks().count(0), 1u);
+  EXPECT_FALSE(w.Has(0, 40, 20));
   EXPECT_EQ(w.Landmarks().at(0).obs.size(), 2u);
   w.RemoveObservation(0, 20);
   EXPECT_EQ(w.Landmarks().count(0), 0u);

@@ -73,6 +73,8 @@ class KeyframeWindow {
   /// Deletes one observation (an outlier); the landmark goes if it was its anchor or none is left.
   void RemoveObservation(uint64_t id, int64_t frame_ns);
   void RemoveLandmark(uint64_t id) { landmarks_.erase(id); }
+  /// Whether landmark id still exists, anchored in frame anchor_ns and observed in frame_ns.
+  bool Has(uint64_t id, int64_t frame_ns, int64_t anchor_ns) const;
 
   const std::deque<WindowFrame>& Frames() const { return frames_; }
   std::map<uint64_t, Landmark>& Landmarks() { return landmarks_; }

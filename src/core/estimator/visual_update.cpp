@@ -240,7 +240,7 @@ void Estimator::AddVisualFactors(Window* win) {
         if (knot < win->first_knot || knot > win->last_knot) constant_knots.insert(knot);
       }
       win->visual.push_back({r.cost.get(), visual_loss_.get(), std::move(r.blocks)});
-      win->visual_obs.emplace_back(id, l.obs[k].frame_ns);
+      win->visual_obs.push_back({id, l.obs[k].frame_ns, l.obs[0].frame_ns});
       win->visual_owned.push_back(std::move(r.cost));
     }
     if (win->visual.size() > before) win->rho_blocks.push_back(&l.rho);
@@ -309,7 +309,7 @@ void Estimator::RemoveVisualOutliers(Window* win) {
     double residual[2];
     const bool ok = r.cost->Evaluate(r.blocks.data(), residual, nullptr);
     if (!ok || Eigen::Vector2d(residual[0], residual[1]).norm() * c.sigma_px > c.outlier_px) {
-      outliers.push_back(win->visual_obs[i]);
+      outliers.emplace_back(win->visual_obs[i].id, win->visual_obs[i].frame_ns);
     }
   }
   std::vector<uint64_t> bad;

@@ -348,8 +348,13 @@ void Estimator::Marginalize(Window* win) {
   if (smoothing) {
     // With the camera, the conditional that moves the marginalized knots later also follows the
     // reprojection factors that touch them (landmarks, held knots and extrinsics fixed); the prior
-    // stays LiDAR-inertial: those observations are used again with the knots held.
-    for (const auto& r : win->visual) {
+    // stays LiDAR-inertial: those observations are used again with the knots held. Factors whose
+    // landmark or observation left the keyframe window since the solve (outliers, the
+    // marginalized keyframe's landmarks) are not read: their inverse distance is gone.
+    for (size_t i = 0; i < win->visual.size(); ++i) {
+      const auto& r = win->visual[i];
+      const Window::VisualObs& v = win->visual_obs[i];
+      if (!keyframes_->Has(v.id, v.frame_ns, v.anchor_ns)) continue;
       if (std::any_of(r.blocks.begin(), r.blocks.end(), [&](double* b) { return knots.count(b) > 0; })) {
         m.AddConditionalFactor(r.cost, r.loss, r.blocks);
       }

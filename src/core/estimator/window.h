@@ -26,10 +26,15 @@ struct Estimator::Window {
   std::vector<Residual> fixed;  ///< IMU, bias, anchors and the prior: the same in every round
   std::vector<Residual> lidar;  ///< point-to-plane, rebuilt by each association
   std::vector<std::unique_ptr<ceres::CostFunction>> lidar_owned;
-  /// Reprojection factors (landmark id, frame stamp of the observation); not marginalized with
-  /// the LI window: their landmarks stay in the keyframe window.
+  /// Reprojection factors and what they observe; not marginalized with the LI window: their
+  /// landmarks stay in the keyframe window (or leave it, and then their factors must not be read).
+  struct VisualObs {
+    uint64_t id = 0;        ///< landmark
+    int64_t frame_ns = 0;   ///< frame of the observation
+    int64_t anchor_ns = 0;  ///< anchor frame when the factor was made
+  };
   std::vector<Residual> visual;
-  std::vector<std::pair<uint64_t, int64_t>> visual_obs;
+  std::vector<VisualObs> visual_obs;
   std::vector<std::unique_ptr<ceres::CostFunction>> visual_owned;
   std::vector<double*> rho_blocks;  ///< inverse distances in the problem
   std::vector<int64_t> constant_knots;  ///< knots of visual factors outside [first_knot, last_knot]

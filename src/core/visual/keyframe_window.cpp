@@ -15,6 +15,12 @@ const Observation* KeyframeWindow::Find(const Landmark& l, int64_t frame_ns) con
   return nullptr;
 }
 
+bool KeyframeWindow::Has(uint64_t id, int64_t frame_ns, int64_t anchor_ns) const {
+  const auto it = landmarks_.find(id);
+  if (it == landmarks_.end() || it->second.obs.empty() || it->second.obs.front().frame_ns != anchor_ns) return false;
+  return Find(it->second, frame_ns) != nullptr;
+}
+
 std::pair<double, int> KeyframeWindow::Parallax(const WindowFrame& a, const WindowFrame& b) const {
   double sum = 0.0;
   int n = 0;
