@@ -82,6 +82,7 @@ int main(int argc, char** argv) {
     rows.push_back({"LiDAR point-to-plane (1 x 10 blocks)", NsPerCall(a, &c, calls, reps), NsPerCall(*ad, &c, calls, reps)});
   }
   {  // IMU
+    Eigen::Vector2d tilt(0.01, -0.02);
     const auto noise = clic::factor::ImuNoise::FromDensities(1e-3, 1e-2, 400.0);
     const clic::test::ImuTwin t{{0, 0.6 * 3e7}, 3e7, Eigen::Vector3d(0.1, 0.2, 0.3), Eigen::Vector3d(0.1, 0.2, 9.8),
                                 Eigen::Vector3d(0, 0, -9.81), 1.0 / noise.gyro_sigma, 1.0 / noise.accel_sigma};
@@ -92,7 +93,8 @@ int main(int argc, char** argv) {
     c.params.push_back(bg.data());
     c.params.push_back(ba.data());
     c.params.push_back(&t_off);
-    rows.push_back({"IMU with t_I (6 x 11 blocks)", NsPerCall(a, &c, calls, reps), NsPerCall(*ad, &c, calls, reps)});
+    c.params.push_back(tilt.data());
+    rows.push_back({"IMU with t_I and gravity tilt (6 x 12 blocks)", NsPerCall(a, &c, calls, reps), NsPerCall(*ad, &c, calls, reps)});
   }
   {  // Reprojection, anchor and target 5 segments apart (8 + 8 knot blocks)
     const clic::test::ReprojectionTwin t{{1, 0.3 * 3e7}, {6, 0.8 * 3e7}, 3e7, Eigen::Vector3d(0.1, -0.05, 1.0).normalized(),

@@ -16,6 +16,7 @@ endfunction()
 
 clic_add_gtest(test_log common/test_log.cpp)
 clic_add_gtest(test_config common/test_config.cpp)
+clic_add_gtest(test_imu_initializer estimator/test_imu_initializer.cpp)
 clic_add_gtest(test_message_cache common/test_message_cache.cpp)
 clic_add_gtest(test_feature_extractor lidar/test_feature_extractor.cpp)
 clic_add_gtest(test_local_map lidar/test_local_map.cpp)

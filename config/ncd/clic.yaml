@@ -48,6 +48,8 @@ estimator:
   max_points_per_window: 1500  # at most this many LiDAR points in one window (subsampled)
   lidar_wait_s: 0.5          # a window waits at most this long for a late or silent LiDAR (s)
   smoothing_lag_s: 1.0       # marginalized knots within this lag follow each window (fixed-lag smoother); poses are final this much later (s)
+  gravity_tilt_sigma: 0.02    # gravity direction estimated (prior of its tilt, rad; 0: held along -z, the paper's):
+                             # a static start cannot tell an accelerometer bias across gravity from a tilt
 
 # --- static IMU initialization (Sec. V-C1) -----------------------------------------------------
 init:

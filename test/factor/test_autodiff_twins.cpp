@@ -73,6 +73,8 @@ TEST(AutodiffTwins, LidarImuAndReprojectionAgreeWithTheAnalyticFactors) {
     params.push_back(bg.data());
     params.push_back(ba.data());
     params.push_back(&t_off);
+    Eigen::Vector2d tilt(0.04, -0.03);
+    params.push_back(tilt.data());
     ExpectSame(imf, *itc, params, std::set<const double*>(params.begin(), params.begin() + 4));
   }
 }

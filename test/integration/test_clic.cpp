@@ -136,9 +136,9 @@ TEST(ClicIntegration, CameraHoldsTheOpenFieldWhereTheLidarDegenerates) {
   RecordProperty("clio_ape_rmse_m", ::testing::PrintToString(clio));
   RecordProperty("clic_ape_rmse_m", ::testing::PrintToString(clic));
   std::printf("open field 12 s: CLIO %.3f m, CLIC %.3f m\n", clio, clic);
-  // Measured (seed 1, 12 s, in memory): CLIO 0.259 m, CLIC 0.055 m; the bound sits between them.
-  // Seeds 2-4 (same code, fed directly): CLIC 0.04 / 0.09 / 0.15 m (0.52 / 0.14 / 0.72 m before
-  // the still start and the visual conditional of the smoother).
+  // Measured (seed 1, 12 s, in memory): CLIO 0.262 m, CLIC 0.050 m; the bound sits between them.
+  // (CLIC 0.055 m with the gravity held; seeds 2-4 then gave 0.04 / 0.09 / 0.15 m, and 0.52 /
+  // 0.14 / 0.72 m before the still start and the visual conditional of the smoother.)
   EXPECT_LT(clic, 0.15);
   EXPECT_GT(clio, 0.15);
 }
@@ -171,8 +171,9 @@ namespace {
 
 // The smoother itself, apart from the front end's errors (and through AddTrackedFrame, the entry
 // of external front ends): with ideal pixels the estimate holds the degenerate field.
-// Measured (seed 1, 12 s): 0.078 m, against CLIO's 0.259 m on the same data (the test above): the
-// bound asks for half of that. 0.150 m before the fixed-lag smoothing and the still start
+// Measured (seed 1, 12 s): 0.021 m, against CLIO's 0.262 m on the same data (the test above): the
+// bound asks for half of that. 0.078 m with the gravity held; 0.150 m before the fixed-lag
+// smoothing and the still start
 // (marginalized knots held where they were while the kept ones moved on: a step at every window
 // joint, and a velocity 5 % off once vision carried the horizontal motion).
 TEST(ClicIntegration, IdealFeaturesHoldTheOpenField) {

@@ -3,6 +3,10 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
+#include <Eigen/SVD>
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
 
 #include "clic/common/config.h"
 #include "clic/estimator/estimator.h"
@@ -86,8 +90,9 @@ estimator::Timing StillStart(double motion_sigmas, double* still_speed, double* 
   return est.Timings();
 }
 
-// Measured (seed 4): held, at most 0.0038 m/s while standing and 0.0085 m/s off 0.5 s into the
-// motion; not held, up to 0.19 m/s while standing (steps at the window joints) and 0.017 m/s off.
+// Measured (seed 4): held, at most 0.0038 m/s while standing and 0.0072 m/s off 0.5 s into the
+// motion; not held, up to 0.50 m/s while standing (steps at the window joints) and 0.30 m/s off
+// (0.19 and 0.017 m/s with the gravity held: a free gravity tilt lets the unheld start drift more).
 // 14 held windows: 12.5 of 0.12 s fit between the 0.5 s initialization and the end of the 2 s
 // still period, and the smooth start ramp takes a window or two to exceed 4 standard errors.
 TEST(ClioIntegration, AStandingStartIsHeldStillUntilTheFirstMotion) {
@@ -103,6 +108,69 @@ TEST(ClioIntegration, AStandingStartIsHeldStillUntilTheFirstMotion) {
   std::printf("not held: speed while standing <= %.4f m/s, at the onset %.4f m/s off\n", still_speed, onset_error);
   EXPECT_EQ(free.still_windows, 0);
   EXPECT_GT(still_speed, 0.02);  // what holding removes
+}
+
+}  // namespace
+}  // namespace clic
+
+namespace clic {
+namespace {
+
+constexpr double kGravity = 9.81;
+
+/// The hall drone with an accelerometer bias mostly across gravity: the static initialization
+/// takes it for a tilt of the world (about |b_across| / g, returned in expected_tilt). Returns the
+/// angle between the estimated gravity and the true one, both in the estimator's world frame
+/// (rad), and the APE.
+double GravityError(double tilt_sigma, double* ape, double* expected_tilt) {
+  sim::SimulatorOptions o;
+  o.layout = "viral";
+  o.scene = sim::ScenePreset::kHall;
+  o.motion.kind = sim::MotionKind::kDrone;
+  o.motion.duration_s = 15.0;
+  o.num_lidars = 1;
+  o.camera = false;
+  o.seed = 3;
+  o.accel_bias = Eigen::Vector3d(0.12, -0.09, 0.03);
+  sim::Simulator sim;
+  std::string error;
+  EXPECT_TRUE(sim.Init(o, &error)) << error;
+  Config cfg = Config::FromFile(std::string(CLIC_SOURCE_DIR) + "/config/viral/clio.yaml");
+  cfg.ApplyOverrides({"estimator.gravity_tilt_sigma=" + std::to_string(tilt_sigma)});
+  estimator::Estimator est(estimator::LoadEstimatorOptions(cfg), Logger(nullptr, LogLevel::kWarn));
+  test::Feeder feeder(&est, o.start_stamp_ns);
+  sim.Run(&feeder);
+  for (const auto& p : est.TakeRemainingPoses()) feeder.poses.push_back(p);
+  *ape = test::Ape(feeder.poses, sim.GroundTruth(), o.start_stamp_ns);
+  // Standing at the start: the specific force is up in the IMU frame, the bias across it a tilt.
+  const Eigen::Vector3d up = sim.GroundTruth().PoseAt(0)->q_w_b.conjugate() * Eigen::Vector3d::UnitZ();
+  const Eigen::Vector3d b = *o.accel_bias;
+  *expected_tilt = (b - b.dot(up) * up).norm() / kGravity;
+  // The rotation from the true world to the estimator's, averaged over the final poses.
+  Eigen::Matrix3d sum = Eigen::Matrix3d::Zero();
+  for (const auto& p : feeder.poses) {
+    const auto truth = sim.GroundTruth().PoseAt(p.t_ns - o.start_stamp_ns);
+    if (truth) sum += p.q_w_b.toRotationMatrix() * truth->q_w_b.toRotationMatrix().transpose();
+  }
+  const Eigen::JacobiSVD<Eigen::Matrix3d> svd(sum, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  const Eigen::Matrix3d R_est_true = svd.matrixU() * svd.matrixV().transpose();
+  const Eigen::Vector3d g_true = R_est_true * Eigen::Vector3d(0.0, 0.0, -1.0);
+  return std::acos(std::clamp(g_true.dot(est.Gravity().normalized()), -1.0, 1.0));
+}
+
+// Measured (seed 3, 15 s): estimated 0.55 mrad off (APE 2.1 mm); held (the paper's fixed
+// gravity), 14.1 mrad off (APE 4.2 mm), the tilt the static period could not tell from the bias.
+TEST(ClioIntegration, TheGravityTiltThatAnAccelerometerBiasHidesIsEstimated) {
+  double ape_estimated = 0.0, ape_held = 0.0, expected = 0.0;
+  const double estimated = GravityError(0.02, &ape_estimated, &expected);
+  const double held = GravityError(0.0, &ape_held, &expected);
+  std::printf("gravity direction error: estimated %.2f mrad (APE %.4f m), held %.2f mrad (APE %.4f m); "
+              "the bias across gravity makes %.2f mrad\n", 1e3 * estimated, ape_estimated, 1e3 * held, ape_held,
+              1e3 * expected);
+  // Held: the initialization's tilt stays (the alignment of the worlds averages the whole run).
+  EXPECT_NEAR(held, expected, 0.15 * expected);
+  EXPECT_LT(estimated, 0.2 * expected);
+  EXPECT_LT(ape_estimated, ape_held);
 }
 
 }  // namespace

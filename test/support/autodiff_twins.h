@@ -4,6 +4,7 @@
 /// templated spline, so Ceres' Jets differentiate it; the same parameter blocks, in the same order.
 #include <ceres/autodiff_cost_function.h>
 #include <ceres/dynamic_autodiff_cost_function.h>
+#include <ceres/rotation.h>
 
 #include "clic/factor/factor_common.h"
 #include "clic/spline/rd_segment.h"
@@ -47,14 +48,18 @@ struct ImuTwin {
   double w_g, w_a;
   template <typename T>
   bool operator()(const T* r0, const T* r1, const T* r2, const T* r3, const T* p0, const T* p1, const T* p2,
-                  const T* p3, const T* bg, const T* ba, const T* t_i, T* residual) const {
+                  const T* p3, const T* bg, const T* ba, const T* t_i, const T* tilt, T* residual) const {
     const T* rk[kN] = {r0, r1, r2, r3};
     const T* pk[kN] = {p0, p1, p2, p3};
     const T u = (T(time.rel_ns) + t_i[0] * 1e9) / dt_ns;
     const spline::So3Segment<kN, T> rot(rk, u, 1e9 / dt_ns);
     const spline::RdSegment<kN, T> pos(pk, u, 1e9 / dt_ns);
     const Eigen::Matrix<T, 3, 1> w = rot.AngularVelocity();
-    const Eigen::Matrix<T, 3, 1> f = rot.Rotation().conjugate() * (pos.Acceleration() - gravity.cast<T>());
+    const T phi[3] = {tilt[0], tilt[1], T(0)};
+    const T g0[3] = {T(gravity[0]), T(gravity[1]), T(gravity[2])};
+    Eigen::Matrix<T, 3, 1> g;
+    ceres::AngleAxisRotatePoint(phi, g0, g.data());
+    const Eigen::Matrix<T, 3, 1> f = rot.Rotation().conjugate() * (pos.Acceleration() - g);
     for (int k = 0; k < 3; ++k) {
       residual[k] = T(w_g) * (w[k] + bg[k] - T(gyro[k]));
       residual[3 + k] = T(w_a) * (f[k] + ba[k] - T(accel[k]));
@@ -62,7 +67,7 @@ struct ImuTwin {
     return true;
   }
   static ceres::CostFunction* Create(const ImuTwin& f) {
-    return new ceres::AutoDiffCostFunction<ImuTwin, 6, 4, 4, 4, 4, 3, 3, 3, 3, 3, 3, 1>(new ImuTwin(f));
+    return new ceres::AutoDiffCostFunction<ImuTwin, 6, 4, 4, 4, 4, 3, 3, 3, 3, 3, 3, 1, 2>(new ImuTwin(f));
   }
 };
 

@@ -105,6 +105,8 @@ class Estimator {
   /// The current biases (of the last solved window).
   Eigen::Vector3d GyroBias() const;
   Eigen::Vector3d AccelBias() const;
+  /// Gravity in the world frame (m/s^2): -z tilted by the estimated tilt.
+  Eigen::Vector3d Gravity() const;
 
  private:
   struct Bias {
@@ -194,6 +196,8 @@ class Estimator {
   std::vector<Eigen::Quaterniond> q_il_;  ///< extrinsics (constant blocks)
   std::vector<Eigen::Vector3d> t_il_;
   double imu_time_offset_ = 0.0;
+  /// Tilt of the gravity from the world's -z (rad, about x and y; see factor::TiltedGravity).
+  Eigen::Vector2d gravity_tilt_ = Eigen::Vector2d::Zero();
   std::unique_ptr<lidar::LocalMap> map_;
   std::unique_ptr<ceres::Manifold> so3_;
   int64_t next_output_ns_ = 0;

@@ -83,6 +83,10 @@ struct EstimatorOptions {
   factor::LossOptions lidar_loss{"huber", 3.0};
   /// Weight of the velocity factor that initializes new control points (m/s).
   double init_velocity_sigma = 0.1;
+  /// Gravity direction in the world frame estimated with the trajectory: prior of its tilt from
+  /// the static initialization's (rad; 0: gravity held along -z, the paper's). A static period
+  /// cannot tell an accelerometer bias across gravity from a tilt; the LiDAR map keeps that tilt.
+  double gravity_tilt_sigma = 0.02;
   /// Fixed-lag smoothing of the output: after each window the control points marginalized within
   /// this lag (s) follow the window's update through their Gauss-Newton conditional, and poses are
   /// final (written) this much later. 0: knots are final once marginalized.

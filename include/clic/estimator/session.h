@@ -58,7 +58,6 @@ class Session {
   SessionOptions o_;
   Logger log_;
   std::string config_yaml_;
-  double gravity_;
   Estimator estimator_;
   TrajectoryWriter writer_;
   lidar::GlobalMap global_map_;

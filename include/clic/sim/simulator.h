@@ -2,6 +2,7 @@
 /// The simulator: motion -> ground-truth spline of the IMU -> scene around the path -> IMU,
 /// LiDAR, camera and prism measurements, handed to a sink in the order a recorder would see them.
 #include <functional>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -29,6 +30,8 @@ struct SimulatorOptions {
   bool noise = true;
   /// Scale of the random initial biases (gyro ~3e-3 rad/s, accel ~5e-2 m/s^2 per axis at 1).
   double bias_scale = 1.0;
+  /// The initial accelerometer bias (m/s^2, IMU frame) instead of a random one (with noise on).
+  std::optional<Eigen::Vector3d> accel_bias;
   /// Clock offsets (s): a sensor's header stamps are true time + offset.
   double imu_time_offset = 0.0;
   double camera_time_offset = 0.0;

@@ -2,6 +2,7 @@
 // The per-window problem (initialization of new knots, association, solve, marginalization) is in
 // window.cpp.
 #include "clic/estimator/estimator.h"
+#include "clic/factor/imu_factor.h"
 
 #include <algorithm>
 #include <chrono>
@@ -46,6 +47,11 @@ Estimator::Estimator(const EstimatorOptions& options, Logger logger)
 Estimator::~Estimator() = default;
 
 const lidar::LocalMap& Estimator::Map() const { return *map_; }
+
+Eigen::Vector3d Estimator::Gravity() const {
+  return factor::TiltedGravity(Eigen::Vector3d(0.0, 0.0, -o_.imu.gravity), gravity_tilt_.data());
+}
+
 Eigen::Vector3d Estimator::GyroBias() const { return biases_.empty() ? Eigen::Vector3d::Zero() : biases_.back().gyro; }
 Eigen::Vector3d Estimator::AccelBias() const {
   return biases_.empty() ? Eigen::Vector3d::Zero() : biases_.back().accel;
@@ -76,7 +82,7 @@ void Estimator::AddImu(const ImuSample& s) {
   }
   t0_ = init_->t_ns;
   trajectory_.emplace(dt_ns_, t0_);
-  biases_.push_back({init_->gyro_bias, Eigen::Vector3d::Zero()});
+  biases_.push_back({init_->gyro_bias, init_->accel_bias});
   bias_base_ = 0;
   next_output_ns_ = t0_;
   final_ns_ = t0_;

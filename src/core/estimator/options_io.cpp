@@ -142,13 +142,15 @@ EstimatorOptions LoadEstimatorOptions(const Config& c) {
   LoadLoss(c, "estimator.lidar_loss", &o.lidar_loss);
   o.init_velocity_sigma = c.Get("estimator.init_velocity_sigma", o.init_velocity_sigma);
   o.smoothing_lag_s = c.Get("estimator.smoothing_lag_s", o.smoothing_lag_s);
+  o.gravity_tilt_sigma = c.Get("estimator.gravity_tilt_sigma", o.gravity_tilt_sigma);
   o.output_rate_hz = c.Get("estimator.output_rate_hz", o.output_rate_hz);
   o.max_points_per_window = c.Get("estimator.max_points_per_window", o.max_points_per_window);
   o.lidar_wait_s = c.Get("estimator.lidar_wait_s", o.lidar_wait_s);
   if (!(o.knot_dt > 0.0) || o.eta < 1 || !(o.point_sigma > 0.0) || !(o.output_rate_hz > 0.0) ||
-      !(o.smoothing_lag_s >= 0.0 && o.smoothing_lag_s <= 10.0)) {
+      !(o.smoothing_lag_s >= 0.0 && o.smoothing_lag_s <= 10.0) || !(o.gravity_tilt_sigma >= 0.0)) {
     throw ConfigError("config " + c.Source() +
-                      ": estimator.knot_dt, point_sigma, output_rate_hz must be > 0, eta >= 1 and smoothing_lag_s in [0, 10]");
+                      ": estimator.knot_dt, point_sigma, output_rate_hz must be > 0, eta >= 1, smoothing_lag_s in [0, 10] "
+                      "and gravity_tilt_sigma >= 0");
   }
   LoadImu(c, &o.imu);
   LoadInit(c, &o.init, o.imu.gravity);

@@ -16,11 +16,11 @@ std::string MakeOutDir(const std::string& dir) {
   return dir;
 }
 
-/// One IMU step of the state (bias-corrected rate and specific force, world gravity -z).
-void Propagate(const ImuSample& s, double gravity, Estimator::State* x) {
+/// One IMU step of the state (bias-corrected rate and specific force, the estimated world gravity).
+void Propagate(const ImuSample& s, const Eigen::Vector3d& gravity, Estimator::State* x) {
   const double dt = NsToSec(s.t_ns - x->t_ns);
   if (dt <= 0.0) return;
-  const Eigen::Vector3d a = x->q_w_i * (s.accel - x->accel_bias) + Eigen::Vector3d(0.0, 0.0, -gravity);
+  const Eigen::Vector3d a = x->q_w_i * (s.accel - x->accel_bias) + gravity;
   x->p_w_i += x->v_w * dt + 0.5 * a * dt * dt;
   x->v_w += a * dt;
   x->q_w_i = (x->q_w_i * so3::Exp(((s.gyro - x->gyro_bias) * dt).eval())).normalized();
@@ -34,7 +34,6 @@ Session::Session(const EstimatorOptions& options, const SessionOptions& session,
     : o_(session),
       log_(std::move(logger)),
       config_yaml_(effective_config),
-      gravity_(options.imu.gravity),
       estimator_(options, log_),
       writer_(PathIn(MakeOutDir(session.out_dir), "trajectory.tum")),
       global_map_(session.map_voxel, static_cast<size_t>(session.max_map_points)) {
@@ -50,7 +49,7 @@ void Session::AddImu(const ImuSample& s) {
   estimator_.AddImu(s);
   if (predicted_ && s.t_ns > predicted_->t_ns) {
     recent_imu_.push_back(s);
-    Propagate(s, gravity_, &*predicted_);
+    Propagate(s, estimator_.Gravity(), &*predicted_);
   }
 }
 
@@ -85,7 +84,7 @@ void Session::Repredict() {
   predicted_ = estimator_.LatestState();
   if (!predicted_) return;
   while (!recent_imu_.empty() && recent_imu_.front().t_ns <= predicted_->t_ns) recent_imu_.pop_front();
-  for (const ImuSample& s : recent_imu_) Propagate(s, gravity_, &*predicted_);
+  for (const ImuSample& s : recent_imu_) Propagate(s, estimator_.Gravity(), &*predicted_);
 }
 
 double Session::DataSeconds() const { return first_ns_ < 0 ? 0.0 : NsToSec(last_ns_ - first_ns_); }

@@ -129,15 +129,15 @@ void Estimator::ExtendAndInitialize(int64_t w, Window* win) {
     else traj.PushKnot(traj.RotationKnot(traj.NumKnots() - 1), traj.PositionKnot(traj.NumKnots() - 1));
   }
   const double dt = static_cast<double>(dt_ns_), inv_dt = 1e9 / dt;
-  const Eigen::Vector3d g(0.0, 0.0, -o_.imu.gravity);
+  const Eigen::Vector3d g0(0.0, 0.0, -o_.imu.gravity), g = Gravity();
   const factor::ImuNoise noise = factor::ImuNoise::FromDensities(o_.imu.gyro_noise, o_.imu.accel_noise, o_.imu.rate_hz);
   Bias& bias = BiasOf(w);
   for (const ImuSample& s : win->imu) {
     const auto sp = traj.Locate(s.t_ns);
     const factor::SplineTime time{sp->segment, static_cast<double>(s.t_ns - traj.KnotTimeNs(sp->segment))};
-    win->owned.push_back(std::make_unique<factor::ImuFactor>(time, dt, s.gyro, s.accel, g, noise));
+    win->owned.push_back(std::make_unique<factor::ImuFactor>(time, dt, s.gyro, s.accel, g0, noise));
     std::vector<double*> blocks = SegmentBlocks(traj, sp->segment);
-    blocks.insert(blocks.end(), {bias.gyro.data(), bias.accel.data(), &imu_time_offset_});
+    blocks.insert(blocks.end(), {bias.gyro.data(), bias.accel.data(), &imu_time_offset_, gravity_tilt_.data()});
     win->fixed.push_back({win->owned.back().get(), nullptr, blocks});
   }
   if (StillStanding(*win)) {
@@ -155,18 +155,24 @@ void Estimator::ExtendAndInitialize(int64_t w, Window* win) {
                                                                         NsToSec(window_ns_)));
     win->fixed.push_back({win->owned.back().get(), nullptr, {prev.gyro.data(), prev.accel.data(), bias.gyro.data(), bias.accel.data()}});
   } else {
-    // Anchors of the first window: the initial pose (gauge: position and yaw), standing still,
-    // and the initial biases.
+    // Anchors of the first window: the initial pose (gauge: position and yaw; with the gravity
+    // estimated, the world keeps the initial attitude and the gravity tilts instead), standing
+    // still, the initial biases and the gravity's tilt.
     win->owned.push_back(std::make_unique<factor::AbsolutePoseFactor>(init_->q_w_i, Eigen::Vector3d::Zero(), 0.0, inv_dt,
                                                                       1e3 * factor::Matrix6d::Identity()));
     win->fixed.push_back({win->owned.back().get(), nullptr, SegmentBlocks(traj, 0)});
     win->owned.push_back(std::make_unique<factor::VelocityFactor>(Eigen::Vector3d::Zero(), 0.0, inv_dt, 0.01));
     const auto blocks = SegmentBlocks(traj, 0);
     win->fixed.push_back({win->owned.back().get(), nullptr, std::vector<double*>(blocks.begin() + 4, blocks.end())});
-    Eigen::VectorXd sigma(6);
-    sigma << Eigen::Vector3d::Constant(0.01), Eigen::Vector3d::Constant(0.2);
+    const bool tilt = o_.gravity_tilt_sigma > 0.0;
+    Eigen::VectorXd sigma(tilt ? 8 : 6);
+    sigma.head<6>() << Eigen::Vector3d::Constant(0.01), Eigen::Vector3d::Constant(0.2);
     std::vector<factor::PriorBlock> pb = {{bias.gyro.data(), factor::BlockKind::kEuclidean, 3, {bias.gyro.x(), bias.gyro.y(), bias.gyro.z()}},
-                                          {bias.accel.data(), factor::BlockKind::kEuclidean, 3, {0.0, 0.0, 0.0}}};
+                                          {bias.accel.data(), factor::BlockKind::kEuclidean, 3, {init_->accel_bias.x(), init_->accel_bias.y(), init_->accel_bias.z()}}};
+    if (tilt) {
+      sigma.tail<2>().setConstant(o_.gravity_tilt_sigma);
+      pb.push_back({gravity_tilt_.data(), factor::BlockKind::kEuclidean, 2, {0.0, 0.0}});
+    }
     win->owned.push_back(std::make_unique<factor::PriorFactor>(pb, Eigen::MatrixXd(sigma.cwiseInverse().asDiagonal()),
                                                                Eigen::VectorXd::Zero(6)));
     win->fixed.push_back({win->owned.back().get(), nullptr, static_cast<factor::PriorFactor*>(win->owned.back().get())->Addresses()});
@@ -205,7 +211,7 @@ void Estimator::ExtendAndInitialize(int64_t w, Window* win) {
       problem.SetParameterBlockConstant(p);
     }
   }
-  for (double* b : {bias.gyro.data(), bias.accel.data(), &imu_time_offset_}) {
+  for (double* b : {bias.gyro.data(), bias.accel.data(), &imu_time_offset_, gravity_tilt_.data()}) {
     if (problem.HasParameterBlock(b)) problem.SetParameterBlockConstant(b);
   }
   if (w > 0 && problem.HasParameterBlock(BiasOf(w - 1).gyro.data())) {
@@ -308,6 +314,9 @@ void Estimator::Optimize(Window* win, int max_iterations) {
     problem.SetParameterBlockConstant(t_il_[i].data());
   }
   if (problem.HasParameterBlock(&imu_time_offset_)) problem.SetParameterBlockConstant(&imu_time_offset_);
+  if (!(o_.gravity_tilt_sigma > 0.0) && problem.HasParameterBlock(gravity_tilt_.data())) {
+    problem.SetParameterBlockConstant(gravity_tilt_.data());
+  }
   ceres::Solver::Options so;
   so.linear_solver_type = ParseSolver(o_.solver.linear_solver);
   so.max_num_iterations = max_iterations;
@@ -330,6 +339,7 @@ void Estimator::Marginalize(Window* win) {
     m.SetConstant(t_il_[i].data());
   }
   m.SetConstant(&imu_time_offset_);
+  if (!(o_.gravity_tilt_sigma > 0.0)) m.SetConstant(gravity_tilt_.data());
   for (const auto* list : {&win->fixed, &win->lidar}) {
     for (const auto& r : *list) m.AddFactor(r.cost, r.loss, r.blocks);
   }

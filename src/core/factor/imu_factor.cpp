@@ -7,6 +7,13 @@
 
 namespace clic::factor {
 
+Eigen::Vector3d TiltedGravity(const Eigen::Vector3d& g0, const double* theta, Eigen::Matrix<double, 3, 2>* d_theta) {
+  const Eigen::Vector3d phi(theta[0], theta[1], 0.0);
+  const Eigen::Matrix3d R = so3::Exp(phi).toRotationMatrix();
+  if (d_theta) *d_theta = (-R * so3::Hat(g0) * so3::RightJacobian(phi)).leftCols<2>();
+  return R * g0;
+}
+
 ImuNoise ImuNoise::FromDensities(double gyro_density, double accel_density, double rate_hz) {
   ImuNoise n;
   n.gyro_sigma = gyro_density * std::sqrt(rate_hz);
@@ -33,13 +40,15 @@ bool ImuFactor::Evaluate(double const* const* parameters, double* residuals, dou
   const Eigen::Map<const Eigen::Vector3d> bg(parameters[2 * kOrder]);
   const Eigen::Map<const Eigen::Vector3d> ba(parameters[2 * kOrder + 1]);
   const bool want = jacobians != nullptr;
+  Eigen::Matrix<double, 3, 2> dg_dtheta;
+  const Eigen::Vector3d g = TiltedGravity(gravity_, parameters[2 * kOrder + 3], want ? &dg_dtheta : nullptr);
   spline::So3Jacobian<kOrder> J_rot, J_w;
   spline::RdJacobian<kOrder> J_acc;
   const Eigen::Quaterniond R = rot.Rotation(want ? &J_rot : nullptr);
   const Eigen::Vector3d w = rot.AngularVelocity(want ? &J_w : nullptr);
   const Eigen::Vector3d a = pos.Acceleration(want ? &J_acc : nullptr);
   const Eigen::Matrix3d Rt = R.toRotationMatrix().transpose();
-  const Eigen::Vector3d f = Rt * (a - gravity_);  // Eq. (9)
+  const Eigen::Vector3d f = Rt * (a - g);  // Eq. (9)
   Eigen::Map<Eigen::Matrix<double, 6, 1>> r(residuals);
   r.head<3>() = w_g_ * (w + bg - gyro_);
   r.tail<3>() = w_a_ * (f + ba - accel_);
@@ -72,6 +81,11 @@ bool ImuFactor::Evaluate(double const* const* parameters, double* residuals, dou
     J.head<3>() = w_g_ * dw;
     J.tail<3>() = w_a_ * (-w.cross(f) + Rt * jerk);
     SetJacobian<6, 1>(J, jacobians[2 * kOrder + 2]);
+  }
+  if (jacobians[2 * kOrder + 3]) {
+    Eigen::Matrix<double, 6, 2> J = Eigen::Matrix<double, 6, 2>::Zero();
+    J.bottomRows<3>() = -w_a_ * Rt * dg_dtheta;
+    SetJacobian<6, 2>(J, jacobians[2 * kOrder + 3]);
   }
   return true;
 }

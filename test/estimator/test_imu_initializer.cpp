@@ -1,0 +1,65 @@
+// The static IMU initialization: gravity direction, gyro bias and the part of the accelerometer
+// bias a static period can show (along gravity); a moving sensor is not taken for a static one.
+#include "clic/estimator/imu_initializer.h"
+
+#include <gtest/gtest.h>
+
+#include <random>
+
+#include "clic/lie/so3.h"
+
+namespace clic::estimator {
+namespace {
+
+constexpr double kG = 9.81;
+
+/// Static samples at 400 Hz of a sensor with attitude R_w_b and biases, plus white noise.
+std::optional<InitialState> RunStatic(const Eigen::Quaterniond& R_w_b, const Eigen::Vector3d& bg,
+                                      const Eigen::Vector3d& ba, double seconds, std::mt19937* rng) {
+  ImuInitializer init(InitializerOptions{}, Logger(nullptr, LogLevel::kWarn));
+  std::normal_distribution<double> n(0.0, 1.0);
+  const Eigen::Vector3d f = R_w_b.conjugate() * Eigen::Vector3d(0.0, 0.0, kG);
+  for (int k = 0; k < static_cast<int>(seconds * 400); ++k) {
+    ImuSample s;
+    s.t_ns = 1000000000LL + k * 2500000LL;
+    s.gyro = bg + 0.01 * Eigen::Vector3d(n(*rng), n(*rng), n(*rng));
+    s.accel = f + ba + 0.05 * Eigen::Vector3d(n(*rng), n(*rng), n(*rng));
+    if (auto state = init.Add(s)) return state;
+  }
+  return std::nullopt;
+}
+
+TEST(ImuInitializer, GravityGyroBiasAndTheAccelerometerBiasAlongGravity) {
+  std::mt19937 rng(5);
+  const Eigen::Quaterniond R_w_b = so3::Exp(Eigen::Vector3d(0.3, -0.2, 1.1));
+  const Eigen::Vector3d bg(0.004, -0.002, 0.003);
+  const Eigen::Vector3d up = R_w_b.conjugate() * Eigen::Vector3d::UnitZ();  // the specific force's direction
+  const Eigen::Vector3d across = up.unitOrthogonal();
+  const Eigen::Vector3d ba = 0.12 * up + 0.08 * across;
+  const auto state = RunStatic(R_w_b, bg, ba, 1.0, &rng);
+  ASSERT_TRUE(state.has_value());
+  // 200 samples of 0.01 rad/s and 0.05 m/s^2 noise: standard errors 7e-4 and 3.5e-3.
+  EXPECT_LT((state->gyro_bias - bg).norm(), 3e-3);
+  // Along gravity the bias shows in the magnitude; across it, it is a tilt of ~0.08 / g.
+  EXPECT_NEAR(state->accel_bias.dot(up), 0.12, 0.015);
+  EXPECT_LT((state->accel_bias - state->accel_bias.dot(up) * up).norm(), 1e-3);
+  const Eigen::Vector3d z_true = R_w_b * up, z_init = state->q_w_i * up;
+  const double tilt = std::acos(std::min(1.0, z_true.dot(z_init)));
+  EXPECT_NEAR(tilt, 0.08 / kG, 2e-3);
+  EXPECT_LT((state->q_w_i * (state->accel_mean - state->accel_bias)).normalized().head<2>().norm(), 1e-9);
+}
+
+TEST(ImuInitializer, AMovingSensorIsNotStatic) {
+  std::mt19937 rng(6);
+  ImuInitializer init(InitializerOptions{}, Logger(nullptr, LogLevel::kWarn));
+  for (int k = 0; k < 800; ++k) {
+    ImuSample s;
+    s.t_ns = 1000000000LL + k * 2500000LL;
+    s.gyro = Eigen::Vector3d(0.0, 0.0, 0.5 * std::sin(0.05 * k));  // turning back and forth
+    s.accel = Eigen::Vector3d(1.5 * std::sin(0.03 * k), 0.0, kG);
+    EXPECT_FALSE(init.Add(s).has_value()) << "sample " << k;
+  }
+}
+
+}  // namespace
+}  // namespace clic::estimator
