@@ -34,6 +34,7 @@ camera:
               -1, 0, 0, 0.019939800449065116,
               0, 1, 0, 0.03364235163589248,
               0, 0, 0, 1]
+  frontend_thread: true      # track images on a thread of their own (same results as in line)
   time_offset: 0.0           # t_C (s): an image stamped t was exposed at t + t_C
   mask_radius: 320           # the fisheye image is valid within this of (u0, v0) (px)
 

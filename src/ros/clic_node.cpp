@@ -258,10 +258,18 @@ void ClicNode::PushImage(Image image) {
 }
 
 void ClicNode::PublishVisual(const Image& image) {
-  if (tracked_pub_.getNumSubscribers() > 0) {
-    sensor_msgs::Image msg = DrawTrackedImage(image, session_->Core().LastTrackedFrame());
+  if (tracked_pub_.getNumSubscribers() == 0) return;
+  recent_images_.push_back(image);
+  while (recent_images_.size() > 16) recent_images_.pop_front();
+  const visual::TrackedFrame& frame = session_->Core().LastTrackedFrame();
+  if (frame.t_ns <= drawn_ns_) return;
+  for (const Image& im : recent_images_) {
+    if (im.t_ns != frame.t_ns) continue;
+    sensor_msgs::Image msg = DrawTrackedImage(im, frame);
     msg.header.frame_id = setup_.camera_frame;
     tracked_pub_.publish(msg);
+    drawn_ns_ = frame.t_ns;
+    break;
   }
 }
 
@@ -277,8 +285,8 @@ void ClicNode::Drain(bool flush) {
     } else {
       const Image& image = std::get<Image>(item);
       session_->AddImage(image);
-      PublishVisual(image);
       if (session_->Process() > 0) PublishWindow();
+      PublishVisual(image);
     }
   }
 }

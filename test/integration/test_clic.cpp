@@ -3,6 +3,7 @@
 // fed the very same IMU and LiDAR data, exceeds.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <map>
 #include <optional>
@@ -117,8 +118,9 @@ class IdealFeatureFeeder : public test::Feeder {
 };
 
 double RunEstimator(const Sequence& seq, const std::string& config, bool images,
-                    std::vector<spline::TimedPose>* poses = nullptr) {
-  const Config cfg = Config::FromFile(std::string(CLIC_SOURCE_DIR) + "/config/" + config);
+                    std::vector<spline::TimedPose>* poses = nullptr, const std::vector<std::string>& overrides = {}) {
+  Config cfg = Config::FromFile(std::string(CLIC_SOURCE_DIR) + "/config/" + config);
+  cfg.ApplyOverrides(overrides);
   estimator::Estimator est(estimator::LoadEstimatorOptions(cfg), Logger(nullptr, LogLevel::kWarn));
   test::Feeder feeder(&est, seq.options.start_stamp_ns);
   feeder.images = images;
@@ -143,24 +145,29 @@ TEST(ClicIntegration, CameraHoldsTheOpenFieldWhereTheLidarDegenerates) {
   EXPECT_GT(clio, 0.15);
 }
 
-// The same data gives the same trajectory, to the bit (no dependence on addresses, threads or
-// uninitialized memory). Not a net for every such bug: a read of freed memory (the smoother's
-// conditional once read reprojection factors of landmarks that had left the keyframe window) made
-// two clic_offline runs on one bag part after 13 s, but two runs in one process saw the same heap
-// and agreed; valgrind found that one.
+/// Index of the first pose where two trajectories differ in any bit (a.size() if none).
+size_t FirstDifference(const std::vector<spline::TimedPose>& a, const std::vector<spline::TimedPose>& b) {
+  for (size_t i = 0; i < std::min(a.size(), b.size()); ++i) {
+    if (a[i].t_ns != b[i].t_ns || a[i].p_w_b != b[i].p_w_b || !(a[i].q_w_b.coeffs() == b[i].q_w_b.coeffs())) return i;
+  }
+  return a.size() == b.size() ? a.size() : std::min(a.size(), b.size());
+}
+
+// The same data gives the same trajectory, to the bit (no dependence on addresses, thread timing
+// or uninitialized memory), and the front end on its own thread (camera.frontend_thread, the
+// default) gives what tracking in line gives. Not a net for every such bug: a read of freed
+// memory (the smoother's conditional once read reprojection factors of landmarks that had left
+// the keyframe window) made two clic_offline runs on one bag part after 13 s, but two runs in one
+// process saw the same heap and agreed; valgrind found that one.
 TEST(ClicIntegration, TwoRunsOnTheSameDataAreIdentical) {
   const auto seq = OpenField(12.0, 2);
-  std::vector<spline::TimedPose> a, b;
+  std::vector<spline::TimedPose> a, b, in_line;
   RunEstimator(*seq, "lvi/clic.yaml", true, &a);
   RunEstimator(*seq, "lvi/clic.yaml", true, &b);
-  ASSERT_EQ(a.size(), b.size());
-  size_t first_difference = a.size();
-  for (size_t i = 0; i < a.size() && first_difference == a.size(); ++i) {
-    if (a[i].t_ns != b[i].t_ns || a[i].p_w_b != b[i].p_w_b || !(a[i].q_w_b.coeffs() == b[i].q_w_b.coeffs())) {
-      first_difference = i;
-    }
-  }
-  EXPECT_EQ(first_difference, a.size()) << "the runs part at pose " << first_difference << " of " << a.size();
+  RunEstimator(*seq, "lvi/clic.yaml", true, &in_line, {"camera.frontend_thread=false"});
+  EXPECT_EQ(FirstDifference(a, b), a.size()) << "two runs part at pose " << FirstDifference(a, b) << " of " << a.size();
+  EXPECT_EQ(FirstDifference(a, in_line), a.size())
+      << "threaded and in-line tracking part at pose " << FirstDifference(a, in_line) << " of " << a.size();
 }
 
 }  // namespace

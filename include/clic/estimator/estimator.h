@@ -11,18 +11,21 @@
 /// prior on the 3 knots the next window shares and on the current bias.
 ///
 /// Camera (visual_update.cpp): each image is tracked when it arrives (the gyro predicts the
-/// features' motion); a window takes the frames exposed before its end into the keyframe window,
+/// features' motion), on a thread of its own with camera.frontend_thread; a window takes the frames exposed before its end into the keyframe window,
 /// marginalizes the landmarks of a keyframe that leaves it into a prior folded into the next LI
 /// prior, triangulates landmarks from the current spline, and adds reprojection factors to the
 /// same problem. Only the window's control points move; other knots that visual factors touch
 /// are held constant (paper Sec. V-B2).
 #include <array>
+#include <condition_variable>
 #include <deque>
 #include <limits>
 #include <map>
 #include <memory>
+#include <mutex>
 #include <optional>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include <ceres/loss_function.h>
@@ -47,6 +50,8 @@ struct Timing {
   int64_t solves = 0, solver_iterations = 0, unconverged = 0;
   int64_t still_windows = 0;  ///< windows held still after the static initialization
   int64_t images = 0, visual_factors = 0, visual_outliers = 0, landmarks_triangulated = 0;
+  /// The visual front end ran on its own thread: its time overlaps the others' (not in the wall time).
+  bool frontend_thread = false;
   double Total() const {
     double t = 0.0;
     for (const auto& [name, s] : stage_s) t += s;
@@ -144,6 +149,11 @@ class Estimator {
   bool NewerImage(int64_t t_ns);
   /// Takes the features of an accepted image into the frames waiting for their window.
   void AddFrame(visual::TrackedFrame tracked);
+  /// The front-end thread: tracks the queued images in order.
+  void TrackerLoop();
+  /// Adds the frames the thread has tracked; waits until every queued image exposed before
+  /// end_ns is among them (end_ns = min: no waiting).
+  void AwaitFrames(int64_t end_ns);
   /// The camera's calibration blocks, held in every problem: q_IC, t_IC, t_C.
   std::array<double*, 3> CameraCalibration() { return {q_ic_.coeffs().data(), t_ic_.data(), &camera_time_offset_}; }
   void UpdateVisualWindow(Window* win);
@@ -220,6 +230,21 @@ class Estimator {
   int64_t last_image_ns_ = std::numeric_limits<int64_t>::min();  ///< stamp of the newest image
   visual::TrackedFrame last_tracked_;
   int64_t dropped_images_ = 0;
+  // The front-end thread (camera.frontend_thread). The main thread queues (image, predicted
+  // rotation) jobs and takes the tracked frames in order; track_queued_ (main thread only) holds
+  // the stamps queued and not yet taken.
+  struct TrackJob {
+    Image image;
+    std::optional<Eigen::Quaterniond> R_prev_cur;
+  };
+  std::thread tracker_thread_;
+  std::mutex track_mu_;
+  std::condition_variable track_cv_;
+  std::deque<TrackJob> track_jobs_;              ///< guarded by track_mu_
+  std::deque<visual::TrackedFrame> track_done_;  ///< guarded by track_mu_
+  double track_seconds_ = 0.0;                   ///< tracking time not yet in timing_ (track_mu_)
+  bool track_stop_ = false;                      ///< guarded by track_mu_
+  std::deque<int64_t> track_queued_;
 };
 
 }  // namespace clic::estimator

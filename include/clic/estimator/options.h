@@ -40,6 +40,9 @@ struct CameraOptions {
   Eigen::Isometry3d T_imu_cam = Eigen::Isometry3d::Identity();
   /// t_C (s): an image stamped t was exposed at t + t_C on the estimator's clock.
   double time_offset = 0.0;
+  /// Track images on a thread of their own (the second core): AddImage queues an image and a
+  /// window waits only for the frames it needs. The results are the same as tracking in line.
+  bool frontend_thread = true;
   visual::TrackerOptions tracker;
   visual::KeyframeOptions keyframes;
   /// Triangulation: observations needed, the smallest angle between two of the rays (deg), the

@@ -16,6 +16,7 @@
 #include <tf2_ros/transform_broadcaster.h>
 
 #include <chrono>
+#include <deque>
 #include <memory>
 #include <optional>
 #include <variant>
@@ -57,7 +58,11 @@ class ClicNode {
   void OnImage(const sensor_msgs::Image::ConstPtr& msg);
   void OnCompressedImage(const sensor_msgs::CompressedImage::ConstPtr& msg);
   void PushImage(Image image);
+  /// Draws the newest tracked frame on its image (kept among the recent ones: with the front end
+  /// on its own thread, the frame of an image arrives a little later).
   void PublishVisual(const Image& image);
+  std::deque<Image> recent_images_;
+  int64_t drawn_ns_ = -1;
   void OnCloud(int lidar, const sensor_msgs::PointCloud2::ConstPtr& msg);
   void Drain(bool flush);
   void PublishWindow();

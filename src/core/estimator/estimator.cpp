@@ -44,7 +44,15 @@ Estimator::Estimator(const EstimatorOptions& options, Logger logger)
   }
 }
 
-Estimator::~Estimator() = default;
+Estimator::~Estimator() {
+  if (!tracker_thread_.joinable()) return;
+  {
+    std::lock_guard<std::mutex> lock(track_mu_);
+    track_stop_ = true;
+  }
+  track_cv_.notify_all();
+  tracker_thread_.join();
+}
 
 const lidar::LocalMap& Estimator::Map() const { return *map_; }
 
@@ -127,7 +135,9 @@ bool Estimator::Ready(int64_t w) const {
 
 int Estimator::Process() {
   int solved = 0;
+  AwaitFrames(std::numeric_limits<int64_t>::min());  // what the front-end thread has done so far
   while (Ready(next_window_)) {
+    AwaitFrames(WindowStart(next_window_ + 1));
     Solve(next_window_++);
     ++solved;
   }

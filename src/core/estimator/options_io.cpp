@@ -110,6 +110,7 @@ CameraOptions LoadCamera(const Config& c) {
   if (!visual::MakeCameraModel(o.params, &error)) throw ConfigError("config " + c.Source() + ": camera: " + error);
   o.T_imu_cam = LoadTransform(c, "camera.T_imu_cam");
   o.time_offset = c.Get("camera.time_offset", o.time_offset);
+  o.frontend_thread = c.Get("camera.frontend_thread", o.frontend_thread);
   o.tracker.mask_radius = c.Get("camera.mask_radius", o.tracker.mask_radius);
   LoadTracker(c, &o.tracker);
   o.keyframes.window_size = c.Get("visual.window_size", o.keyframes.window_size);

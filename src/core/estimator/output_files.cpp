@@ -32,8 +32,9 @@ bool WriteTiming(const std::string& path, const Timing& timing, double wall_s, d
     return it == timing.stage_s.end() ? 0.0 : it->second;
   };
   const bool visual = timing.images > 0;
+  // A front end on its own thread is not part of the estimator thread's wall time.
   const double named = stage("local_map") + stage("trajectory_update") + stage("prior_update") +
-                       stage("visual_frontend") + stage("visual_update");
+                       (timing.frontend_thread ? 0.0 : stage("visual_frontend")) + stage("visual_update");
   out << std::setprecision(6) << std::fixed;
   out << "{\n  \"stages\": {\n";
   out << "    \"local_map\": " << stage("local_map") << ",\n";
@@ -53,6 +54,8 @@ bool WriteTiming(const std::string& path, const Timing& timing, double wall_s, d
   out << "  \"still_windows\": " << timing.still_windows << ",\n";
   if (visual) {
     out << "  \"images\": " << timing.images << ",\n";
+    // true: visual_frontend ran on its own thread, beside the others (not part of "total")
+    out << "  \"visual_frontend_thread\": " << (timing.frontend_thread ? "true" : "false") << ",\n";
     out << "  \"visual_factors\": " << timing.visual_factors << ",\n";
     out << "  \"landmarks_triangulated\": " << timing.landmarks_triangulated << ",\n";
     out << "  \"visual_outliers\": " << timing.visual_outliers << ",\n";

@@ -2,7 +2,10 @@
 // triangulation from the spline, reprojection factors and the marginalization of keyframes.
 #include <ceres/ceres.h>
 
+#include <algorithm>
 #include <chrono>
+#include <limits>
+#include <mutex>
 #include <set>
 
 #include "clic/factor/visual_factor.h"
@@ -64,8 +67,56 @@ void Estimator::AddImage(const Image& image) {
     const auto R_imu = GyroRotation(ImageTime(last_image_ns_), ImageTime(image.t_ns));
     if (R_imu) R_prev_cur = q_ic_.conjugate() * *R_imu * q_ic_;
   }
+  if (o_.camera->frontend_thread) {
+    if (!tracker_thread_.joinable()) {
+      tracker_thread_ = std::thread([this] { TrackerLoop(); });
+      timing_.frontend_thread = true;
+    }
+    last_image_ns_ = image.t_ns;
+    track_queued_.push_back(image.t_ns);
+    {
+      std::lock_guard<std::mutex> lock(track_mu_);
+      track_jobs_.push_back({image, R_prev_cur});
+    }
+    track_cv_.notify_all();
+    return;  // the thread's tracking time is counted when its frames are taken
+  }
   AddFrame(tracker_->Track(image, R_prev_cur));
   timing_.stage_s["visual_frontend"] += Seconds(t_start);
+}
+
+void Estimator::TrackerLoop() {
+  std::unique_lock<std::mutex> lock(track_mu_);
+  while (true) {
+    track_cv_.wait(lock, [this] { return track_stop_ || !track_jobs_.empty(); });
+    if (track_stop_) return;
+    TrackJob job = std::move(track_jobs_.front());
+    track_jobs_.pop_front();
+    lock.unlock();
+    const auto t = Clock::now();
+    visual::TrackedFrame frame = tracker_->Track(job.image, job.R_prev_cur);
+    const double seconds = Seconds(t);
+    lock.lock();
+    track_done_.push_back(std::move(frame));
+    track_seconds_ += seconds;
+    track_cv_.notify_all();
+  }
+}
+
+void Estimator::AwaitFrames(int64_t end_ns) {
+  if (!tracker_thread_.joinable()) return;
+  std::unique_lock<std::mutex> lock(track_mu_);
+  while (true) {
+    while (!track_done_.empty()) {  // in queue order
+      AddFrame(std::move(track_done_.front()));
+      track_done_.pop_front();
+      track_queued_.pop_front();
+    }
+    timing_.stage_s["visual_frontend"] += track_seconds_;
+    track_seconds_ = 0.0;
+    if (track_queued_.empty() || ImageTime(track_queued_.front()) >= end_ns) return;
+    track_cv_.wait(lock, [this] { return !track_done_.empty(); });
+  }
 }
 
 void Estimator::AddTrackedFrame(const visual::TrackedFrame& frame) {
@@ -73,7 +124,7 @@ void Estimator::AddTrackedFrame(const visual::TrackedFrame& frame) {
 }
 
 void Estimator::AddFrame(visual::TrackedFrame tracked) {
-  last_image_ns_ = tracked.t_ns;
+  last_image_ns_ = std::max(last_image_ns_, tracked.t_ns);  // a queued image may be newer
   last_tracked_ = std::move(tracked);
   ++timing_.images;
   Frame f;
