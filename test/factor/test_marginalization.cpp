@@ -3,6 +3,8 @@
 #include <ceres/ceres.h>
 #include <gtest/gtest.h>
 
+#include <stdexcept>
+
 #include "clic/factor/loss.h"
 #include "clic/factor/pose_factors.h"
 #include "clic/factor/so3_manifold.h"
@@ -170,6 +172,18 @@ TEST(Marginalization, AConditionalOnlyFactorChangesTheConditionalNotThePrior) {
   EXPECT_LT((c_extra.gain - c_all.gain).norm(), 1e-9);  // the conditional has it
   EXPECT_LT((c_extra.offset - c_all.offset).norm(), 1e-9);
   EXPECT_GT((c_extra.gain - c_plain.gain).norm(), 1e-3);
+}
+
+// A prior whose offset, information and blocks disagree in size is refused (a first-window prior
+// of 8 tangent dimensions once came with an offset of 6: two of its rows were silently dropped).
+TEST(PriorFactor, SizesThatDisagreeAreRefused) {
+  Eigen::Vector3d a = Eigen::Vector3d::Zero();
+  Eigen::Vector2d b = Eigen::Vector2d::Zero();
+  const std::vector<PriorBlock> blocks = {{a.data(), BlockKind::kEuclidean, 3, {0.0, 0.0, 0.0}},
+                                          {b.data(), BlockKind::kEuclidean, 2, {0.0, 0.0}}};
+  EXPECT_NO_THROW(PriorFactor(blocks, Eigen::MatrixXd::Identity(5, 5), Eigen::VectorXd::Zero(5)));
+  EXPECT_THROW(PriorFactor(blocks, Eigen::MatrixXd::Identity(5, 5), Eigen::VectorXd::Zero(3)), std::invalid_argument);
+  EXPECT_THROW(PriorFactor(blocks, Eigen::MatrixXd::Identity(3, 3), Eigen::VectorXd::Zero(3)), std::invalid_argument);
 }
 
 TEST(Marginalization, BlockPlusUndoesBlockMinus) {

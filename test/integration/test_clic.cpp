@@ -132,17 +132,18 @@ double RunEstimator(const Sequence& seq, const std::string& config, bool images,
 }
 
 TEST(ClicIntegration, CameraHoldsTheOpenFieldWhereTheLidarDegenerates) {
-  const auto seq = OpenField(12.0, 1);
+  const auto seq = OpenField(20.0, 1);
   const double clio = RunEstimator(*seq, "lvi/clio.yaml", false);
   const double clic = RunEstimator(*seq, "lvi/clic.yaml", true);
   RecordProperty("clio_ape_rmse_m", ::testing::PrintToString(clio));
   RecordProperty("clic_ape_rmse_m", ::testing::PrintToString(clic));
-  std::printf("open field 12 s: CLIO %.3f m, CLIC %.3f m\n", clio, clic);
-  // Measured (seed 1, 12 s, in memory): CLIO 0.262 m, CLIC 0.050 m; the bound sits between them.
-  // (CLIC 0.055 m with the gravity held; seeds 2-4 then gave 0.04 / 0.09 / 0.15 m, and 0.52 /
-  // 0.14 / 0.72 m before the still start and the visual conditional of the smoother.)
-  EXPECT_LT(clic, 0.15);
-  EXPECT_GT(clio, 0.15);
+  std::printf("open field 20 s: CLIO %.3f m, CLIC %.3f m\n", clio, clic);
+  // Measured (seed 1, 20 s, in memory): CLIO 0.581 m, CLIC 0.204 m; the bound sits between them.
+  // 20 s since the gravity tilt has its prior: over 12 s CLIO then stays within 0.071 m (CLIC
+  // 0.039 m); with the prior's rows lost, 12 s gave CLIO 0.262 / CLIC 0.050 m, and with the gravity
+  // held, 0.259 / 0.055 m (seeds 2-4: CLIC 0.04 / 0.09 / 0.15 m).
+  EXPECT_LT(clic, 0.3);
+  EXPECT_GT(clio, 0.3);
 }
 
 /// Index of the first pose where two trajectories differ in any bit (a.size() if none).
@@ -178,8 +179,9 @@ namespace {
 
 // The smoother itself, apart from the front end's errors (and through AddTrackedFrame, the entry
 // of external front ends): with ideal pixels the estimate holds the degenerate field.
-// Measured (seed 1, 12 s): 0.021 m, against CLIO's 0.262 m on the same data (the test above): the
-// bound asks for half of that. 0.078 m with the gravity held; 0.150 m before the fixed-lag
+// Measured (seed 1, 12 s): 0.019 m, against CLIO's 0.071 m on the same 12 s (the test above runs
+// 20 s): the bound asks for half of that. 0.021 m with the tilt prior's rows lost (CLIO 0.262 m),
+// 0.078 m with the gravity held; 0.150 m before the fixed-lag
 // smoothing and the still start
 // (marginalized knots held where they were while the kept ones moved on: a step at every window
 // joint, and a velocity 5 % off once vision carried the horizontal motion).
@@ -194,7 +196,7 @@ TEST(ClicIntegration, IdealFeaturesHoldTheOpenField) {
   ASSERT_GT(feeder.poses.size(), 1000u);
   const double ape = test::Ape(feeder.poses, seq->sim.GroundTruth(), seq->options.start_stamp_ns);
   std::printf("open field 12 s, ideal features: CLIC %.3f m\n", ape);
-  EXPECT_LT(ape, 0.13);
+  EXPECT_LT(ape, 0.035);
 }
 
 }  // namespace

@@ -90,9 +90,9 @@ estimator::Timing StillStart(double motion_sigmas, double* still_speed, double* 
   return est.Timings();
 }
 
-// Measured (seed 4): held, at most 0.0038 m/s while standing and 0.0072 m/s off 0.5 s into the
-// motion; not held, up to 0.50 m/s while standing (steps at the window joints) and 0.30 m/s off
-// (0.19 and 0.017 m/s with the gravity held: a free gravity tilt lets the unheld start drift more).
+// Measured (seed 4): held, at most 0.0038 m/s while standing and 0.0082 m/s off 0.5 s into the
+// motion; not held, up to 0.17 m/s while standing (steps at the window joints) and 0.014 m/s off
+// (0.19 and 0.017 m/s with the gravity held).
 // 14 held windows: 12.5 of 0.12 s fit between the 0.5 s initialization and the end of the 2 s
 // still period, and the smooth start ramp takes a window or two to exceed 4 standard errors.
 TEST(ClioIntegration, AStandingStartIsHeldStillUntilTheFirstMotion) {

@@ -174,7 +174,7 @@ void Estimator::ExtendAndInitialize(int64_t w, Window* win) {
       pb.push_back({gravity_tilt_.data(), factor::BlockKind::kEuclidean, 2, {0.0, 0.0}});
     }
     win->owned.push_back(std::make_unique<factor::PriorFactor>(pb, Eigen::MatrixXd(sigma.cwiseInverse().asDiagonal()),
-                                                               Eigen::VectorXd::Zero(6)));
+                                                               Eigen::VectorXd::Zero(sigma.size())));
     win->fixed.push_back({win->owned.back().get(), nullptr, static_cast<factor::PriorFactor*>(win->owned.back().get())->Addresses()});
   }
   if (prior_) win->fixed.push_back({prior_.get(), nullptr, prior_->Addresses()});

@@ -3,6 +3,8 @@
 #include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
+#include <stdexcept>
+#include <string>
 
 namespace clic::factor {
 namespace {
@@ -45,6 +47,13 @@ Eigen::MatrixXd PseudoInverse(const Eigen::MatrixXd& A, double threshold) {
 
 PriorFactor::PriorFactor(std::vector<PriorBlock> blocks, Eigen::MatrixXd sqrt_h, Eigen::VectorXd r0)
     : blocks_(std::move(blocks)), sqrt_h_(std::move(sqrt_h)), r0_(std::move(r0)) {
+  int tangent = 0;
+  for (const PriorBlock& b : blocks_) tangent += b.TangentSize();
+  if (sqrt_h_.rows() != r0_.size() || sqrt_h_.cols() != tangent) {
+    throw std::invalid_argument("PriorFactor: sqrt_h is " + std::to_string(sqrt_h_.rows()) + "x" +
+                                std::to_string(sqrt_h_.cols()) + ", r0 has " + std::to_string(r0_.size()) +
+                                " rows and the blocks " + std::to_string(tangent) + " tangent dimensions");
+  }
   set_num_residuals(static_cast<int>(r0_.size()));
   for (const PriorBlock& b : blocks_) mutable_parameter_block_sizes()->push_back(b.size);
 }
