@@ -11,11 +11,11 @@
 /// prior on the 3 knots the next window shares and on the current bias.
 ///
 /// Camera (visual_update.cpp): each image is tracked when it arrives (the gyro predicts the
-/// features' motion), on a thread of its own with camera.frontend_thread; a window takes the frames exposed before its end into the keyframe window,
-/// marginalizes the landmarks of a keyframe that leaves it into a prior folded into the next LI
-/// prior, triangulates landmarks from the current spline, and adds reprojection factors to the
-/// same problem. Only the window's control points move; other knots that visual factors touch
-/// are held constant (paper Sec. V-B2).
+/// features' motion; on a thread of its own with camera.frontend_thread); a window takes the
+/// frames exposed before its end into the keyframe window, marginalizes the landmarks of a
+/// keyframe that leaves it into a prior folded into the next LI prior, triangulates landmarks from
+/// the current spline, and adds reprojection factors to the same problem. Only the window's
+/// control points move; other knots that visual factors touch are held constant (paper Sec. V-B2).
 #include <array>
 #include <condition_variable>
 #include <deque>
@@ -112,6 +112,8 @@ class Estimator {
   Eigen::Vector3d AccelBias() const;
   /// Gravity in the world frame (m/s^2): -z tilted by the estimated tilt.
   Eigen::Vector3d Gravity() const;
+  /// Whether the gravity's tilt is a state (estimator.gravity_tilt_sigma > 0) or held at zero.
+  bool EstimatesGravity() const { return o_.gravity_tilt_sigma > 0.0; }
 
  private:
   struct Bias {

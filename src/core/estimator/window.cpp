@@ -164,7 +164,7 @@ void Estimator::ExtendAndInitialize(int64_t w, Window* win) {
     win->owned.push_back(std::make_unique<factor::VelocityFactor>(Eigen::Vector3d::Zero(), 0.0, inv_dt, 0.01));
     const auto blocks = SegmentBlocks(traj, 0);
     win->fixed.push_back({win->owned.back().get(), nullptr, std::vector<double*>(blocks.begin() + 4, blocks.end())});
-    const bool tilt = o_.gravity_tilt_sigma > 0.0;
+    const bool tilt = EstimatesGravity();
     Eigen::VectorXd sigma(tilt ? 8 : 6);
     sigma.head<6>() << Eigen::Vector3d::Constant(0.01), Eigen::Vector3d::Constant(0.2);
     std::vector<factor::PriorBlock> pb = {{bias.gyro.data(), factor::BlockKind::kEuclidean, 3, {bias.gyro.x(), bias.gyro.y(), bias.gyro.z()}},
@@ -314,7 +314,7 @@ void Estimator::Optimize(Window* win, int max_iterations) {
     problem.SetParameterBlockConstant(t_il_[i].data());
   }
   if (problem.HasParameterBlock(&imu_time_offset_)) problem.SetParameterBlockConstant(&imu_time_offset_);
-  if (!(o_.gravity_tilt_sigma > 0.0) && problem.HasParameterBlock(gravity_tilt_.data())) {
+  if (!EstimatesGravity() && problem.HasParameterBlock(gravity_tilt_.data())) {
     problem.SetParameterBlockConstant(gravity_tilt_.data());
   }
   ceres::Solver::Options so;
@@ -339,7 +339,7 @@ void Estimator::Marginalize(Window* win) {
     m.SetConstant(t_il_[i].data());
   }
   m.SetConstant(&imu_time_offset_);
-  if (!(o_.gravity_tilt_sigma > 0.0)) m.SetConstant(gravity_tilt_.data());
+  if (!EstimatesGravity()) m.SetConstant(gravity_tilt_.data());
   for (const auto* list : {&win->fixed, &win->lidar}) {
     for (const auto& r : *list) m.AddFactor(r.cost, r.loss, r.blocks);
   }
