@@ -123,13 +123,16 @@ visual:
   min_parallax_px: 10.0      # keyframe: rotation-compensated parallax to the last keyframe (px @ 460) ...
   min_tracked: 30            # ... or fewer features shared with it
   min_observations: 3        # triangulate a landmark seen in this many frames ...
-  min_triangulation_angle_deg: 1.0  # ... whose rays span at least this angle
+  min_triangulation_angle_deg: 0.5  # ... whose rays span at least this angle (0.5: the far objects of an open
+                                    # field, the only reference of the yaw there, are triangulated too)
   max_reprojection_px: 3.0   # every observation of a new landmark within this of its projection (px)
   min_depth: 0.3             # anchor depth range of a landmark (m)
-  max_depth: 150.0
+  max_depth: 2000.0
   sigma_px: 0.7              # pixel noise of an observation (the tracker on renders: median 0.2 px per image)
   loss:
     type: huber              # robust loss of the reprojection residuals: huber, cauchy or none
     scale: 2.0               # in sigmas
   outlier_px: 4.0            # after a window, observations farther than this from their projection go (px)
   marginalize_landmarks: true  # oldest keyframe's landmarks into the prior (false: re-anchored, no visual prior)
+  lidar_depth_sigma: 0.05     # a new landmark on a plane of the LiDAR map takes its depth as a prior (noise along
+                             # the normal, m; 0: off, the paper): it fixes the scale the monocular camera cannot

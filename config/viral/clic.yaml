@@ -129,3 +129,5 @@ visual:
     scale: 2.0               # in sigmas
   outlier_px: 4.0            # after a window, observations farther than this from their projection go (px)
   marginalize_landmarks: true  # oldest keyframe's landmarks into the prior (false: re-anchored, no visual prior)
+  lidar_depth_sigma: 0.05     # a new landmark on a plane of the LiDAR map takes its depth as a prior (noise along
+                             # the normal, m; 0: off, the paper): it fixes the scale the monocular camera cannot

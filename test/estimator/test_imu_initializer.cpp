@@ -49,6 +49,17 @@ TEST(ImuInitializer, GravityGyroBiasAndTheAccelerometerBiasAlongGravity) {
   EXPECT_LT((state->q_w_i * (state->accel_mean - state->accel_bias)).normalized().head<2>().norm(), 1e-9);
 }
 
+// The estimator's prior on the initial gyro bias is the static mean's standard error,
+// gyro_std / sqrt(samples): both must describe the window averaged.
+TEST(ImuInitializer, ReportsWhatTheGyroBiasIsKnownTo) {
+  std::mt19937 rng(7);
+  const auto state = RunStatic(Eigen::Quaterniond::Identity(), Eigen::Vector3d(0.002, 0.0, -0.001),
+                               Eigen::Vector3d::Zero(), 1.0, &rng);
+  ASSERT_TRUE(state.has_value());
+  EXPECT_EQ(state->samples, 201);  // 0.5 s at 400 Hz, both ends included
+  for (int i = 0; i < 3; ++i) EXPECT_NEAR(state->gyro_std[i], 0.01, 0.0015) << "axis " << i;
+}
+
 TEST(ImuInitializer, AMovingSensorIsNotStatic) {
   std::mt19937 rng(6);
   ImuInitializer init(InitializerOptions{}, Logger(nullptr, LogLevel::kWarn));

@@ -161,6 +161,14 @@ TEST(HeldFramesReprojectionFactor, AgreesWithTheSplineFactorAndItsJacobian) {
   }
 }
 
+TEST(InverseDistancePriorFactor, ResidualAndJacobian) {
+  const InverseDistancePriorFactor prior(0.25, 0.01);
+  double rho = 0.2;
+  EXPECT_NEAR(test::EvaluateResiduals(prior, {&rho})[0], (0.2 - 0.25) / 0.01, 1e-12);
+  const auto check = test::CheckJacobians(prior, {&rho}, {});
+  EXPECT_LT(check.max_error, 1e-6) << check.report;
+}
+
 TEST(HeldAnchorReprojectionFactor, AgreesWithTheSplineFactorAndMatchesNumericJacobians) {
   std::mt19937 rng(104);
   for (const char* camera : {"viral", "lvi"}) {

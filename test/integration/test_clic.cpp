@@ -118,7 +118,8 @@ class IdealFeatureFeeder : public test::Feeder {
 };
 
 double RunEstimator(const Sequence& seq, const std::string& config, bool images,
-                    std::vector<spline::TimedPose>* poses = nullptr, const std::vector<std::string>& overrides = {}) {
+                    std::vector<spline::TimedPose>* poses = nullptr, const std::vector<std::string>& overrides = {},
+                    estimator::Timing* timing = nullptr) {
   Config cfg = Config::FromFile(std::string(CLIC_SOURCE_DIR) + "/config/" + config);
   cfg.ApplyOverrides(overrides);
   estimator::Estimator est(estimator::LoadEstimatorOptions(cfg), Logger(nullptr, LogLevel::kWarn));
@@ -128,22 +129,36 @@ double RunEstimator(const Sequence& seq, const std::string& config, bool images,
   for (const auto& p : est.TakeRemainingPoses()) feeder.poses.push_back(p);
   EXPECT_GT(feeder.poses.size(), 1000u);
   if (poses) *poses = feeder.poses;
+  if (timing) *timing = est.Timings();
   return test::Ape(feeder.poses, seq.sim.GroundTruth(), seq.options.start_stamp_ns);
 }
 
 TEST(ClicIntegration, CameraHoldsTheOpenFieldWhereTheLidarDegenerates) {
   const auto seq = OpenField(20.0, 1);
   const double clio = RunEstimator(*seq, "lvi/clio.yaml", false);
-  const double clic = RunEstimator(*seq, "lvi/clic.yaml", true);
+  estimator::Timing timing, timing_paper;
+  const double clic = RunEstimator(*seq, "lvi/clic.yaml", true, nullptr, {}, &timing);
+  // The paper's triangulation alone: no depth from the LiDAR map.
+  const double clic_paper = RunEstimator(*seq, "lvi/clic.yaml", true, nullptr, {"visual.lidar_depth_sigma=0"}, &timing_paper);
   RecordProperty("clio_ape_rmse_m", ::testing::PrintToString(clio));
   RecordProperty("clic_ape_rmse_m", ::testing::PrintToString(clic));
-  std::printf("open field 20 s: CLIO %.3f m, CLIC %.3f m\n", clio, clic);
-  // Measured (seed 1, 20 s, in memory): CLIO 0.581 m, CLIC 0.204 m; the bound sits between them.
-  // 20 s since the gravity tilt has its prior: over 12 s CLIO then stays within 0.071 m (CLIC
-  // 0.039 m); with the prior's rows lost, 12 s gave CLIO 0.262 / CLIC 0.050 m, and with the gravity
-  // held, 0.259 / 0.055 m (seeds 2-4: CLIC 0.04 / 0.09 / 0.15 m).
-  EXPECT_LT(clic, 0.3);
-  EXPECT_GT(clio, 0.3);
+  RecordProperty("clic_without_lidar_depth_ape_rmse_m", ::testing::PrintToString(clic_paper));
+  std::printf("open field 20 s: CLIO %.3f m, CLIC %.3f m (without the LiDAR depth %.3f m); landmarks %lld, %lld with "
+              "the LiDAR depth\n",
+              clio, clic, clic_paper, static_cast<long long>(timing.landmarks_triangulated),
+              static_cast<long long>(timing.landmarks_lidar_depth));
+  // Ground landmarks meet the map's ground; far ones (the field's distant objects) do not.
+  EXPECT_GT(timing.landmarks_lidar_depth, timing.landmarks_triangulated / 3);
+  EXPECT_LT(timing.landmarks_lidar_depth, timing.landmarks_triangulated);
+  EXPECT_EQ(timing_paper.landmarks_lidar_depth, 0);
+  // Measured (seed 1, 20 s, in memory): CLIO 0.347 m, CLIC 0.051 m, 1268 of 1880 landmarks with
+  // the LiDAR depth; without it 0.187 m. The bound is the figure, which CLIO exceeds.
+  // (Before the yaw-rate bias had its static prior and the LiDAR depth: CLIO 0.581, CLIC 0.204 m;
+  // 20 s since the gravity tilt has its prior: over 12 s CLIO then stayed within 0.071 m.)
+  EXPECT_LT(clic, 0.15);
+  EXPECT_GT(clio, 0.15);
+  // The LiDAR depth fixes the scale of the ground features: measured 3.7x lower, asked for 2x.
+  EXPECT_LT(clic, 0.5 * clic_paper);
 }
 
 /// Index of the first pose where two trajectories differ in any bit (a.size() if none).
@@ -179,8 +194,9 @@ namespace {
 
 // The smoother itself, apart from the front end's errors (and through AddTrackedFrame, the entry
 // of external front ends): with ideal pixels the estimate holds the degenerate field.
-// Measured (seed 1, 12 s): 0.019 m, against CLIO's 0.071 m on the same 12 s (the test above runs
-// 20 s): the bound asks for half of that. 0.021 m with the tilt prior's rows lost (CLIO 0.262 m),
+// Measured (seed 1, 12 s): 0.015 m with the LiDAR depth and the yaw-rate bias's static prior
+// (0.019 m before), against CLIO's 0.071 m on the same 12 s before that prior (the test above runs 20 s): the bound
+// asks for half of that. 0.021 m with the tilt prior's rows lost (CLIO 0.262 m),
 // 0.078 m with the gravity held; 0.150 m before the fixed-lag
 // smoothing and the still start
 // (marginalized knots held where they were while the kept ones moved on: a step at every window

@@ -173,5 +173,55 @@ TEST(ClioIntegration, TheGravityTiltThatAnAccelerometerBiasHidesIsEstimated) {
   EXPECT_LT(ape_estimated, ape_held);
 }
 
+/// Keeps the gyro samples it passes on.
+class GyroRecorder : public test::Feeder {
+ public:
+  using Feeder::Feeder;
+  void Imu(const sim::ImuSample& s, int64_t a, int64_t b) override {
+    samples.push_back({s.t_ns, s.gyro});
+    Feeder::Imu(s, a, b);
+  }
+  std::vector<std::pair<int64_t, Eigen::Vector3d>> samples;
+};
+
+// On the degenerate open field nothing but the gyro sees the yaw rate (the LiDAR has only the
+// ground), so the bias about the vertical stays what the static start showed: the mean of its
+// 0.5 s, known to std / sqrt(n) (1.4 mrad/s for this IMU). The estimator's prior on the initial
+// bias is that standard error; with 0.01 rad/s, the former prior, the bias wandered 2.5 standard
+// errors from the static mean within 10 s (-4.2 -> -8.0 mrad/s, the truth -4.4), a yaw drift of
+// its own. Measured (seed 2, 10 s): moved 0.36 standard errors (-4.35 -> -4.85 mrad/s); with the
+// former prior 2.64 (-> -7.97 mrad/s).
+TEST(ClioIntegration, TheYawRateBiasOnlyTheStaticStartShowsStaysThere) {
+  sim::SimulatorOptions o;
+  o.layout = "lvi";
+  o.scene = sim::ScenePreset::kOpenField;
+  o.motion.kind = sim::MotionKind::kHandheld;
+  o.motion.duration_s = 10.0;
+  o.camera = false;
+  o.seed = 2;
+  sim::Simulator sim;
+  std::string error;
+  ASSERT_TRUE(sim.Init(o, &error)) << error;
+  const Config cfg = Config::FromFile(std::string(CLIC_SOURCE_DIR) + "/config/lvi/clio.yaml");
+  estimator::Estimator est(estimator::LoadEstimatorOptions(cfg), Logger(nullptr, LogLevel::kWarn));
+  GyroRecorder feeder(&est, o.start_stamp_ns);
+  sim.Run(&feeder);
+  ASSERT_FALSE(feeder.samples.empty());
+  double sum = 0.0, sq = 0.0;
+  int n = 0;
+  for (const auto& [t, w] : feeder.samples) {
+    if (t - feeder.samples.front().first > 500000000LL) break;  // the initializer's window
+    sum += w.z();
+    sq += w.z() * w.z();
+    ++n;
+  }
+  const double mean = sum / n, standard_error = std::sqrt(sq / n - mean * mean) / std::sqrt(n);
+  const double moved = est.GyroBias().z() - mean;
+  std::printf("yaw-rate bias: static mean %.5f rad/s (standard error %.5f), after 10 s %.5f (truth %.5f): moved "
+              "%.2f standard errors\n", mean, standard_error, est.GyroBias().z(), sim.InitialGyroBias().z(),
+              moved / standard_error);
+  EXPECT_LT(std::abs(moved), 1.0 * standard_error);
+}
+
 }  // namespace
 }  // namespace clic

@@ -50,6 +50,7 @@ struct Timing {
   int64_t solves = 0, solver_iterations = 0, unconverged = 0;
   int64_t still_windows = 0;  ///< windows held still after the static initialization
   int64_t images = 0, visual_factors = 0, visual_outliers = 0, landmarks_triangulated = 0;
+  int64_t landmarks_lidar_depth = 0;  ///< of those, with a depth prior from the LiDAR map
   /// The visual front end ran on its own thread: its time overlaps the others' (not in the wall time).
   bool frontend_thread = false;
   double Total() const {
@@ -161,6 +162,9 @@ class Estimator {
   void UpdateVisualWindow(Window* win);
   void MarginalizeOldestKeyframe(Window* win);
   void Triangulate();
+  /// visual.lidar_depth_sigma: the prior on a new landmark's inverse distance from the local map.
+  void LidarDepth(const Eigen::Isometry3d& T_w_c, const Eigen::Vector3d& bearing, const Eigen::Vector3d& p_w,
+                  visual::Landmark* l) const;
   void AddVisualFactors(Window* win);
   /// The reprojection residual of a landmark's observation k, in the held-frames form when both
   /// frames lie before the window; knots: the spline knots it touches (none when held).

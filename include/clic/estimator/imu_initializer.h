@@ -34,6 +34,7 @@ struct InitialState {
   Eigen::Vector3d gyro_std = Eigen::Vector3d::Zero();
   Eigen::Vector3d accel_std = Eigen::Vector3d::Zero();
   Eigen::Vector3d accel_mean = Eigen::Vector3d::Zero();  ///< mean specific force (body frame)
+  int samples = 0;  ///< in the static window: the gyro bias is known to gyro_std / sqrt(samples)
   /// The part of the accelerometer bias a static period shows: along the mean specific force, its
   /// magnitude less the gravity, (|f| - g) f/|f|. Across gravity it is zero (it looks like a tilt).
   Eigen::Vector3d accel_bias = Eigen::Vector3d::Zero();

@@ -60,6 +60,12 @@ struct CameraOptions {
   /// The oldest keyframe's landmarks go into the prior (paper Sec. IV-D); false: they are re-anchored
   /// in their next observation instead and no visual information enters the prior.
   bool marginalize_landmarks = true;
+  /// Depth from the LiDAR map: a newly triangulated landmark whose anchor ray meets a plane of the
+  /// local map near the triangulated point takes that distance as a prior on its inverse distance,
+  /// with this noise along the plane's normal (m). The monocular camera alone does not fix the
+  /// scale of what it triangulates; where the LiDAR sees only the ground (the open field) this ties
+  /// the ground features to it. 0: off (the paper's triangulation alone).
+  double lidar_depth_sigma = 0.0;
 };
 
 struct SolverOptions {

@@ -92,4 +92,19 @@ class HeldAnchorReprojectionFactor final : public ceres::CostFunction {
   double w_;
 };
 
+/// A prior on a landmark's inverse distance (the depth the LiDAR map gives along its anchor ray):
+///   r = (rho - rho_0) / sigma,   dr/drho = 1 / sigma.   One block: rho.
+class InverseDistancePriorFactor final : public ceres::SizedCostFunction<1, 1> {
+ public:
+  InverseDistancePriorFactor(double rho_0, double sigma) : rho_0_(rho_0), w_(1.0 / sigma) {}
+  bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override {
+    residuals[0] = w_ * (parameters[0][0] - rho_0_);
+    if (jacobians && jacobians[0]) jacobians[0][0] = w_;
+    return true;
+  }
+
+ private:
+  double rho_0_, w_;
+};
+
 }  // namespace clic::factor

@@ -41,6 +41,9 @@ struct Landmark {
   std::vector<Observation> obs;  ///< one per frame, oldest first; obs.front() is the anchor
   bool triangulated = false;
   double rho = 0.0;              ///< inverse distance along obs.front().bearing (1/m) once triangulated
+  /// The inverse distance the LiDAR map gives along the same ray and its sigma (0: none); it
+  /// belongs to the anchor ray and goes when the anchor does.
+  double rho_lidar = 0.0, rho_lidar_sigma = 0.0;
 };
 
 struct WindowFrame {

@@ -49,6 +49,7 @@ std::optional<InitialState> ImuInitializer::Add(const ImuSample& s) {
   init.gyro_std = gyro_std;
   init.accel_std = acc_std;
   init.accel_mean = acc_mean;
+  init.samples = static_cast<int>(window_.size());
   init.accel_bias = (acc_mean.norm() - o_.gravity) * acc_mean.normalized();
   log_.Info("IMU initialized from ", window_.size(), " static samples: gravity ", acc_mean.norm(), " m/s^2, gyro bias [",
             gyro_mean.transpose(), "] rad/s");

@@ -125,10 +125,12 @@ CameraOptions LoadCamera(const Config& c) {
   LoadLoss(c, "visual.loss", &o.loss);
   o.outlier_px = c.Get("visual.outlier_px", o.outlier_px);
   o.marginalize_landmarks = c.Get("visual.marginalize_landmarks", o.marginalize_landmarks);
+  o.lidar_depth_sigma = c.Get("visual.lidar_depth_sigma", o.lidar_depth_sigma);
   if (o.keyframes.window_size < 3 || o.min_observations < 2 || !(o.sigma_px > 0.0) || !(o.min_depth > 0.0) ||
-      !(o.max_depth > o.min_depth) || !(o.max_reprojection_px > 0.0) || !(o.outlier_px > 0.0)) {
+      !(o.max_depth > o.min_depth) || !(o.max_reprojection_px > 0.0) || !(o.outlier_px > 0.0) ||
+      !(o.lidar_depth_sigma >= 0.0)) {
     throw ConfigError("config " + c.Source() + ": visual: window_size >= 3, min_observations >= 2, sigma_px, "
-                      "max_reprojection_px, outlier_px > 0 and 0 < min_depth < max_depth are required");
+                      "max_reprojection_px, outlier_px > 0, lidar_depth_sigma >= 0 and 0 < min_depth < max_depth are required");
   }
   return o;
 }

@@ -58,6 +58,7 @@ bool WriteTiming(const std::string& path, const Timing& timing, double wall_s, d
     out << "  \"visual_frontend_thread\": " << (timing.frontend_thread ? "true" : "false") << ",\n";
     out << "  \"visual_factors\": " << timing.visual_factors << ",\n";
     out << "  \"landmarks_triangulated\": " << timing.landmarks_triangulated << ",\n";
+    out << "  \"landmarks_lidar_depth\": " << timing.landmarks_lidar_depth << ",\n";
     out << "  \"visual_outliers\": " << timing.visual_outliers << ",\n";
   }
   out << "  \"solves\": " << timing.solves << ",\n";

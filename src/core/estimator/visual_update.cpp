@@ -193,9 +193,35 @@ void Estimator::Triangulate() {
     if (!ok || depth < c.min_depth || depth > c.max_depth) continue;  // tried again with more observations
     l.rho = 1.0 / depth;
     l.triangulated = true;
-
     ++timing_.landmarks_triangulated;
+    if (c.lidar_depth_sigma > 0.0 && map_ && !map_->Empty()) {
+      LidarDepth(poses[0], bearings[0], *p_w, &l);
+      timing_.landmarks_lidar_depth += l.rho_lidar > 0.0;
+    }
   }
+}
+
+void Estimator::LidarDepth(const Eigen::Isometry3d& T_w_c, const Eigen::Vector3d& bearing, const Eigen::Vector3d& p_w,
+                           visual::Landmark* l) const {
+  constexpr double kMinCosIncidence = 0.2;  // rays more grazing than ~78 deg to the plane's normal: no depth
+  constexpr double kMaxDisagreement = 0.5;  // the map's depth within this fraction of the triangulated one
+  const CameraOptions& c = *o_.camera;
+  const Eigen::Vector3d ray = T_w_c.linear() * bearing, center = T_w_c.translation();
+  Eigen::Vector3d x = p_w;
+  double s = 0.0, cos_incidence = 0.0;
+  for (int round = 0; round < 2; ++round) {  // the plane near the triangulated point, then near the ray's hit
+    const auto plane = map_->FindPlane(x);
+    if (!plane) return;
+    cos_incidence = plane->normal.dot(ray);
+    if (std::abs(cos_incidence) < kMinCosIncidence) return;
+    s = -(plane->normal.dot(center) + plane->d) / cos_incidence;
+    if (!(s >= c.min_depth && s <= c.max_depth)) return;
+    x = center + s * ray;
+  }
+  const double triangulated = 1.0 / l->rho;
+  if (std::abs(s - triangulated) > kMaxDisagreement * triangulated) return;  // another surface
+  l->rho = l->rho_lidar = 1.0 / s;
+  l->rho_lidar_sigma = c.lidar_depth_sigma / std::abs(cos_incidence) / (s * s);
 }
 
 namespace {
@@ -294,7 +320,13 @@ void Estimator::AddVisualFactors(Window* win) {
       win->visual_obs.push_back({id, l.obs[k].frame_ns, l.obs[0].frame_ns});
       win->visual_owned.push_back(std::move(r.cost));
     }
-    if (win->visual.size() > before) win->rho_blocks.push_back(&l.rho);
+    if (win->visual.size() > before) {
+      win->rho_blocks.push_back(&l.rho);
+      if (l.rho_lidar > 0.0) {
+        win->visual_owned.push_back(std::make_unique<factor::InverseDistancePriorFactor>(l.rho_lidar, l.rho_lidar_sigma));
+        win->depth.push_back({win->visual_owned.back().get(), nullptr, {&l.rho}});
+      }
+    }
   }
   win->constant_knots.assign(constant_knots.begin(), constant_knots.end());
   timing_.visual_factors += static_cast<int64_t>(win->visual.size());
@@ -327,6 +359,10 @@ void Estimator::MarginalizeOldestKeyframe(Window* win) {
       }
       m.AddFactor(r.cost.get(), visual_loss_.get(), r.blocks);
       costs.push_back(std::move(r.cost));
+    }
+    if (l.rho_lidar > 0.0) {
+      costs.push_back(std::make_unique<factor::InverseDistancePriorFactor>(l.rho_lidar, l.rho_lidar_sigma));
+      m.AddFactor(costs.back().get(), nullptr, {&l.rho});
     }
     drop.push_back(&l.rho);
   }

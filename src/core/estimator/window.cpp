@@ -21,6 +21,7 @@ using Clock = std::chrono::steady_clock;
 /// Velocity noise of the zero-velocity factors while the sensor stands still after its
 /// initialization (m/s).
 constexpr double kStillSigma = 0.005;
+constexpr double kMinGyroBiasSigma = 1e-4;  // rad/s
 
 double Seconds(Clock::time_point since) { return std::chrono::duration<double>(Clock::now() - since).count(); }
 
@@ -166,7 +167,11 @@ void Estimator::ExtendAndInitialize(int64_t w, Window* win) {
     win->fixed.push_back({win->owned.back().get(), nullptr, std::vector<double*>(blocks.begin() + 4, blocks.end())});
     const bool tilt = EstimatesGravity();
     Eigen::VectorXd sigma(tilt ? 8 : 6);
-    sigma.head<6>() << Eigen::Vector3d::Constant(0.01), Eigen::Vector3d::Constant(0.2);
+    // The gyro bias is the static period's mean rate, known to its standard error (floored: an
+    // axis that happened to be quiet); a looser prior lets the yaw-rate bias, which only the
+    // camera observes, wander. The accelerometer bias across gravity is what a tilt hides.
+    const double n = std::max(1, init_->samples);
+    sigma.head<6>() << (init_->gyro_std / std::sqrt(n)).cwiseMax(kMinGyroBiasSigma), Eigen::Vector3d::Constant(0.2);
     std::vector<factor::PriorBlock> pb = {{bias.gyro.data(), factor::BlockKind::kEuclidean, 3, {bias.gyro.x(), bias.gyro.y(), bias.gyro.z()}},
                                           {bias.accel.data(), factor::BlockKind::kEuclidean, 3, {init_->accel_bias.x(), init_->accel_bias.y(), init_->accel_bias.z()}}};
     if (tilt) {
@@ -285,7 +290,7 @@ void Estimator::Optimize(Window* win, int max_iterations) {
   po.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
   po.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
   ceres::Problem problem(po);
-  for (const auto* list : {&win->fixed, &win->lidar, &win->visual}) {
+  for (const auto* list : {&win->fixed, &win->lidar, &win->visual, &win->depth}) {
     for (const auto& r : *list) {
       problem.AddResidualBlock(const_cast<ceres::CostFunction*>(r.cost), const_cast<ceres::LossFunction*>(r.loss), r.blocks);
     }

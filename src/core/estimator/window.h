@@ -36,6 +36,7 @@ struct Estimator::Window {
   std::vector<Residual> visual;
   std::vector<VisualObs> visual_obs;
   std::vector<std::unique_ptr<ceres::CostFunction>> visual_owned;
+  std::vector<Residual> depth;      ///< LiDAR depth priors on inverse distances (costs in visual_owned)
   std::vector<double*> rho_blocks;  ///< inverse distances in the problem
   std::vector<int64_t> constant_knots;  ///< knots of visual factors outside [first_knot, last_knot]
   int keyframes_to_marginalize = 0;     ///< oldest keyframes that leave after the solve

@@ -118,6 +118,7 @@ void KeyframeWindow::RemoveFrame(size_t index, const TransferFn& transfer) {
         continue;
       }
       l.rho = *rho;
+      l.rho_lidar = l.rho_lidar_sigma = 0.0;
     }
     l.obs.erase(pos);
     // A landmark no longer tracked with a single observation can never be triangulated.
