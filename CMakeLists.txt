@@ -64,6 +64,7 @@ add_library(clic_core
   src/core/spline/fit.cpp
   src/core/visual/camera_model.cpp
   src/core/visual/feature_tracker.cpp
+  src/core/visual/image_codec.cpp
   src/core/visual/keyframe_window.cpp
   src/core/visual/triangulation.cpp
 )
@@ -71,7 +72,7 @@ target_include_directories(clic_core PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:include>
 )
-target_link_libraries(clic_core PUBLIC Eigen3::Eigen Ceres::ceres yaml-cpp PRIVATE opencv_core opencv_imgproc opencv_video)
+target_link_libraries(clic_core PUBLIC Eigen3::Eigen Ceres::ceres yaml-cpp PRIVATE opencv_core opencv_imgproc opencv_imgcodecs opencv_video)
 target_include_directories(clic_core SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 target_compile_definitions(clic_core PUBLIC $<$<CONFIG:Debug>:EIGEN_INITIALIZE_MATRICES_BY_NAN>)
 set_target_properties(clic_core PROPERTIES POSITION_INDEPENDENT_CODE ON)

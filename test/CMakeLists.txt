@@ -46,7 +46,7 @@ clic_add_gtest(test_clio integration/test_clio.cpp)
 target_link_libraries(test_clio PRIVATE clic_sim)
 target_compile_definitions(test_clio PRIVATE CLIC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 clic_add_gtest(test_clic integration/test_clic.cpp)
-target_link_libraries(test_clic PRIVATE clic_sim)
+target_link_libraries(test_clic PRIVATE clic_sim opencv_imgcodecs)
 target_compile_definitions(test_clic PRIVATE CLIC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 if(CLIC_WITH_ROS)

@@ -34,7 +34,9 @@ camera:
               -1, 0, 0, 0.019939800449065116,
               0, 1, 0, 0.03364235163589248,
               0, 0, 0, 1]
-  frontend_thread: true      # track images on a thread of their own (same results as in line)
+  frontend_thread: true      # track (and decode) images on a thread of their own (same results as in line)
+  lookahead_s: 0.1           # a window is solved once images this far past its end are in: the thread tracks
+                             # the next ones meanwhile (same results; live odometry this much later)
   time_offset: 0.0           # t_C (s): an image stamped t was exposed at t + t_C
   mask_radius: 320           # the fisheye image is valid within this of (u0, v0) (px)
 

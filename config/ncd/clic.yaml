@@ -31,7 +31,9 @@ camera:
               -0.70414167, 0.00493623, 0.71004236, 0.06466842,
               0.01399269, -0.99968519, 0.02082624, -0.01845775,
               0, 0, 0, 1]
-  frontend_thread: true      # track images on a thread of their own (same results as in line)
+  frontend_thread: true      # track (and decode) images on a thread of their own (same results as in line)
+  lookahead_s: 0.1           # a window is solved once images this far past its end are in: the thread tracks
+                             # the next ones meanwhile (same results; live odometry this much later)
   time_offset: 0.0           # t_C (s): an image stamped t was exposed at t + t_C. The real NCD bags need
                              # the paper's -0.060; our simulated bags are synchronized (0).
   mask_radius: 0

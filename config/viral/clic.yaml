@@ -33,7 +33,9 @@ camera:
               0.99975965, 0.00230088, -0.02180248, -0.12431302,
               -0.00201407, 0.99991127, 0.01316761, 0.01614686,
               0, 0, 0, 1]
-  frontend_thread: true      # track images on a thread of their own (same results as in line)
+  frontend_thread: true      # track (and decode) images on a thread of their own (same results as in line)
+  lookahead_s: 0.1           # a window is solved once images this far past its end are in: the thread tracks
+                             # the next ones meanwhile (same results; live odometry this much later)
   time_offset: 0.0           # t_C (s): an image stamped t was exposed at t + t_C on the LiDAR/IMU clock
   mask_radius: 0             # > 0: only pixels within this of the principal point (fisheye; px)
 

@@ -65,6 +65,18 @@ bool ConvertCompressedImage(const sensor_msgs::CompressedImage& msg, Image* out,
   return true;
 }
 
+bool WrapCompressedImage(const sensor_msgs::CompressedImage& msg, Image* out, std::string* error) {
+  if (msg.data.empty()) {
+    *error = "empty compressed image";
+    return false;
+  }
+  out->t_ns = ToNs(msg.header.stamp);
+  out->width = out->height = 0;
+  out->data.clear();
+  out->compressed = msg.data;
+  return true;
+}
+
 sensor_msgs::Image DrawTrackedImage(const Image& image, const visual::TrackedFrame& frame) {
   sensor_msgs::Image msg;
   msg.header.stamp = FromNs(image.t_ns);

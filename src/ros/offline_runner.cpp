@@ -58,7 +58,7 @@ void Dispatch(const rosbag::MessageInstance& m, const SensorSetup& setup, std::v
     Image image;
     bool ok = false;
     if (const auto raw = m.instantiate<sensor_msgs::Image>()) ok = ConvertImage(*raw, &image, &error);
-    else if (const auto jpeg = m.instantiate<sensor_msgs::CompressedImage>()) ok = ConvertCompressedImage(*jpeg, &image, &error);
+    else if (const auto jpeg = m.instantiate<sensor_msgs::CompressedImage>()) ok = WrapCompressedImage(*jpeg, &image, &error);  // decoded by the estimator
     else error = "not a sensor_msgs/Image or sensor_msgs/CompressedImage";
     if (!ok) {
       log.LogOnce(LogLevel::kWarn, "image:" + error, "image on " + m.getTopic() + " skipped: " + error);

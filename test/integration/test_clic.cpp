@@ -3,6 +3,8 @@
 // fed the very same IMU and LiDAR data, exceeds.
 #include <gtest/gtest.h>
 
+#include <opencv2/imgcodecs.hpp>
+
 #include <algorithm>
 #include <cstdio>
 #include <map>
@@ -151,13 +153,14 @@ TEST(ClicIntegration, CameraHoldsTheOpenFieldWhereTheLidarDegenerates) {
   EXPECT_GT(timing.landmarks_lidar_depth, timing.landmarks_triangulated / 3);
   EXPECT_LT(timing.landmarks_lidar_depth, timing.landmarks_triangulated);
   EXPECT_EQ(timing_paper.landmarks_lidar_depth, 0);
-  // Measured (seed 1, 20 s, in memory): CLIO 0.347 m, CLIC 0.051 m, 1268 of 1880 landmarks with
-  // the LiDAR depth; without it 0.187 m. The bound is the figure, which CLIO exceeds.
+  // Measured (seed 1, 20 s, in memory): CLIO 0.347 m, CLIC 0.029 m, 1250 of 1834 landmarks with
+  // the LiDAR depth; without it 0.073 m (0.051 / 0.187 m while the gyro prediction of the tracker
+  // used the latest bias estimate). The bound is the figure, which CLIO exceeds.
   // (Before the yaw-rate bias had its static prior and the LiDAR depth: CLIO 0.581, CLIC 0.204 m;
   // 20 s since the gravity tilt has its prior: over 12 s CLIO then stayed within 0.071 m.)
   EXPECT_LT(clic, 0.15);
   EXPECT_GT(clio, 0.15);
-  // The LiDAR depth fixes the scale of the ground features: measured 3.7x lower, asked for 2x.
+  // The LiDAR depth fixes the scale of the ground features: measured 2.5x (3.7x) lower, asked for 2x.
   EXPECT_LT(clic, 0.5 * clic_paper);
 }
 
@@ -181,9 +184,90 @@ TEST(ClicIntegration, TwoRunsOnTheSameDataAreIdentical) {
   RunEstimator(*seq, "lvi/clic.yaml", true, &a);
   RunEstimator(*seq, "lvi/clic.yaml", true, &b);
   RunEstimator(*seq, "lvi/clic.yaml", true, &in_line, {"camera.frontend_thread=false"});
+  std::vector<spline::TimedPose> no_lookahead;
+  RunEstimator(*seq, "lvi/clic.yaml", true, &no_lookahead, {"camera.lookahead_s=0"});
   EXPECT_EQ(FirstDifference(a, b), a.size()) << "two runs part at pose " << FirstDifference(a, b) << " of " << a.size();
   EXPECT_EQ(FirstDifference(a, in_line), a.size())
       << "threaded and in-line tracking part at pose " << FirstDifference(a, in_line) << " of " << a.size();
+  EXPECT_EQ(FirstDifference(a, no_lookahead), a.size())
+      << "solving windows without waiting for later images parts at pose " << FirstDifference(a, no_lookahead);
+}
+
+/// Keeps the messages of warnings and errors.
+class MessageSink : public LogSink {
+ public:
+  void Write(LogLevel level, std::string_view message) override {
+    if (level >= LogLevel::kWarn) messages.emplace_back(message);
+  }
+  std::vector<std::string> messages;
+};
+
+/// Passes the images JPEG-encoded (Image::compressed, what clic_offline does with CompressedImage),
+/// or decoded from the same bytes by the test; every `garbage`-th one as bytes no codec reads.
+class JpegFeeder : public test::Feeder {
+ public:
+  JpegFeeder(estimator::Estimator* est, int64_t base, bool compressed, int garbage)
+      : Feeder(est, base), est_(est), compressed_(compressed), garbage_(garbage) {}
+  void Image(const sim::ImageFrame& f, int64_t stamp_ns, int64_t) override {
+    const cv::Mat grey(f.height, f.width, CV_8UC1, const_cast<uint8_t*>(f.pixels.data()));
+    std::vector<uint8_t> bytes;
+    cv::imencode(".jpg", grey, bytes, {cv::IMWRITE_JPEG_QUALITY, 90});
+    clic::Image image;
+    image.t_ns = stamp_ns;
+    if (garbage_ > 0 && ++count_ % garbage_ == 0) bytes.assign(bytes.size() / 10, 0x5a);
+    if (compressed_) {
+      image.compressed = bytes;
+    } else {
+      const cv::Mat decoded = cv::imdecode(bytes, cv::IMREAD_GRAYSCALE);
+      if (decoded.empty()) return;  // what the estimator must do with it
+      image.width = decoded.cols;
+      image.height = decoded.rows;
+      image.data.assign(decoded.datastart, decoded.dataend);
+    }
+    est_->AddImage(image);
+    Drain();
+  }
+
+ private:
+  estimator::Estimator* est_;
+  bool compressed_;
+  int garbage_, count_ = 0;
+};
+
+// Compressed images are decoded by the estimator (on the front end's thread, or in line) to what
+// decoding them first gives, to the bit; one that cannot be decoded is dropped, reported once.
+TEST(ClicIntegration, CompressedImagesAreDecodedWhereTheyAreTracked) {
+  const auto seq = OpenField(8.0, 2);
+  const Config cfg = Config::FromFile(std::string(CLIC_SOURCE_DIR) + "/config/lvi/clic.yaml");
+  const auto run = [&](bool compressed, const std::vector<std::string>& overrides, std::vector<std::string>* log) {
+    Config c = cfg;
+    c.ApplyOverrides(overrides);
+    auto sink = std::make_shared<MessageSink>();
+    std::vector<spline::TimedPose> poses;
+    {
+      estimator::Estimator est(estimator::LoadEstimatorOptions(c), Logger(sink, LogLevel::kWarn));
+      JpegFeeder feeder(&est, seq->options.start_stamp_ns, compressed, 25);
+      feeder.images = true;
+      seq->recorded.Replay(&feeder);
+      for (const auto& p : est.TakeRemainingPoses()) feeder.poses.push_back(p);
+      poses = feeder.poses;
+    }
+    if (log) *log = sink->messages;
+    return poses;
+  };
+  std::vector<std::string> log_threaded, log_in_line;
+  const auto decoded_first = run(false, {}, nullptr);
+  const auto threaded = run(true, {}, &log_threaded);
+  const auto in_line = run(true, {"camera.frontend_thread=false"}, &log_in_line);
+  ASSERT_GT(decoded_first.size(), 500u);
+  EXPECT_EQ(FirstDifference(decoded_first, threaded), decoded_first.size());
+  EXPECT_EQ(FirstDifference(decoded_first, in_line), decoded_first.size());
+  for (const auto* log : {&log_threaded, &log_in_line}) {
+    const auto n = std::count_if(log->begin(), log->end(), [](const std::string& m) {
+      return m.find("cannot be decoded") != std::string::npos;
+    });
+    EXPECT_EQ(n, 1) << "the undecodable images are reported once";
+  }
 }
 
 }  // namespace

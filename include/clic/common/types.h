@@ -35,12 +35,15 @@ struct LidarScan {
   std::vector<LidarPoint> points;
 };
 
-/// One grey image (mono8, row-major) with its stamp on the camera's clock.
+/// One grey image (mono8, row-major) with its stamp on the camera's clock. Or, with `compressed`
+/// set, the encoded image (JPEG, PNG; width, height and data are then left empty): the estimator
+/// decodes it where it tracks it (the front end's thread), not on the caller's.
 struct Image {
   int64_t t_ns = 0;
   int width = 0;
   int height = 0;
   std::vector<uint8_t> data;
+  std::vector<uint8_t> compressed;
 };
 
 }  // namespace clic

@@ -150,6 +150,10 @@ class Estimator {
   // visual_update.cpp
   /// Whether an image stamp is newer than the last one (logs and counts the drop otherwise).
   bool NewerImage(int64_t t_ns);
+  /// Decodes a compressed image and checks its size against the camera's (either thread); false
+  /// with a log key and the reason if it must be dropped.
+  bool DecodeAndCheck(Image* image, std::string* key, std::string* error) const;
+  void DropImage(const std::string& key, const std::string& error);
   /// Takes the features of an accepted image into the frames waiting for their window.
   void AddFrame(visual::TrackedFrame tracked);
   /// The front-end thread: tracks the queued images in order.
@@ -247,7 +251,12 @@ class Estimator {
   std::mutex track_mu_;
   std::condition_variable track_cv_;
   std::deque<TrackJob> track_jobs_;              ///< guarded by track_mu_
-  std::deque<visual::TrackedFrame> track_done_;  ///< guarded by track_mu_
+  struct TrackResult {
+    visual::TrackedFrame frame;
+    std::string key, error;  ///< a dropped image: why (logged once per key by the main thread)
+  };
+  std::deque<TrackResult> track_done_;           ///< guarded by track_mu_
+  std::optional<Eigen::Quaterniond> carried_rotation_;  ///< tracker thread only: of a dropped image
   double track_seconds_ = 0.0;                   ///< tracking time not yet in timing_ (track_mu_)
   bool track_stop_ = false;                      ///< guarded by track_mu_
   std::deque<int64_t> track_queued_;

@@ -43,6 +43,10 @@ struct CameraOptions {
   /// Track images on a thread of their own (the second core): AddImage queues an image and a
   /// window waits only for the frames it needs. The results are the same as tracking in line.
   bool frontend_thread = true;
+  /// A window is solved once images this far past its end are in (s; unless the camera is
+  /// silent): meanwhile the front end's thread tracks the next window's images instead of waiting
+  /// for the solve. It delays a window's odometry by as much (live), not its result.
+  double lookahead_s = 0.1;
   visual::TrackerOptions tracker;
   visual::KeyframeOptions keyframes;
   /// Triangulation: observations needed, the smallest angle between two of the rays (deg), the

@@ -16,6 +16,8 @@ namespace clic::ros_shell {
 bool ConvertImage(const sensor_msgs::Image& msg, Image* out, std::string* error);
 /// Decodes JPEG / PNG (format field as image_transport writes it) to grey.
 bool ConvertCompressedImage(const sensor_msgs::CompressedImage& msg, Image* out, std::string* error);
+/// Keeps it encoded (Image::compressed) for the estimator to decode on its front end's thread.
+bool WrapCompressedImage(const sensor_msgs::CompressedImage& msg, Image* out, std::string* error);
 /// The image as bgr8 with each feature as a circle, red (new) to green (tracked 10 frames or more).
 sensor_msgs::Image DrawTrackedImage(const Image& image, const visual::TrackedFrame& frame);
 

@@ -127,7 +127,8 @@ bool Estimator::Ready(int64_t w) const {
   }
   // The camera too: the frames exposed before the end should be in (again unless it is silent).
   if (camera_ && !waited &&
-      (last_image_ns_ == std::numeric_limits<int64_t>::min() || ImageTime(last_image_ns_) < end)) {
+      (last_image_ns_ == std::numeric_limits<int64_t>::min() ||
+       ImageTime(last_image_ns_) < end + SecToNs(o_.camera->lookahead_s))) {
     return false;
   }
   return true;

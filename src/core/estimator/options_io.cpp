@@ -111,6 +111,10 @@ CameraOptions LoadCamera(const Config& c) {
   o.T_imu_cam = LoadTransform(c, "camera.T_imu_cam");
   o.time_offset = c.Get("camera.time_offset", o.time_offset);
   o.frontend_thread = c.Get("camera.frontend_thread", o.frontend_thread);
+  o.lookahead_s = c.Get("camera.lookahead_s", o.lookahead_s);
+  if (!(o.lookahead_s >= 0.0 && o.lookahead_s <= 1.0)) {
+    throw ConfigError("config " + c.Source() + ": camera.lookahead_s must be in [0, 1] s");
+  }
   o.tracker.mask_radius = c.Get("camera.mask_radius", o.tracker.mask_radius);
   LoadTracker(c, &o.tracker);
   o.keyframes.window_size = c.Get("visual.window_size", o.keyframes.window_size);

@@ -9,6 +9,7 @@
 #include <set>
 
 #include "clic/factor/visual_factor.h"
+#include "clic/visual/image_codec.h"
 #include "clic/visual/triangulation.h"
 #include "window.h"
 
@@ -31,7 +32,10 @@ std::optional<Eigen::Isometry3d> Estimator::CameraPose(int64_t stamp_ns) const {
 
 std::optional<Eigen::Quaterniond> Estimator::GyroRotation(int64_t from_ns, int64_t to_ns) const {
   if (recent_gyro_.empty() || recent_gyro_.front().t_ns > from_ns || to_ns <= from_ns) return std::nullopt;
-  const Eigen::Vector3d bg = GyroBias();
+  // The static period's bias, not the latest estimate: the prediction (and so the tracks) must not
+  // depend on how many windows are solved when an image arrives (camera.lookahead_s, threads).
+  // Over one image interval the difference is far below a pixel.
+  const Eigen::Vector3d bg = init_ ? init_->gyro_bias : Eigen::Vector3d::Zero();
   Eigen::Quaterniond R = Eigen::Quaterniond::Identity();
   for (size_t k = 0; k < recent_gyro_.size(); ++k) {
     const int64_t a = std::max(from_ns, recent_gyro_[k].t_ns);
@@ -49,18 +53,39 @@ bool Estimator::NewerImage(int64_t t_ns) {
   return false;
 }
 
+bool Estimator::DecodeAndCheck(Image* image, std::string* key, std::string* error) const {
+  if (!visual::DecodeImage(image, error)) {
+    *key = "image-decode";
+    *error += ": such images are dropped";
+    return false;
+  }
+  if (image->width != camera_->Width() || image->height != camera_->Height() ||
+      image->data.size() != static_cast<size_t>(image->width) * static_cast<size_t>(image->height)) {
+    *key = "image-size";
+    *error = "an image of " + std::to_string(image->width) + "x" + std::to_string(image->height) +
+             " but camera.width/height say " + std::to_string(camera_->Width()) + "x" +
+             std::to_string(camera_->Height()) + ": images of another size are dropped";
+    return false;
+  }
+  return true;
+}
+
+void Estimator::DropImage(const std::string& key, const std::string& error) {
+  log_.LogOnce(LogLevel::kError, key, error);
+  ++dropped_images_;
+}
+
 void Estimator::AddImage(const Image& image) {
   if (!camera_) return;
   const auto t_start = Clock::now();
   if (!NewerImage(image.t_ns)) return;
-  if (image.width != camera_->Width() || image.height != camera_->Height() ||
-      image.data.size() != static_cast<size_t>(image.width) * static_cast<size_t>(image.height)) {
-    log_.LogOnce(LogLevel::kError, "image-size",
-                 "an image of " + std::to_string(image.width) + "x" + std::to_string(image.height) +
-                     " but camera.width/height say " + std::to_string(camera_->Width()) + "x" +
-                     std::to_string(camera_->Height()) + ": images of another size are dropped");
-    ++dropped_images_;
-    return;
+  // On the front end's thread a compressed image is decoded and checked there; otherwise here.
+  const bool deferred = o_.camera->frontend_thread && !image.compressed.empty();
+  Image decoded;
+  if (!deferred) {
+    std::string key, error;
+    decoded = image;
+    if (!DecodeAndCheck(&decoded, &key, &error)) return DropImage(key, error);
   }
   std::optional<Eigen::Quaterniond> R_prev_cur;
   if (last_image_ns_ != std::numeric_limits<int64_t>::min()) {
@@ -76,12 +101,12 @@ void Estimator::AddImage(const Image& image) {
     track_queued_.push_back(image.t_ns);
     {
       std::lock_guard<std::mutex> lock(track_mu_);
-      track_jobs_.push_back({image, R_prev_cur});
+      track_jobs_.push_back({deferred ? image : std::move(decoded), R_prev_cur});
     }
     track_cv_.notify_all();
     return;  // the thread's tracking time is counted when its frames are taken
   }
-  AddFrame(tracker_->Track(image, R_prev_cur));
+  AddFrame(tracker_->Track(decoded, R_prev_cur));
   timing_.stage_s["visual_frontend"] += Seconds(t_start);
 }
 
@@ -94,10 +119,20 @@ void Estimator::TrackerLoop() {
     track_jobs_.pop_front();
     lock.unlock();
     const auto t = Clock::now();
-    visual::TrackedFrame frame = tracker_->Track(job.image, job.R_prev_cur);
+    TrackResult result;
+    result.frame.t_ns = job.image.t_ns;
+    if (DecodeAndCheck(&job.image, &result.key, &result.error)) {
+      // After a dropped image, the predicted rotation runs from the last image tracked.
+      std::optional<Eigen::Quaterniond> R = job.R_prev_cur;
+      if (R && carried_rotation_) R = (*carried_rotation_ * *R).normalized();
+      carried_rotation_.reset();
+      result.frame = tracker_->Track(job.image, R);
+    } else {
+      carried_rotation_ = job.R_prev_cur;
+    }
     const double seconds = Seconds(t);
     lock.lock();
-    track_done_.push_back(std::move(frame));
+    track_done_.push_back(std::move(result));
     track_seconds_ += seconds;
     track_cv_.notify_all();
   }
@@ -108,7 +143,9 @@ void Estimator::AwaitFrames(int64_t end_ns) {
   std::unique_lock<std::mutex> lock(track_mu_);
   while (true) {
     while (!track_done_.empty()) {  // in queue order
-      AddFrame(std::move(track_done_.front()));
+      TrackResult& r = track_done_.front();
+      if (r.error.empty()) AddFrame(std::move(r.frame));
+      else DropImage(r.key, r.error);
       track_done_.pop_front();
       track_queued_.pop_front();
     }
