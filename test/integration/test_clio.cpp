@@ -59,18 +59,24 @@ TEST(ClioIntegration, CampusVehicleWithAVelodyneStaysWithinTheMeasuredBound) {
 namespace clic {
 namespace {
 
+/// The LVI layout's handheld walk on the LiDAR-degenerate open field (ground only), no camera.
+sim::SimulatorOptions DegenerateField(double duration_s, uint32_t seed) {
+  sim::SimulatorOptions o;
+  o.layout = "lvi";
+  o.scene = sim::ScenePreset::kOpenField;
+  o.motion.kind = sim::MotionKind::kHandheld;
+  o.motion.duration_s = duration_s;
+  o.camera = false;
+  o.seed = seed;
+  return o;
+}
+
 /// A LiDAR-degenerate open field (ground only) from a standing start: horizontally only the IMU
 /// says where the sensor is, so an unheld still period drifts. Returns the estimator's timing and
 /// fills the largest speed error while standing (after the initialization) and the speed error
 /// 0.5 s after the motion starts.
 estimator::Timing StillStart(double motion_sigmas, double* still_speed, double* onset_error) {
-  sim::SimulatorOptions o;
-  o.layout = "lvi";
-  o.scene = sim::ScenePreset::kOpenField;
-  o.motion.kind = sim::MotionKind::kHandheld;
-  o.motion.duration_s = 4.0;
-  o.camera = false;
-  o.seed = 4;
+  const sim::SimulatorOptions o = DegenerateField(4.0, 4);
   sim::Simulator sim;
   std::string error;
   EXPECT_TRUE(sim.Init(o, &error)) << error;
@@ -187,18 +193,11 @@ class GyroRecorder : public test::Feeder {
 // On the degenerate open field nothing but the gyro sees the yaw rate (the LiDAR has only the
 // ground), so the bias about the vertical stays what the static start showed: the mean of its
 // 0.5 s, known to std / sqrt(n) (1.4 mrad/s for this IMU). The estimator's prior on the initial
-// bias is that standard error; with 0.01 rad/s, the former prior, the bias wandered 2.5 standard
-// errors from the static mean within 10 s (-4.2 -> -8.0 mrad/s, the truth -4.4), a yaw drift of
-// its own. Measured (seed 2, 10 s): moved 0.36 standard errors (-4.35 -> -4.85 mrad/s); with the
-// former prior 2.64 (-> -7.97 mrad/s).
+// bias is that standard error; with 0.01 rad/s, the former prior, the bias wandered from the
+// static mean, a yaw drift of its own. Measured (seed 2, 10 s; the truth -4.39 mrad/s): moved
+// 0.36 standard errors (-4.35 -> -4.85 mrad/s); with the former prior 2.64 (-> -7.97 mrad/s).
 TEST(ClioIntegration, TheYawRateBiasOnlyTheStaticStartShowsStaysThere) {
-  sim::SimulatorOptions o;
-  o.layout = "lvi";
-  o.scene = sim::ScenePreset::kOpenField;
-  o.motion.kind = sim::MotionKind::kHandheld;
-  o.motion.duration_s = 10.0;
-  o.camera = false;
-  o.seed = 2;
+  const sim::SimulatorOptions o = DegenerateField(10.0, 2);
   sim::Simulator sim;
   std::string error;
   ASSERT_TRUE(sim.Init(o, &error)) << error;
