@@ -1,11 +1,11 @@
 #include "clic/ros/image_conversion.h"
 
-#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include <algorithm>
 
 #include "clic/ros/time_conversions.h"
+#include "clic/visual/image_codec.h"
 
 namespace clic::ros_shell {
 
@@ -48,20 +48,12 @@ bool ConvertImage(const sensor_msgs::Image& msg, Image* out, std::string* error)
 }
 
 bool ConvertCompressedImage(const sensor_msgs::CompressedImage& msg, Image* out, std::string* error) {
-  if (msg.data.empty()) {
-    *error = "empty compressed image";
-    return false;
-  }
-  const cv::Mat buffer(1, static_cast<int>(msg.data.size()), CV_8UC1, const_cast<uint8_t*>(msg.data.data()));
-  const cv::Mat grey = cv::imdecode(buffer, cv::IMREAD_GRAYSCALE);
-  if (grey.empty()) {
+  if (!WrapCompressedImage(msg, out, error)) return false;
+  std::string why;
+  if (!visual::DecodeImage(out, &why)) {
     *error = "cannot decode the compressed image (format '" + msg.format + "')";
     return false;
   }
-  out->t_ns = ToNs(msg.header.stamp);
-  out->width = grey.cols;
-  out->height = grey.rows;
-  out->data.assign(grey.datastart, grey.dataend);
   return true;
 }
 

@@ -153,6 +153,7 @@ class Estimator {
   /// Decodes a compressed image and checks its size against the camera's (either thread); false
   /// with a log key and the reason if it must be dropped.
   bool DecodeAndCheck(Image* image, std::string* key, std::string* error) const;
+  bool SizeFits(const Image& image, std::string* error) const;  ///< of a decoded image
   void DropImage(const std::string& key, const std::string& error);
   /// Takes the features of an accepted image into the frames waiting for their window.
   void AddFrame(visual::TrackedFrame tracked);

@@ -53,18 +53,25 @@ bool Estimator::NewerImage(int64_t t_ns) {
   return false;
 }
 
+bool Estimator::SizeFits(const Image& image, std::string* error) const {
+  if (image.width == camera_->Width() && image.height == camera_->Height() &&
+      image.data.size() == static_cast<size_t>(image.width) * static_cast<size_t>(image.height)) {
+    return true;
+  }
+  *error = "an image of " + std::to_string(image.width) + "x" + std::to_string(image.height) +
+           " but camera.width/height say " + std::to_string(camera_->Width()) + "x" +
+           std::to_string(camera_->Height()) + ": images of another size are dropped";
+  return false;
+}
+
 bool Estimator::DecodeAndCheck(Image* image, std::string* key, std::string* error) const {
   if (!visual::DecodeImage(image, error)) {
     *key = "image-decode";
     *error += ": such images are dropped";
     return false;
   }
-  if (image->width != camera_->Width() || image->height != camera_->Height() ||
-      image->data.size() != static_cast<size_t>(image->width) * static_cast<size_t>(image->height)) {
+  if (!SizeFits(*image, error)) {
     *key = "image-size";
-    *error = "an image of " + std::to_string(image->width) + "x" + std::to_string(image->height) +
-             " but camera.width/height say " + std::to_string(camera_->Width()) + "x" +
-             std::to_string(camera_->Height()) + ": images of another size are dropped";
     return false;
   }
   return true;
@@ -79,13 +86,15 @@ void Estimator::AddImage(const Image& image) {
   if (!camera_) return;
   const auto t_start = Clock::now();
   if (!NewerImage(image.t_ns)) return;
-  // On the front end's thread a compressed image is decoded and checked there; otherwise here.
+  // On the front end's thread a compressed image is decoded and checked there; otherwise here
+  // (a raw image is used as it is, not copied).
   const bool deferred = o_.camera->frontend_thread && !image.compressed.empty();
-  Image decoded;
+  std::optional<Image> decoded;
   if (!deferred) {
-    std::string key, error;
-    decoded = image;
-    if (!DecodeAndCheck(&decoded, &key, &error)) return DropImage(key, error);
+    std::string key = "image-size", error;
+    if (!image.compressed.empty()) decoded = image;
+    const bool ok = decoded ? DecodeAndCheck(&*decoded, &key, &error) : SizeFits(image, &error);
+    if (!ok) return DropImage(key, error);
   }
   std::optional<Eigen::Quaterniond> R_prev_cur;
   if (last_image_ns_ != std::numeric_limits<int64_t>::min()) {
@@ -101,12 +110,12 @@ void Estimator::AddImage(const Image& image) {
     track_queued_.push_back(image.t_ns);
     {
       std::lock_guard<std::mutex> lock(track_mu_);
-      track_jobs_.push_back({deferred ? image : std::move(decoded), R_prev_cur});
+      track_jobs_.push_back({decoded ? std::move(*decoded) : image, R_prev_cur});
     }
     track_cv_.notify_all();
     return;  // the thread's tracking time is counted when its frames are taken
   }
-  AddFrame(tracker_->Track(decoded, R_prev_cur));
+  AddFrame(tracker_->Track(decoded ? *decoded : image, R_prev_cur));
   timing_.stage_s["visual_frontend"] += Seconds(t_start);
 }
 
