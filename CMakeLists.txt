@@ -63,6 +63,7 @@ add_library(clic_core
   src/core/lidar/local_map.cpp
   src/core/spline/fit.cpp
   src/core/visual/camera_model.cpp
+  src/core/visual/epipolar.cpp
   src/core/visual/feature_tracker.cpp
   src/core/visual/image_codec.cpp
   src/core/visual/keyframe_window.cpp

@@ -1,13 +1,14 @@
-// The KLT feature tracker (see feature_tracker.h). The outlier test is an essential-matrix
-// RANSAC on the features' unit bearings (8-point, angular residuals, the threshold in pixels at
-// the image centre), like VINS-Mono's fundamental matrix on a virtual pinhole but valid for
-// fisheye rays beyond 90 deg.
+// The KLT feature tracker (see feature_tracker.h). The outlier test is a RANSAC of the epipolar
+// geometry on the features' unit bearings (clic/visual/epipolar.h, the threshold in pixels at the
+// image centre): of the translation's direction when the gyro gives the rotation, else of the
+// essential matrix (like VINS-Mono's fundamental matrix, but valid for fisheye rays beyond 90 deg).
 #include "clic/visual/feature_tracker.h"
+
+#include "clic/visual/epipolar.h"
 
 #include <opencv2/imgproc.hpp>
 #include <opencv2/video/tracking.hpp>
 
-#include <Eigen/SVD>
 #include <algorithm>
 #include <cmath>
 #include <numeric>
@@ -25,36 +26,6 @@ double PixelsPerRadian(const CameraModel& camera) {
     return 460.0;
   }
   return (d - c).norm() / eps;
-}
-
-/// The essential matrix of 8 or more bearing pairs (f2^T E f1 = 0), least squares, projected to
-/// the essential manifold.
-Eigen::Matrix3d EssentialFromBearings(const std::vector<Eigen::Vector3d>& f1, const std::vector<Eigen::Vector3d>& f2,
-                                      const std::vector<int>& idx) {
-  Eigen::MatrixXd A(static_cast<Eigen::Index>(idx.size()), 9);
-  for (size_t r = 0; r < idx.size(); ++r) {
-    const Eigen::Vector3d& a = f1[static_cast<size_t>(idx[r])];
-    const Eigen::Vector3d& b = f2[static_cast<size_t>(idx[r])];
-    for (int i = 0; i < 3; ++i) {
-      for (int j = 0; j < 3; ++j) A(static_cast<Eigen::Index>(r), 3 * i + j) = b(i) * a(j);
-    }
-  }
-  Eigen::JacobiSVD<Eigen::MatrixXd> svd(A, Eigen::ComputeFullV);
-  const Eigen::VectorXd e = svd.matrixV().col(8);
-  Eigen::Matrix3d E;
-  E << e(0), e(1), e(2), e(3), e(4), e(5), e(6), e(7), e(8);
-  Eigen::JacobiSVD<Eigen::Matrix3d> s(E, Eigen::ComputeFullU | Eigen::ComputeFullV);
-  const double sigma = 0.5 * (s.singularValues()(0) + s.singularValues()(1));
-  return s.matrixU() * Eigen::Vector3d(sigma, sigma, 0.0).asDiagonal() * s.matrixV().transpose();
-}
-
-/// Angular distance (rad, as sin) of each ray from the other's epipolar plane; the larger one.
-double EpipolarError(const Eigen::Matrix3d& E, const Eigen::Vector3d& f1, const Eigen::Vector3d& f2) {
-  const Eigen::Vector3d n2 = E * f1, n1 = E.transpose() * f2;
-  const double d = std::abs(f2.dot(n2));
-  const double a = n2.norm(), b = n1.norm();
-  if (a < 1e-12 || b < 1e-12) return 0.0;  // degenerate E (no translation): consistent with every pair
-  return std::max(d / a, d / b);
 }
 
 }  // namespace
@@ -107,8 +78,11 @@ struct FeatureTracker::Impl {
     return out;
   }
 
-  /// RANSAC inliers of the essential matrix between the two sets of pixels (all if < 8 or on failure).
-  std::vector<uint8_t> Ransac(const std::vector<cv::Point2f>& a, const std::vector<cv::Point2f>& b) {
+  /// RANSAC inliers of the epipolar geometry between the two sets of pixels: with the rotation
+  /// known (the gyro's), of the translation's direction alone; else of the essential matrix (all if
+  /// < 12 pairs or on failure).
+  std::vector<uint8_t> Ransac(const std::vector<cv::Point2f>& a, const std::vector<cv::Point2f>& b,
+                              const std::optional<Eigen::Quaterniond>& R_prev_cur) {
     const size_t n = a.size();
     std::vector<uint8_t> inlier(n, 1);
     std::vector<Eigen::Vector3d> f1(n), f2(n);
@@ -123,31 +97,12 @@ struct FeatureTracker::Impl {
     if (usable.size() < 12) return inlier;
     const double threshold = o.ransac_threshold / pixels_per_radian;
     std::vector<int> best;
-    std::vector<int> sample(8);
-    int iterations = 200;  // lowered as the consensus grows: 99 % to draw one all-inlier sample
-    for (int iter = 0; iter < iterations; ++iter) {
-      for (int& s : sample) s = usable[std::uniform_int_distribution<size_t>(0, usable.size() - 1)(rng)];
-      const Eigen::Matrix3d E = EssentialFromBearings(f1, f2, sample);
-      std::vector<int> inliers;
-      for (int i : usable) {
-        if (EpipolarError(E, f1[static_cast<size_t>(i)], f2[static_cast<size_t>(i)]) < threshold) inliers.push_back(i);
-      }
-      if (inliers.size() > best.size()) {
-        best.swap(inliers);
-        const double w = static_cast<double>(best.size()) / static_cast<double>(usable.size());
-        const double all_inliers = std::pow(w, 8);
-        if (all_inliers > 1.0 - 1e-9) break;
-        const double needed = std::ceil(std::log(0.01) / std::log1p(-all_inliers)) + 1.0;
-        if (needed < iterations) iterations = static_cast<int>(needed);
-      }
-    }
-    if (best.size() >= 8) {  // refit on the consensus, final classification
-      const Eigen::Matrix3d E = EssentialFromBearings(f1, f2, best);
-      std::vector<int> refit;
-      for (int i : usable) {
-        if (EpipolarError(E, f1[static_cast<size_t>(i)], f2[static_cast<size_t>(i)]) < threshold) refit.push_back(i);
-      }
-      if (refit.size() >= best.size()) best.swap(refit);
+    if (R_prev_cur) {
+      const Eigen::Matrix3d R_cur_prev = R_prev_cur->conjugate().toRotationMatrix();
+      for (int i : usable) f1[static_cast<size_t>(i)] = R_cur_prev * f1[static_cast<size_t>(i)];
+      best = TranslationRansac(f1, f2, usable, threshold, &rng);
+    } else {
+      best = EssentialRansac(f1, f2, usable, threshold, &rng);
     }
     for (int i : usable) inlier[static_cast<size_t>(i)] = 0;
     for (int i : best) inlier[static_cast<size_t>(i)] = 1;
@@ -211,7 +166,7 @@ TrackedFrame FeatureTracker::Track(const Image& image, const std::optional<Eigen
       kept_ids.push_back(s.ids[i]);
       kept_len.push_back(s.lengths[i] + 1);
     }
-    const std::vector<uint8_t> inlier = s.Ransac(kept_prev, kept);
+    const std::vector<uint8_t> inlier = s.Ransac(kept_prev, kept, R_prev_cur);
     s.pts.clear();
     s.ids.clear();
     s.lengths.clear();
