@@ -102,6 +102,8 @@ solver:
   linear_solver: dense_schur  # eliminates the inverse distances first; or dense_normal_cholesky, dense_qr, sparse_normal_cholesky
   threads: 1                 # the single estimator thread of the benchmarks
   initial_trust_region_radius: 1.0e8  # LM's first damping: small (the window starts near its optimum)
+  function_tolerance: 1.0e-4  # a solve stops when an iteration gains less than this fraction of the cost (Ceres: 1e-6):
+                             # with the camera that halves the iterations, APE unchanged to 0.1 mm (hall drone)
 
 # --- visual front end: Shi-Tomasi corners tracked by KLT (paper Sec. V-B1) -----------------------
 tracker:
@@ -131,6 +133,8 @@ visual:
   min_depth: 0.3             # anchor depth range of a landmark (m)
   max_depth: 2000.0
   sigma_px: 0.7              # pixel noise of an observation (the tracker on renders: median 0.2 px per image)
+  track_drift_px: 1.5        # and its growth with the time since the anchor's: sqrt(sigma_px^2 + drift^2 t) px; the
+                             # fisheye tracker on the open field drifts ~1 px (median) in 1 s, p90 4.7 px (0: off)
   loss:
     type: huber              # robust loss of the reprojection residuals: huber, cauchy or none
     scale: 2.0               # in sigmas
@@ -138,3 +142,7 @@ visual:
   marginalize_landmarks: true  # oldest keyframe's landmarks into the prior (false: re-anchored, no visual prior)
   lidar_depth_sigma: 0.05     # a new landmark on a plane of the LiDAR map takes its depth as a prior (noise along
                              # the normal, m; 0: off, the paper): it fixes the scale the monocular camera cannot
+  persistent_min_depth: 30.0  # a landmark this far (m) that is still tracked when its anchor keyframe is
+                             # marginalized stays a state until lost: the open field's far objects, its only yaw
+                             # reference, are observed for as long as they are tracked (0: off, the paper)
+  max_persistent: 64         # at most this many at once (each is a state of the prior)

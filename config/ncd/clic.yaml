@@ -100,6 +100,8 @@ solver:
   linear_solver: dense_schur  # eliminates the inverse distances first; or dense_normal_cholesky, dense_qr, sparse_normal_cholesky
   threads: 1                 # the single estimator thread of the benchmarks
   initial_trust_region_radius: 1.0e8  # LM's first damping: small (the window starts near its optimum)
+  function_tolerance: 1.0e-4  # a solve stops when an iteration gains less than this fraction of the cost (Ceres: 1e-6):
+                             # with the camera that halves the iterations, APE unchanged to 0.1 mm (hall drone)
 
 # --- visual front end: Shi-Tomasi corners tracked by KLT (paper Sec. V-B1) -----------------------
 tracker:

@@ -6,6 +6,7 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <map>
 #include <optional>
@@ -135,13 +136,30 @@ double RunEstimator(const Sequence& seq, const std::string& config, bool images,
   return test::Ape(feeder.poses, seq.sim.GroundTruth(), seq.options.start_stamp_ns);
 }
 
+/// How far the estimated yaw turned away from the truth's between the first and the last pose
+/// (rad; the world frames may differ by a constant yaw).
+double YawDrift(const std::vector<spline::TimedPose>& est, const spline::CubicTrajectory& truth, int64_t base) {
+  const auto yaw_error = [&](const spline::TimedPose& p) {
+    const auto t = truth.PoseAt(p.t_ns - base);
+    return t ? so3::Log((p.q_w_b * t->q_w_b.conjugate()).normalized()).z() : 0.0;
+  };
+  return yaw_error(est.back()) - yaw_error(est.front());
+}
+
 TEST(ClicIntegration, CameraHoldsTheOpenFieldWhereTheLidarDegenerates) {
   const auto seq = OpenField(20.0, 1);
   const double clio = RunEstimator(*seq, "lvi/clio.yaml", false);
-  estimator::Timing timing, timing_paper;
-  const double clic = RunEstimator(*seq, "lvi/clic.yaml", true, nullptr, {}, &timing);
+  estimator::Timing timing, timing_paper, timing_short;
+  std::vector<spline::TimedPose> poses, poses_short;
+  const double clic = RunEstimator(*seq, "lvi/clic.yaml", true, &poses, {}, &timing);
   // The paper's triangulation alone: no depth from the LiDAR map.
   const double clic_paper = RunEstimator(*seq, "lvi/clic.yaml", true, nullptr, {"visual.lidar_depth_sigma=0"}, &timing_paper);
+  // The paper's landmark lifetime: every landmark leaves with its anchor keyframe.
+  const double clic_short =
+      RunEstimator(*seq, "lvi/clic.yaml", true, &poses_short, {"visual.persistent_min_depth=0"}, &timing_short);
+  const int64_t base = seq->options.start_stamp_ns;
+  const double yaw = YawDrift(poses, seq->sim.GroundTruth(), base);
+  const double yaw_short = YawDrift(poses_short, seq->sim.GroundTruth(), base);
   RecordProperty("clio_ape_rmse_m", ::testing::PrintToString(clio));
   RecordProperty("clic_ape_rmse_m", ::testing::PrintToString(clic));
   RecordProperty("clic_without_lidar_depth_ape_rmse_m", ::testing::PrintToString(clic_paper));
@@ -149,19 +167,30 @@ TEST(ClicIntegration, CameraHoldsTheOpenFieldWhereTheLidarDegenerates) {
               "the LiDAR depth\n",
               clio, clic, clic_paper, static_cast<long long>(timing.landmarks_triangulated),
               static_cast<long long>(timing.landmarks_lidar_depth));
+  std::printf("far landmarks kept past their keyframe: %lld (%lld observations), yaw drift %.2f mrad, APE %.3f m; "
+              "without: %.2f mrad, %.3f m\n",
+              static_cast<long long>(timing.landmarks_persistent), static_cast<long long>(timing.persistent_observations),
+              1e3 * yaw, clic, 1e3 * yaw_short, clic_short);
+  EXPECT_GT(timing.landmarks_persistent, 0);
+  EXPECT_EQ(timing_short.landmarks_persistent, 0);
   // Ground landmarks meet the map's ground; far ones (the field's distant objects) do not.
   EXPECT_GT(timing.landmarks_lidar_depth, timing.landmarks_triangulated / 3);
   EXPECT_LT(timing.landmarks_lidar_depth, timing.landmarks_triangulated);
   EXPECT_EQ(timing_paper.landmarks_lidar_depth, 0);
-  // Measured (seed 1, 20 s, in memory): CLIO 0.347 m, CLIC 0.029 m, 1250 of 1834 landmarks with
-  // the LiDAR depth; without it 0.073 m (0.051 / 0.187 m while the gyro prediction of the tracker
-  // used the latest bias estimate). The bound is the figure, which CLIO exceeds.
+  // Measured (seed 1, 20 s, in memory): CLIO 0.347 m, CLIC 0.014 m, 1113 of 1631 landmarks with
+  // the LiDAR depth; without it 0.034 m. (Before the far landmarks outlived their keyframes and
+  // the tracker's RANSAC knew the rotation: CLIC 0.029 m, without the depth 0.073 m.) The bound
+  // is the figure, which CLIO exceeds.
   // (Before the yaw-rate bias had its static prior and the LiDAR depth: CLIO 0.581, CLIC 0.204 m;
   // 20 s since the gravity tilt has its prior: over 12 s CLIO then stayed within 0.071 m.)
   EXPECT_LT(clic, 0.15);
   EXPECT_GT(clio, 0.15);
-  // The LiDAR depth fixes the scale of the ground features: measured 2.5x (3.7x) lower, asked for 2x.
+  // The LiDAR depth fixes the scale of the ground features: measured 2.4x (2.5x) lower, asked for 2x.
   EXPECT_LT(clic, 0.5 * clic_paper);
+  // Nothing but the far objects sees the yaw; kept as states while tracked, they hold it: measured
+  // -0.45 mrad in 20 s against 4.97 mrad when they leave with their keyframe (82 landmarks kept,
+  // 5363 later observations). Asked: less than a third.
+  EXPECT_LT(std::abs(yaw), std::abs(yaw_short) / 3.0);
 }
 
 /// Index of the first pose where two trajectories differ in any bit (a.size() if none).

@@ -51,6 +51,8 @@ struct Timing {
   int64_t still_windows = 0;  ///< windows held still after the static initialization
   int64_t images = 0, visual_factors = 0, visual_outliers = 0, landmarks_triangulated = 0;
   int64_t landmarks_lidar_depth = 0;  ///< of those, with a depth prior from the LiDAR map
+  int64_t landmarks_persistent = 0;   ///< far landmarks kept past their anchor (visual.persistent_min_depth)
+  int64_t persistent_observations = 0;
   /// The visual front end ran on its own thread: its time overlaps the others' (not in the wall time).
   bool frontend_thread = false;
   double Total() const {
@@ -171,6 +173,11 @@ class Estimator {
   void LidarDepth(const Eigen::Isometry3d& T_w_c, const Eigen::Vector3d& bearing, const Eigen::Vector3d& p_w,
                   visual::Landmark* l) const;
   void AddVisualFactors(Window* win);
+  /// visual.persistent_min_depth: a far landmark of the oldest keyframe becomes persistent (true)
+  /// instead of being marginalized; the observations of later frames; their outliers and losses.
+  bool MakePersistent(uint64_t id, const visual::Landmark& l, int64_t newest_ns);
+  void AddPersistentFactors(Window* win);
+  void CheckPersistent(Window* win);
   /// The reprojection residual of a landmark's observation k, in the held-frames form when both
   /// frames lie before the window; knots: the spline knots it touches (none when held).
   struct VisualResidual {
@@ -189,6 +196,8 @@ class Estimator {
   std::optional<double> TransferAnchor(const visual::Landmark& l) const;
   std::optional<Eigen::Quaterniond> GyroRotation(int64_t from_ns, int64_t to_ns) const;
   int64_t ImageTime(int64_t stamp_ns) const;
+  /// The pixel noise of an observation made this long after its anchor's (visual.track_drift_px).
+  double ObsSigma(int64_t anchor_ns, int64_t frame_ns) const;
   Bias& BiasOf(int64_t w) { return biases_[static_cast<size_t>(w - bias_base_)]; }
 
   EstimatorOptions o_;
@@ -237,6 +246,16 @@ class Estimator {
   Eigen::Vector3d t_ic_ = Eigen::Vector3d::Zero();
   double camera_time_offset_ = 0.0;
   std::deque<Frame> frames_;          ///< tracked, not yet in a window
+  /// Landmarks kept past their anchor keyframe (visual.persistent_min_depth): the anchor's camera
+  /// pose held, the inverse distance a state (in the prior between windows).
+  struct PersistentLandmark {
+    Eigen::Isometry3d T_w_ca;
+    Eigen::Vector3d bearing;
+    double rho = 0.0;
+    int64_t anchor_ns = 0;
+    bool lost = false;  ///< not tracked any more (or an outlier): marginalized with the window
+  };
+  std::map<uint64_t, PersistentLandmark> persistent_;  ///< node-stable: rho's address is a block
   std::deque<ImuSample> recent_gyro_;  ///< the last second of IMU samples (feature prediction)
   int64_t last_image_ns_ = std::numeric_limits<int64_t>::min();  ///< stamp of the newest image
   visual::TrackedFrame last_tracked_;

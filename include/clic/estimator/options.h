@@ -58,6 +58,9 @@ struct CameraOptions {
   double max_depth = 150.0;
   /// Pixel noise of an observation and the robust loss of the reprojection residuals (in sigmas).
   double sigma_px = 1.5;
+  /// KLT drift: an observation made t seconds after its anchor's has a noise of
+  /// sqrt(sigma_px^2 + track_drift_px^2 t) px (0: sigma_px for all).
+  double track_drift_px = 0.0;
   factor::LossOptions loss{"huber", 2.0};
   /// After each window an observation farther than this from its projection is an outlier (px).
   double outlier_px = 4.0;
@@ -70,6 +73,14 @@ struct CameraOptions {
   /// scale of what it triangulates; where the LiDAR sees only the ground (the open field) this ties
   /// the ground features to it. 0: off (the paper's triangulation alone).
   double lidar_depth_sigma = 0.0;
+  /// Far landmarks outlive their anchor keyframe: when it is marginalized, a landmark at least this
+  /// far (m) that is still tracked stays a state (its inverse distance, in the prior, the anchor
+  /// pose held) and every later frame that tracks it observes it, until it is lost. Beyond the
+  /// LiDAR's range those objects are the only reference of the yaw, and a keyframe window sees each
+  /// for only its span. 0: off (the paper: landmarks leave with their anchor keyframe).
+  double persistent_min_depth = 0.0;
+  /// At most this many such landmarks at once (each adds a state to the prior).
+  int max_persistent = 64;
 };
 
 struct SolverOptions {
@@ -85,6 +96,8 @@ struct SolverOptions {
   /// starts near its optimum (new knots from the IMU), where Ceres' default (1e4) makes the
   /// first steps crawl: measured 3.6 -> 0.8 iterations per solve, same accuracy.
   double initial_trust_region_radius = 1e8;
+  /// A solve stops once an iteration lowers the cost by less than this fraction (Ceres' default).
+  double function_tolerance = 1e-6;
 };
 
 struct EstimatorOptions {

@@ -66,6 +66,10 @@ void LoadSolver(const Config& c, SolverOptions* o) {
   o->linear_solver = c.Get("solver.linear_solver", o->linear_solver);
   o->threads = c.Get("solver.threads", o->threads);
   o->initial_trust_region_radius = c.Get("solver.initial_trust_region_radius", o->initial_trust_region_radius);
+  o->function_tolerance = c.Get("solver.function_tolerance", o->function_tolerance);
+  if (!(o->function_tolerance >= 0.0 && o->function_tolerance < 1.0)) {
+    throw ConfigError("config " + c.Source() + ": solver.function_tolerance must be in [0, 1)");
+  }
 }
 
 /// A 4x4 transform of the config as an isometry; its rotation must be orthonormal (1e-3).
@@ -126,10 +130,17 @@ CameraOptions LoadCamera(const Config& c) {
   o.min_depth = c.Get("visual.min_depth", o.min_depth);
   o.max_depth = c.Get("visual.max_depth", o.max_depth);
   o.sigma_px = c.Get("visual.sigma_px", o.sigma_px);
+  o.track_drift_px = c.Get("visual.track_drift_px", o.track_drift_px);
   LoadLoss(c, "visual.loss", &o.loss);
   o.outlier_px = c.Get("visual.outlier_px", o.outlier_px);
   o.marginalize_landmarks = c.Get("visual.marginalize_landmarks", o.marginalize_landmarks);
   o.lidar_depth_sigma = c.Get("visual.lidar_depth_sigma", o.lidar_depth_sigma);
+  o.persistent_min_depth = c.Get("visual.persistent_min_depth", o.persistent_min_depth);
+  o.max_persistent = c.Get("visual.max_persistent", o.max_persistent);
+  if (!(o.persistent_min_depth >= 0.0) || o.max_persistent < 0 || !(o.track_drift_px >= 0.0)) {
+    throw ConfigError("config " + c.Source() +
+                      ": visual: persistent_min_depth, max_persistent and track_drift_px >= 0 are required");
+  }
   if (o.keyframes.window_size < 3 || o.min_observations < 2 || !(o.sigma_px > 0.0) || !(o.min_depth > 0.0) ||
       !(o.max_depth > o.min_depth) || !(o.max_reprojection_px > 0.0) || !(o.outlier_px > 0.0) ||
       !(o.lidar_depth_sigma >= 0.0)) {

@@ -59,6 +59,8 @@ bool WriteTiming(const std::string& path, const Timing& timing, double wall_s, d
     out << "  \"visual_factors\": " << timing.visual_factors << ",\n";
     out << "  \"landmarks_triangulated\": " << timing.landmarks_triangulated << ",\n";
     out << "  \"landmarks_lidar_depth\": " << timing.landmarks_lidar_depth << ",\n";
+    out << "  \"landmarks_persistent\": " << timing.landmarks_persistent << ",\n";
+    out << "  \"persistent_observations\": " << timing.persistent_observations << ",\n";
     out << "  \"visual_outliers\": " << timing.visual_outliers << ",\n";
   }
   out << "  \"solves\": " << timing.solves << ",\n";

@@ -23,6 +23,12 @@ double Seconds(Clock::time_point since) { return std::chrono::duration<double>(C
 
 int64_t Estimator::ImageTime(int64_t stamp_ns) const { return stamp_ns + SecToNs(camera_time_offset_); }
 
+double Estimator::ObsSigma(int64_t anchor_ns, int64_t frame_ns) const {
+  const CameraOptions& c = *o_.camera;
+  const double age = std::abs(NsToSec(frame_ns - anchor_ns));
+  return std::sqrt(c.sigma_px * c.sigma_px + c.track_drift_px * c.track_drift_px * age);
+}
+
 std::optional<Eigen::Isometry3d> Estimator::CameraPose(int64_t stamp_ns) const {
   if (!trajectory_) return std::nullopt;
   const auto pose = trajectory_->PoseAt(ImageTime(stamp_ns));
@@ -198,11 +204,29 @@ std::optional<double> Estimator::TransferAnchor(const visual::Landmark& l) const
 
 void Estimator::UpdateVisualWindow(Window* win) {
   const auto transfer = [this](const visual::Landmark& l) { return TransferAnchor(l); };
+  std::optional<std::set<uint64_t>> seen_last;  // persistent landmarks in the window's last frame
   while (!frames_.empty() && ImageTime(frames_.front().t_ns) < win->end_ns) {
-    const Frame f = std::move(frames_.front());
+    Frame f = std::move(frames_.front());
     frames_.pop_front();
     const auto T_w_c = CameraPose(f.t_ns);
     if (!T_w_c) continue;  // before the initialization
+    if (!persistent_.empty()) {  // their features are no new landmarks of the keyframe window
+      seen_last.emplace();
+      Frame rest;
+      rest.t_ns = f.t_ns;
+      for (size_t i = 0; i < f.ids.size(); ++i) {
+        const auto it = persistent_.find(f.ids[i]);
+        if (it != persistent_.end()) {
+          if (!it->second.lost) win->persistent_obs.push_back({f.ids[i], f.t_ns, f.uv[i]});
+          seen_last->insert(f.ids[i]);
+          continue;
+        }
+        rest.ids.push_back(f.ids[i]);
+        rest.uv.push_back(f.uv[i]);
+        rest.bearings.push_back(f.bearings[i]);
+      }
+      f = std::move(rest);
+    }
     const auto slide = keyframes_->Add(f.t_ns, Eigen::Quaterniond(T_w_c->linear()), f.ids, f.uv, f.bearings);
     if (slide == visual::KeyframeWindow::Slide::kMarginalizeOldest) {
       ++win->keyframes_to_marginalize;  // after the solve, at the optimized state
@@ -210,8 +234,12 @@ void Estimator::UpdateVisualWindow(Window* win) {
       keyframes_->DropSecondNewest(transfer);
     }
   }
+  if (seen_last) {  // a persistent landmark the last frame does not track is lost for good
+    for (auto& [id, pl] : persistent_) pl.lost = pl.lost || seen_last->count(id) == 0;
+  }
   Triangulate();
   AddVisualFactors(win);
+  AddPersistentFactors(win);
 }
 
 void Estimator::Triangulate() {
@@ -303,7 +331,7 @@ Estimator::VisualResidual Estimator::MakeVisualResidual(visual::Landmark& l, siz
     const auto T_a = CameraPose(l.obs[0].frame_ns), T_b = CameraPose(l.obs[k].frame_ns);
     if (T_a && T_b) {
       out.cost = std::make_unique<factor::HeldFramesReprojectionFactor>(T_b->inverse() * *T_a, l.obs[0].bearing,
-                                                                        l.obs[k].uv, camera_, c.sigma_px);
+                                                                        l.obs[k].uv, camera_, ObsSigma(l.obs[0].frame_ns, l.obs[k].frame_ns));
       out.blocks = {&l.rho};
       return out;
     }
@@ -314,7 +342,7 @@ Estimator::VisualResidual Estimator::MakeVisualResidual(visual::Landmark& l, siz
       const Eigen::Isometry3d T_i_c = Eigen::Translation3d(t_ic_) * q_ic_;
       out.cost = std::make_unique<factor::HeldAnchorReprojectionFactor>(
           *T_a, times[k], static_cast<double>(dt_ns_), camera_time_offset_, T_i_c, l.obs[0].bearing, l.obs[k].uv,
-          camera_, c.sigma_px);
+          camera_, ObsSigma(l.obs[0].frame_ns, l.obs[k].frame_ns));
       for (int m = 0; m < factor::kOrder; ++m) out.blocks.push_back(traj.RotationKnot(times[k].segment + m).coeffs().data());
       for (int m = 0; m < factor::kOrder; ++m) out.blocks.push_back(traj.PositionKnot(times[k].segment + m).data());
       out.blocks.push_back(&l.rho);
@@ -323,7 +351,7 @@ Estimator::VisualResidual Estimator::MakeVisualResidual(visual::Landmark& l, siz
     }
   }
   auto cost = std::make_unique<factor::ReprojectionFactor>(times[0], times[k], static_cast<double>(dt_ns_),
-                                                           l.obs[0].bearing, l.obs[k].uv, camera_, c.sigma_px);
+                                                           l.obs[0].bearing, l.obs[k].uv, camera_, ObsSigma(l.obs[0].frame_ns, l.obs[k].frame_ns));
   for (int64_t knot : cost->Knots()) out.blocks.push_back(traj.RotationKnot(knot).coeffs().data());
   for (int64_t knot : cost->Knots()) out.blocks.push_back(traj.PositionKnot(knot).data());
   out.blocks.insert(out.blocks.end(), {q_ic_.coeffs().data(), t_ic_.data(), &l.rho, &camera_time_offset_});
@@ -378,11 +406,62 @@ void Estimator::AddVisualFactors(Window* win) {
   timing_.visual_factors += static_cast<int64_t>(win->visual.size());
 }
 
+bool Estimator::MakePersistent(uint64_t id, const visual::Landmark& l, int64_t newest_ns) {
+  const CameraOptions& c = *o_.camera;
+  if (!(c.persistent_min_depth > 0.0) || static_cast<int>(persistent_.size()) >= c.max_persistent) return false;
+  if (!(l.rho > 0.0) || 1.0 / l.rho < c.persistent_min_depth || l.obs.back().frame_ns != newest_ns) return false;
+  const auto T_a = CameraPose(l.obs[0].frame_ns);
+  if (!T_a || persistent_.count(id)) return false;
+  persistent_[id] = PersistentLandmark{*T_a, l.obs[0].bearing, l.rho, l.obs[0].frame_ns, false};
+  ++timing_.landmarks_persistent;
+  return true;
+}
+
+void Estimator::AddPersistentFactors(Window* win) {
+  const CameraOptions& c = *o_.camera;
+  const Eigen::Isometry3d T_i_c = Eigen::Translation3d(t_ic_) * q_ic_;
+  spline::CubicTrajectory& traj = *trajectory_;
+  for (const Window::PersistentObs& ob : win->persistent_obs) {
+    PersistentLandmark& pl = persistent_.at(ob.id);
+    const auto t = FrameTime(traj, ob.frame_ns, ImageTime(ob.frame_ns));
+    if (!t || !(t->segment >= win->first_knot && t->segment + 3 <= win->last_knot)) continue;
+    win->visual_owned.push_back(std::make_unique<factor::HeldAnchorReprojectionFactor>(
+        pl.T_w_ca, *t, static_cast<double>(dt_ns_), camera_time_offset_, T_i_c, pl.bearing, ob.uv, camera_,
+        ObsSigma(pl.anchor_ns, ob.frame_ns)));
+    std::vector<double*> blocks;
+    for (int m = 0; m < factor::kOrder; ++m) blocks.push_back(traj.RotationKnot(t->segment + m).coeffs().data());
+    for (int m = 0; m < factor::kOrder; ++m) blocks.push_back(traj.PositionKnot(t->segment + m).data());
+    blocks.push_back(&pl.rho);
+    win->persistent.push_back({win->visual_owned.back().get(), visual_loss_.get(), std::move(blocks)});
+    win->persistent_ids.push_back(ob.id);
+    win->persistent_frames.push_back(ob.frame_ns);
+  }
+  timing_.persistent_observations += static_cast<int64_t>(win->persistent.size());
+}
+
+void Estimator::CheckPersistent(Window* win) {
+  const CameraOptions& c = *o_.camera;
+  for (size_t i = 0; i < win->persistent.size(); ++i) {
+    const auto& r = win->persistent[i];
+    double residual[2];
+    const bool ok = r.cost->Evaluate(r.blocks.data(), residual, nullptr);
+    const PersistentLandmark& pl = persistent_.at(win->persistent_ids[i]);
+    const double sigma = ObsSigma(pl.anchor_ns, win->persistent_frames[i]);
+    if (!ok || Eigen::Vector2d(residual[0], residual[1]).norm() * sigma > c.outlier_px) {
+      persistent_.at(win->persistent_ids[i]).lost = true;
+      ++timing_.visual_outliers;
+    }
+  }
+  for (auto& [id, pl] : persistent_) pl.lost = pl.lost || !(pl.rho >= 1.0 / c.max_depth && pl.rho <= 1.0 / c.min_depth);
+}
+
 void Estimator::MarginalizeOldestKeyframe(Window* win) {
   spline::CubicTrajectory& traj = *trajectory_;
   factor::Marginalizer m;
   std::vector<std::unique_ptr<ceres::CostFunction>> costs;  // must outlive Marginalize()
   std::vector<double*> drop;
+  bool kept = false;  // a persistent landmark's factors (its inverse distance stays in the prior)
+  const int64_t newest_ns = keyframes_->Frames().back().t_ns;
   for (uint64_t id : keyframes_->AnchoredInOldest()) {
     visual::Landmark& l = keyframes_->Landmarks().at(id);
     std::vector<factor::SplineTime> times;
@@ -390,9 +469,12 @@ void Estimator::MarginalizeOldestKeyframe(Window* win) {
     // factors, and marginalizing it would turn its bearings into a rotation prior tied to frozen poses.
     if (!l.triangulated || l.obs.size() < 2 || !ObservationTimes(l, win->first_knot, &times)) continue;
     if (!Unmixed(times[0], win->first_knot, win->last_knot)) continue;
+    // Persistent: the same factors on the landmark's new inverse distance, which is kept.
+    double* rho = MakePersistent(id, l, newest_ns) ? &persistent_.at(id).rho : &l.rho;
     for (size_t k = 1; k < l.obs.size(); ++k) {
       if (!Unmixed(times[k], win->first_knot, win->last_knot)) continue;
       VisualResidual r = MakeVisualResidual(l, k, times, win->first_knot);
+      std::replace(r.blocks.begin(), r.blocks.end(), &l.rho, rho);
       for (int64_t knot : r.knots) {
         double* q = traj.RotationKnot(knot).coeffs().data();
         double* p = traj.PositionKnot(knot).data();
@@ -408,11 +490,12 @@ void Estimator::MarginalizeOldestKeyframe(Window* win) {
     }
     if (l.rho_lidar > 0.0) {
       costs.push_back(std::make_unique<factor::InverseDistancePriorFactor>(l.rho_lidar, l.rho_lidar_sigma));
-      m.AddFactor(costs.back().get(), nullptr, {&l.rho});
+      m.AddFactor(costs.back().get(), nullptr, {rho});
     }
-    drop.push_back(&l.rho);
+    if (rho == &l.rho) drop.push_back(rho);
+    kept = kept || rho != &l.rho;
   }
-  if (drop.empty()) return;
+  if (drop.empty() && !kept) return;
   for (double* b : CameraCalibration()) m.SetConstant(b);
   std::unique_ptr<factor::PriorFactor> prior = m.Marginalize(drop);
   if (!prior) return;
@@ -435,14 +518,16 @@ void Estimator::SlideVisualWindow(Window* win) {
 }
 
 void Estimator::RemoveVisualOutliers(Window* win) {
+  CheckPersistent(win);
   const CameraOptions& c = *o_.camera;
   std::vector<std::pair<uint64_t, int64_t>> outliers;
   for (size_t i = 0; i < win->visual.size(); ++i) {
     const auto& r = win->visual[i];
     double residual[2];
     const bool ok = r.cost->Evaluate(r.blocks.data(), residual, nullptr);
-    if (!ok || Eigen::Vector2d(residual[0], residual[1]).norm() * c.sigma_px > c.outlier_px) {
-      outliers.emplace_back(win->visual_obs[i].id, win->visual_obs[i].frame_ns);
+    const Window::VisualObs& v = win->visual_obs[i];
+    if (!ok || Eigen::Vector2d(residual[0], residual[1]).norm() * ObsSigma(v.anchor_ns, v.frame_ns) > c.outlier_px) {
+      outliers.emplace_back(v.id, v.frame_ns);
     }
   }
   std::vector<uint64_t> bad;
@@ -462,6 +547,7 @@ std::vector<Eigen::Vector3d> Estimator::Landmarks() const {
     const auto T = CameraPose(l.obs[0].frame_ns);
     if (T) out.push_back(*T * (l.obs[0].bearing / l.rho));
   }
+  for (const auto& [id, pl] : persistent_) out.push_back(pl.T_w_ca * (pl.bearing / pl.rho));
   return out;
 }
 

@@ -290,7 +290,7 @@ void Estimator::Optimize(Window* win, int max_iterations) {
   po.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
   po.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
   ceres::Problem problem(po);
-  for (const auto* list : {&win->fixed, &win->lidar, &win->visual, &win->depth}) {
+  for (const auto* list : {&win->fixed, &win->lidar, &win->visual, &win->depth, &win->persistent}) {
     for (const auto& r : *list) {
       problem.AddResidualBlock(const_cast<ceres::CostFunction*>(r.cost), const_cast<ceres::LossFunction*>(r.loss), r.blocks);
     }
@@ -310,7 +310,12 @@ void Estimator::Optimize(Window* win, int max_iterations) {
   if (camera_ && problem.HasParameterBlock(q_ic_.coeffs().data())) {
     problem.SetManifold(q_ic_.coeffs().data(), so3_.get());
     for (double* b : CameraCalibration()) problem.SetParameterBlockConstant(b);
-    for (double* rho : win->rho_blocks) problem.SetParameterLowerBound(rho, 0, 1e-4);
+  }
+  // Also when every factor of the window holds the camera's frames (no q_ic in the problem): a
+  // step past zero puts the landmark behind the camera, which fails the evaluation of the step.
+  for (double* rho : win->rho_blocks) problem.SetParameterLowerBound(rho, 0, 1e-4);
+  for (auto& [id, pl] : persistent_) {
+    if (problem.HasParameterBlock(&pl.rho)) problem.SetParameterLowerBound(&pl.rho, 0, 1e-4);
   }
   for (size_t i = 0; i < q_il_.size(); ++i) {
     if (!problem.HasParameterBlock(q_il_[i].coeffs().data())) continue;
@@ -327,6 +332,10 @@ void Estimator::Optimize(Window* win, int max_iterations) {
   so.max_num_iterations = max_iterations;
   so.num_threads = o_.solver.threads;
   so.initial_trust_region_radius = o_.solver.initial_trust_region_radius;
+  so.function_tolerance = o_.solver.function_tolerance;
+  // With bounds (the inverse distances') Ceres runs a projected line search after every step, a
+  // second evaluation of the problem with its gradient; the step is clamped to the bounds anyway.
+  so.max_num_line_search_step_size_iterations = 0;
   ceres::Solver::Summary summary;
   ceres::Solve(so, &problem, &summary);
   win->solver_iterations += static_cast<int>(summary.iterations.size());
@@ -345,13 +354,21 @@ void Estimator::Marginalize(Window* win) {
   }
   m.SetConstant(&imu_time_offset_);
   if (!EstimatesGravity()) m.SetConstant(gravity_tilt_.data());
-  for (const auto* list : {&win->fixed, &win->lidar}) {
-    for (const auto& r : *list) m.AddFactor(r.cost, r.loss, r.blocks);
+  std::set<const double*> blocks;  // of every factor
+  for (const auto* list : {&win->fixed, &win->lidar, &win->persistent}) {
+    for (const auto& r : *list) {
+      m.AddFactor(r.cost, r.loss, r.blocks);
+      blocks.insert(r.blocks.begin(), r.blocks.end());
+    }
   }
   std::vector<double*> drop;
   for (int64_t k = win->first_knot; k < win->first_knot + o_.eta; ++k) {
     drop.push_back(traj.RotationKnot(k).coeffs().data());
     drop.push_back(traj.PositionKnot(k).data());
+  }
+  // Persistent landmarks lost in this window leave the state (and the prior) here.
+  for (auto& [id, pl] : persistent_) {
+    if (pl.lost && blocks.count(&pl.rho)) drop.push_back(&pl.rho);
   }
   if (win->index > 0) {
     drop.push_back(BiasOf(win->index - 1).gyro.data());
@@ -386,6 +403,7 @@ void Estimator::Marginalize(Window* win) {
   std::unique_ptr<factor::PriorFactor> prior = m.Marginalize(drop, {}, smoothing ? &s.conditional : nullptr);
   if (!prior) log_.Warn("window ", win->index, ": marginalization failed; the next window starts without a prior");
   prior_ = std::move(prior);
+  for (auto it = persistent_.begin(); it != persistent_.end();) it = it->second.lost ? persistent_.erase(it) : std::next(it);
   if (prior_ && smoothing && !s.conditional.gone.empty()) {
     for (const factor::PriorBlock& b : s.conditional.gone) s.write.push_back(knots.count(b.address) > 0);
     smoothing_.push_back(std::move(s));

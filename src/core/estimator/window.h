@@ -38,6 +38,17 @@ struct Estimator::Window {
   std::vector<std::unique_ptr<ceres::CostFunction>> visual_owned;
   std::vector<Residual> depth;      ///< LiDAR depth priors on inverse distances (costs in visual_owned)
   std::vector<double*> rho_blocks;  ///< inverse distances in the problem
+  /// Observations of persistent landmarks by this window's frames, their factors (costs owned
+  /// here) and which landmark each observes.
+  struct PersistentObs {
+    uint64_t id = 0;
+    int64_t frame_ns = 0;
+    Eigen::Vector2d uv;
+  };
+  std::vector<PersistentObs> persistent_obs;
+  std::vector<Residual> persistent;
+  std::vector<uint64_t> persistent_ids;
+  std::vector<int64_t> persistent_frames;  ///< the observing frame of each
   std::vector<int64_t> constant_knots;  ///< knots of visual factors outside [first_knot, last_knot]
   int keyframes_to_marginalize = 0;     ///< oldest keyframes that leave after the solve
   int solver_iterations = 0;
