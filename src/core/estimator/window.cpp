@@ -391,7 +391,13 @@ void Estimator::Marginalize(Window* win) {
         m.AddConditionalFactor(r.cost, r.loss, r.blocks);
       }
     }
-    for (double* rho : win->rho_blocks) m.SetConstant(rho);
+    // (Some of these landmarks are gone since the solve; their addresses are only compared, and a
+    // persistent landmark made since must not be taken for one of them.)
+    std::set<const double*> persistent;
+    for (const auto& [id, pl] : persistent_) persistent.insert(&pl.rho);
+    for (double* rho : win->rho_blocks) {
+      if (!persistent.count(rho)) m.SetConstant(rho);
+    }
     for (int64_t k : win->constant_knots) {
       m.SetConstant(traj.RotationKnot(k).coeffs().data());
       m.SetConstant(traj.PositionKnot(k).data());
