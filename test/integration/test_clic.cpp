@@ -94,7 +94,7 @@ class IdealFeatureFeeder : public test::Feeder {
     std::optional<Eigen::Quaterniond> R_prev_cur;
     if (prev_) R_prev_cur = Eigen::Quaterniond(prev_->linear().transpose() * T_w_c.linear());
     prev_ = T_w_c;
-    const visual::TrackedFrame tracked = tracker_->Track(clic::Image{stamp_ns, f.width, f.height, f.pixels}, R_prev_cur);
+    const visual::TrackedFrame tracked = tracker_->Track(clic::Image{stamp_ns, f.width, f.height, f.pixels, {}}, R_prev_cur);
     visual::TrackedFrame ideal;
     ideal.t_ns = stamp_ns;
     for (const visual::Feature& feature : tracked.features) {

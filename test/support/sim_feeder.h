@@ -43,7 +43,7 @@ class Feeder : public sim::SimSink {
   }
   void Image(const sim::ImageFrame& f, int64_t stamp_ns, int64_t) override {
     if (!images) return;
-    est_->AddImage(clic::Image{stamp_ns, f.width, f.height, f.pixels});
+    est_->AddImage(clic::Image{stamp_ns, f.width, f.height, f.pixels, {}});
     Drain();
   }
   void Prism(const Eigen::Vector3d&, int64_t, int64_t) override {}
