@@ -42,7 +42,7 @@ Rendered RenderAndTrack(const sim::Simulator& sim, double start_s, int count, bo
     r.T_w_c.push_back(Eigen::Translation3d(pose->p_w_b) * pose->q_w_b * spec.T_imu_cam);
     r.t_ns.push_back(t);
     const sim::ImageFrame f = renderer->Render(sim.GetScene(), sim.GroundTruth(), i, t, 7, true, 2);
-    images.push_back(Image{t, f.width, f.height, f.pixels});
+    images.push_back(Image{t, f.width, f.height, f.pixels, {}});
   }
   const auto t0 = std::chrono::steady_clock::now();
   for (int i = 0; i < count; ++i) {
