@@ -325,7 +325,6 @@ bool Held(const factor::SplineTime& t, int64_t first_knot) { return t.segment + 
 Estimator::VisualResidual Estimator::MakeVisualResidual(visual::Landmark& l, size_t k,
                                                         const std::vector<factor::SplineTime>& times,
                                                         int64_t first_knot) {
-  const CameraOptions& c = *o_.camera;
   VisualResidual out;
   if (Held(times[0], first_knot) && Held(times[k], first_knot)) {
     const auto T_a = CameraPose(l.obs[0].frame_ns), T_b = CameraPose(l.obs[k].frame_ns);
@@ -418,7 +417,6 @@ bool Estimator::MakePersistent(uint64_t id, const visual::Landmark& l, int64_t n
 }
 
 void Estimator::AddPersistentFactors(Window* win) {
-  const CameraOptions& c = *o_.camera;
   const Eigen::Isometry3d T_i_c = Eigen::Translation3d(t_ic_) * q_ic_;
   spline::CubicTrajectory& traj = *trajectory_;
   for (const Window::PersistentObs& ob : win->persistent_obs) {
@@ -433,8 +431,7 @@ void Estimator::AddPersistentFactors(Window* win) {
     for (int m = 0; m < factor::kOrder; ++m) blocks.push_back(traj.PositionKnot(t->segment + m).data());
     blocks.push_back(&pl.rho);
     win->persistent.push_back({win->visual_owned.back().get(), visual_loss_.get(), std::move(blocks)});
-    win->persistent_ids.push_back(ob.id);
-    win->persistent_frames.push_back(ob.frame_ns);
+    win->persistent_factor_obs.push_back(ob);
   }
   timing_.persistent_observations += static_cast<int64_t>(win->persistent.size());
 }
@@ -445,10 +442,10 @@ void Estimator::CheckPersistent(Window* win) {
     const auto& r = win->persistent[i];
     double residual[2];
     const bool ok = r.cost->Evaluate(r.blocks.data(), residual, nullptr);
-    const PersistentLandmark& pl = persistent_.at(win->persistent_ids[i]);
-    const double sigma = ObsSigma(pl.anchor_ns, win->persistent_frames[i]);
-    if (!ok || Eigen::Vector2d(residual[0], residual[1]).norm() * sigma > c.outlier_px) {
-      persistent_.at(win->persistent_ids[i]).lost = true;
+    const Window::PersistentObs& ob = win->persistent_factor_obs[i];
+    PersistentLandmark& pl = persistent_.at(ob.id);
+    if (!ok || Eigen::Vector2d(residual[0], residual[1]).norm() * ObsSigma(pl.anchor_ns, ob.frame_ns) > c.outlier_px) {
+      pl.lost = true;
       ++timing_.visual_outliers;
     }
   }

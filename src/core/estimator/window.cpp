@@ -354,21 +354,24 @@ void Estimator::Marginalize(Window* win) {
   }
   m.SetConstant(&imu_time_offset_);
   if (!EstimatesGravity()) m.SetConstant(gravity_tilt_.data());
-  std::set<const double*> blocks;  // of every factor
   for (const auto* list : {&win->fixed, &win->lidar, &win->persistent}) {
-    for (const auto& r : *list) {
-      m.AddFactor(r.cost, r.loss, r.blocks);
-      blocks.insert(r.blocks.begin(), r.blocks.end());
-    }
+    for (const auto& r : *list) m.AddFactor(r.cost, r.loss, r.blocks);
   }
   std::vector<double*> drop;
   for (int64_t k = win->first_knot; k < win->first_knot + o_.eta; ++k) {
     drop.push_back(traj.RotationKnot(k).coeffs().data());
     drop.push_back(traj.PositionKnot(k).data());
   }
-  // Persistent landmarks lost in this window leave the state (and the prior) here.
-  for (auto& [id, pl] : persistent_) {
-    if (pl.lost && blocks.count(&pl.rho)) drop.push_back(&pl.rho);
+  // Persistent landmarks lost in this window leave the state (and the prior) here; only the
+  // priors and their own factors can hold their inverse distance.
+  if (std::any_of(persistent_.begin(), persistent_.end(), [](const auto& p) { return p.second.lost; })) {
+    std::set<const double*> held;
+    for (const auto* list : {&win->fixed, &win->persistent}) {
+      for (const auto& r : *list) held.insert(r.blocks.begin(), r.blocks.end());
+    }
+    for (auto& [id, pl] : persistent_) {
+      if (pl.lost && held.count(&pl.rho)) drop.push_back(&pl.rho);
+    }
   }
   if (win->index > 0) {
     drop.push_back(BiasOf(win->index - 1).gyro.data());
@@ -382,21 +385,16 @@ void Estimator::Marginalize(Window* win) {
     // reprojection factors that touch them (landmarks, held knots and extrinsics fixed); the prior
     // stays LiDAR-inertial: those observations are used again with the knots held. Factors whose
     // landmark or observation left the keyframe window since the solve (outliers, the
-    // marginalized keyframe's landmarks) are not read: their inverse distance is gone.
+    // marginalized keyframe's landmarks) are not read: their inverse distance is gone. The
+    // inverse distances of those read are held.
     for (size_t i = 0; i < win->visual.size(); ++i) {
       const auto& r = win->visual[i];
       const Window::VisualObs& v = win->visual_obs[i];
       if (!keyframes_->Has(v.id, v.frame_ns, v.anchor_ns)) continue;
       if (std::any_of(r.blocks.begin(), r.blocks.end(), [&](double* b) { return knots.count(b) > 0; })) {
         m.AddConditionalFactor(r.cost, r.loss, r.blocks);
+        m.SetConstant(&keyframes_->Landmarks().at(v.id).rho);
       }
-    }
-    // (Some of these landmarks are gone since the solve; their addresses are only compared, and a
-    // persistent landmark made since must not be taken for one of them.)
-    std::set<const double*> persistent;
-    for (const auto& [id, pl] : persistent_) persistent.insert(&pl.rho);
-    for (double* rho : win->rho_blocks) {
-      if (!persistent.count(rho)) m.SetConstant(rho);
     }
     for (int64_t k : win->constant_knots) {
       m.SetConstant(traj.RotationKnot(k).coeffs().data());

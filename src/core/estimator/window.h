@@ -47,8 +47,7 @@ struct Estimator::Window {
   };
   std::vector<PersistentObs> persistent_obs;
   std::vector<Residual> persistent;
-  std::vector<uint64_t> persistent_ids;
-  std::vector<int64_t> persistent_frames;  ///< the observing frame of each
+  std::vector<PersistentObs> persistent_factor_obs;  ///< what each of `persistent` observes
   std::vector<int64_t> constant_knots;  ///< knots of visual factors outside [first_knot, last_knot]
   int keyframes_to_marginalize = 0;     ///< oldest keyframes that leave after the solve
   int solver_iterations = 0;
