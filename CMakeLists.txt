@@ -67,6 +67,7 @@ add_library(clic_core
   src/core/visual/feature_tracker.cpp
   src/core/visual/image_codec.cpp
   src/core/visual/keyframe_window.cpp
+  src/core/visual/time_alignment.cpp
   src/core/visual/triangulation.cpp
 )
 target_include_directories(clic_core PUBLIC

@@ -10,6 +10,7 @@ imu:
   accel_noise: 8.0e-3
   accel_walk: 5.0e-5
   gravity: 9.81
+  time_offset: 0.0           # t_I (s): a sample stamped t was measured at t + t_I on the LiDAR clock
 
 # --- LiDARs ------------------------------------------------------------------------------------
 lidars:
@@ -38,6 +39,7 @@ camera:
   lookahead_s: 0.1           # a window is solved once images this far past its end are in: the thread tracks
                              # the next ones meanwhile (same results; live odometry this much later)
   time_offset: 0.0           # t_C (s): an image stamped t was exposed at t + t_C
+  time_offset_search_s: 0.05 # opt_time_offset: t_C is first aligned by rotation within +- this of time_offset (s)
   mask_radius: 320           # the fisheye image is valid within this of (u0, v0) (px)
 
 # --- estimator: the continuous-time fixed-lag smoother (paper Sec. IV) -------------------------
@@ -52,6 +54,12 @@ estimator:
   output_rate_hz: 100        # poses written to trajectory.tum (Hz)
   max_points_per_window: 1200  # at most this many LiDAR points in one window (subsampled)
   lidar_wait_s: 0.5          # a window waits at most this long for a late or silent LiDAR (s)
+  # online temporal calibration (paper Sec. V-C2; README "Online temporal calibration")
+  opt_time_offset: false     # estimate t_I and t_C against the LiDAR (the time base)
+  time_offset_delay_s: 5.0   # ... from this long after the initialization on (s)
+  time_offset_max_step_s: 0.003  # an offset moves at most this far in one window (s)
+  imu_time_offset_walk: 1.0e-3     # random walk of t_I (s/sqrt(s)): how fast the prior forgets it
+  camera_time_offset_walk: 1.0e-4  # ... of t_C
   smoothing_lag_s: 1.0       # marginalized knots within this lag follow each window (fixed-lag smoother); poses are final this much later (s)
   gravity_tilt_sigma: 0.02    # gravity direction estimated (prior of its tilt, rad; 0: held along -z, the paper's):
                              # a static start cannot tell an accelerometer bias across gravity from a tilt

@@ -10,6 +10,7 @@ imu:
   accel_noise: 1.2e-3
   accel_walk: 1.0e-4
   gravity: 9.81
+  time_offset: 0.0           # t_I (s): a sample stamped t was measured at t + t_I on the LiDAR clock
 
 # --- LiDARs ------------------------------------------------------------------------------------
 lidars:
@@ -30,6 +31,11 @@ estimator:
   output_rate_hz: 100        # poses written to trajectory.tum (Hz)
   max_points_per_window: 1500  # at most this many LiDAR points in one window (subsampled)
   lidar_wait_s: 0.5          # a window waits at most this long for a late or silent LiDAR (s)
+  # online temporal calibration (paper Sec. V-C2; README "Online temporal calibration")
+  opt_time_offset: false     # estimate t_I against the LiDAR (the time base)
+  time_offset_delay_s: 5.0   # ... from this long after the initialization on (s)
+  time_offset_max_step_s: 0.003  # an offset moves at most this far in one window (s)
+  imu_time_offset_walk: 1.0e-3     # random walk of t_I (s/sqrt(s)): how fast the prior forgets it
   smoothing_lag_s: 1.0       # marginalized knots within this lag follow each window (fixed-lag smoother); poses are final this much later (s)
   gravity_tilt_sigma: 0.02    # gravity direction estimated (prior of its tilt, rad; 0: held along -z, the paper's):
                              # a static start cannot tell an accelerometer bias across gravity from a tilt

@@ -186,6 +186,37 @@ TEST(PriorFactor, SizesThatDisagreeAreRefused) {
   EXPECT_THROW(PriorFactor(blocks, Eigen::MatrixXd::Identity(3, 3), Eigen::VectorXd::Zero(3)), std::invalid_argument);
 }
 
+TEST(PriorFactor, DiffuseAddsTheRandomWalkToTheBlocksCovarianceAndKeepsTheMean) {
+  std::mt19937 rng(7);
+  Eigen::Vector3d a = Eigen::Vector3d::Zero();
+  double t = 0.0;
+  Eigen::Vector2d b = Eigen::Vector2d::Zero();
+  const std::vector<PriorBlock> blocks = {{a.data(), BlockKind::kEuclidean, 3, {0.0, 0.0, 0.0}},
+                                          {&t, BlockKind::kEuclidean, 1, {0.0}},
+                                          {b.data(), BlockKind::kEuclidean, 2, {0.0, 0.0}}};
+  Eigen::MatrixXd S(7, 6);
+  for (int i = 0; i < S.size(); ++i) S.data()[i] = std::normal_distribution<double>(0.0, 1.0)(rng);
+  S.col(3) *= 50.0;  // a well-known offset next to the others, correlated with them
+  Eigen::VectorXd r0(7);
+  for (int i = 0; i < r0.size(); ++i) r0[i] = std::normal_distribution<double>(0.0, 1.0)(rng);
+  for (double variance : {1e-6, 1e-3, 1.0}) {
+    PriorFactor prior(blocks, S, r0);
+    ASSERT_TRUE(prior.Diffuse(&t, variance));
+    const Eigen::MatrixXd H = S.transpose() * S, H2 = prior.SqrtInformation().transpose() * prior.SqrtInformation();
+    Eigen::MatrixXd P_expected = H.inverse();
+    P_expected(3, 3) += variance;
+    EXPECT_LT((H2.inverse() - P_expected).norm(), 1e-9 * P_expected.norm()) << "variance " << variance;
+    const Eigen::VectorXd mean = -H.ldlt().solve(S.transpose() * r0);
+    const Eigen::VectorXd mean2 = -H2.ldlt().solve(prior.SqrtInformation().transpose() * prior.Offset());
+    EXPECT_LT((mean2 - mean).norm(), 1e-9 * mean.norm()) << "variance " << variance;
+  }
+  PriorFactor prior(blocks, S, r0);
+  EXPECT_FALSE(prior.Diffuse(a.data(), 1e-3));  // not one-dimensional
+  double other = 0.0;
+  EXPECT_FALSE(prior.Diffuse(&other, 1e-3));  // not in the prior
+  EXPECT_EQ(prior.SqrtInformation(), S);
+}
+
 TEST(Marginalization, BlockPlusUndoesBlockMinus) {
   const Eigen::Quaterniond q0 = Eigen::Quaterniond(Eigen::AngleAxisd(0.7, Eigen::Vector3d(1, 2, -1).normalized()));
   const Eigen::Quaterniond q = q0 * Eigen::Quaterniond(Eigen::AngleAxisd(0.3, Eigen::Vector3d(-1, 0.5, 2).normalized()));

@@ -178,7 +178,7 @@ TEST(HeldAnchorReprojectionFactor, AgreesWithTheSplineFactorAndMatchesNumericJac
       for (double t_c : {0.0, 3e-3}) {
         VisualCase s = Make(rng, test::RotationCase::kRandom, cam, a, b, t_c, 2.0);
         const Eigen::Isometry3d T_i_c = Eigen::Translation3d(s.t_ic) * s.q_ic;
-        const HeldAnchorReprojectionFactor held(CameraPose(s, a), b, kDtNs, t_c, T_i_c, s.bearing, s.uv, cam, 1.5);
+        const HeldAnchorReprojectionFactor held(CameraPose(s, a), b, kDtNs, T_i_c, s.bearing, s.uv, cam, 1.5);
         std::vector<double*> params;
         std::set<const double*> quats;
         for (int m = 0; m < 4; ++m) {
@@ -187,6 +187,7 @@ TEST(HeldAnchorReprojectionFactor, AgreesWithTheSplineFactorAndMatchesNumericJac
         }
         for (int m = 0; m < 4; ++m) params.push_back(s.knots.p[b.segment + m].data());
         params.push_back(&s.rho);
+        params.push_back(&s.t_c);
         EXPECT_LT((test::EvaluateResiduals(held, params) - test::EvaluateResiduals(*s.factor, s.params)).norm(), 1e-9)
             << camera << " t_C " << t_c;
         const auto check = test::CheckJacobians(held, params, quats);

@@ -15,8 +15,8 @@ namespace clic::test {
 class Feeder : public sim::SimSink {
  public:
   Feeder(estimator::Estimator* est, int64_t base) : est_(est), base_(base) {}
-  void Imu(const sim::ImuSample& s, int64_t, int64_t) override {
-    est_->AddImu({base_ + s.t_ns, s.gyro, s.accel});
+  void Imu(const sim::ImuSample& s, int64_t stamp_ns, int64_t) override {
+    est_->AddImu({stamp_ns, s.gyro, s.accel});  // base + t + the injected clock offset
     Drain();
   }
   void Lidar(const sim::LidarScan& scan, int64_t, int64_t) override {

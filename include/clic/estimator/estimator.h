@@ -38,6 +38,7 @@
 #include "clic/spline/fit.h"
 #include "clic/visual/feature_tracker.h"
 #include "clic/visual/keyframe_window.h"
+#include "clic/visual/time_alignment.h"
 
 namespace clic::estimator {
 
@@ -55,6 +56,14 @@ struct Timing {
   int64_t persistent_observations = 0;
   /// The visual front end ran on its own thread: its time overlaps the others' (not in the wall time).
   bool frontend_thread = false;
+  /// estimator.opt_time_offset: the time offsets after each window (window end, t_I, t_C; s) and
+  /// whether they were estimated in it (after estimator.time_offset_delay_s).
+  struct TimeOffsets {
+    int64_t t_ns;
+    double imu, camera;
+    bool estimated;
+  };
+  std::vector<TimeOffsets> time_offsets;
   double Total() const {
     double t = 0.0;
     for (const auto& [name, s] : stage_s) t += s;
@@ -165,7 +174,13 @@ class Estimator {
   /// end_ns is among them (end_ns = min: no waiting).
   void AwaitFrames(int64_t end_ns);
   /// The camera's calibration blocks, held in every problem: q_IC, t_IC, t_C.
-  std::array<double*, 3> CameraCalibration() { return {q_ic_.coeffs().data(), t_ic_.data(), &camera_time_offset_}; }
+  /// The camera's calibration blocks the priors hold: the extrinsic, and t_C unless
+  /// estimator.opt_time_offset (then t_C is in the priors from the start, see Marginalize).
+  std::vector<double*> CameraBlocksHeldInPriors() {
+    std::vector<double*> held = {q_ic_.coeffs().data(), t_ic_.data()};
+    if (!o_.opt_time_offset) held.push_back(&camera_time_offset_);
+    return held;
+  }
   void UpdateVisualWindow(Window* win);
   void MarginalizeOldestKeyframe(Window* win);
   void Triangulate();
@@ -196,6 +211,18 @@ class Estimator {
   std::optional<double> TransferAnchor(const visual::Landmark& l) const;
   std::optional<Eigen::Quaterniond> GyroRotation(int64_t from_ns, int64_t to_ns) const;
   int64_t ImageTime(int64_t stamp_ns) const;
+  /// Before the first window that estimates t_C: the coarse alignment by rotation
+  /// (visual::AlignCameraTime), which moves t_C there if it finds a clear minimum. What it finds
+  /// is t_C relative to t_I: until t_I has settled, t_C follows it (held in the solves).
+  void AlignCameraTimeOffset(Window* win);
+  /// Whether t_I was estimated over the last second and moved by less than 0.5 ms in it.
+  bool ImuTimeOffsetSettled() const;
+  /// Keeps the rays tracked from the previous image for AlignCameraTimeOffset.
+  void CollectRayPair(const Frame& f);
+  /// An IMU sample's time on the LiDAR's clock (its stamp + t_I).
+  int64_t ImuTime(int64_t stamp_ns) const { return stamp_ns + SecToNs(imu_time_offset_); }
+  /// Whether t_I is a state in window w (estimator.opt_time_offset, after its delay).
+  bool EstimatesTimeOffset(int64_t w) const;
   /// The pixel noise of an observation made this long after its anchor's (visual.track_drift_px).
   double ObsSigma(int64_t anchor_ns, int64_t frame_ns) const;
   Bias& BiasOf(int64_t w) { return biases_[static_cast<size_t>(w - bias_base_)]; }
@@ -259,6 +286,14 @@ class Estimator {
   std::deque<ImuSample> recent_gyro_;  ///< the last second of IMU samples (feature prediction)
   int64_t last_image_ns_ = std::numeric_limits<int64_t>::min();  ///< stamp of the newest image
   visual::TrackedFrame last_tracked_;
+  // The coarse camera time alignment (estimator.opt_time_offset): the rays tracked between
+  // consecutive images until it is done, and when it was last tried.
+  static constexpr double kRayPairSpanS = 4.0;  ///< the rays of the last this many seconds
+  std::deque<visual::RayPair> ray_pairs_;
+  std::optional<Frame> ray_prev_;
+  bool camera_time_aligned_ = false;
+  std::optional<double> camera_minus_imu_;  ///< t_C - t_I found by the alignment while t_C follows t_I
+  int64_t camera_time_align_tried_ns_ = std::numeric_limits<int64_t>::min();
   int64_t dropped_images_ = 0;
   // The front-end thread (camera.frontend_thread). The main thread queues (image, predicted
   // rotation) jobs and takes the tracked frames in order; track_queued_ (main thread only) holds

@@ -26,6 +26,9 @@ struct ImuOptions {
   double rate_hz = 200.0;
   /// Gravity magnitude (m/s^2); the world frame has z up.
   double gravity = 9.81;
+  /// t_I (s): an IMU sample stamped t was measured at t + t_I on the LiDAR's clock (the start value
+  /// when estimator.opt_time_offset estimates it).
+  double time_offset = 0.0;
 };
 
 struct LidarSensorOptions {
@@ -40,6 +43,9 @@ struct CameraOptions {
   Eigen::Isometry3d T_imu_cam = Eigen::Isometry3d::Identity();
   /// t_C (s): an image stamped t was exposed at t + t_C on the estimator's clock.
   double time_offset = 0.0;
+  /// estimator.opt_time_offset: t_C is first aligned by rotation within +- this (s) of
+  /// time_offset (visual::AlignCameraTime), then estimated by the smoother.
+  double time_offset_search_s = 0.05;
   /// Track images on a thread of their own (the second core): AddImage queues an image and a
   /// window waits only for the frames it needs. The results are the same as tracking in line.
   bool frontend_thread = true;
@@ -123,6 +129,21 @@ struct EstimatorOptions {
   int max_points_per_window = 1200;
   /// A window waits at most this long (IMU time past its end) for a late or silent LiDAR (s).
   double lidar_wait_s = 0.5;
+  /// Online temporal calibration (paper Sec. V-C2): the time offsets of the IMU (t_I) and the
+  /// camera (t_C) against the LiDAR (the time base) become states of the smoother once this long
+  /// (s) has passed since the initialization, and move at most max_step (s) per window (a window
+  /// whose estimate moved farther is solved again with it held at that step). They are in the
+  /// prior from the start (held in the solves until then), so that the prior knows how the
+  /// control points move with them. With the camera, t_C is first aligned by rotation (see
+  /// camera.time_offset_search_s).
+  bool opt_time_offset = false;
+  double time_offset_delay_s = 5.0;
+  double time_offset_max_step_s = 0.003;
+  /// Random walks of t_I and t_C (s/sqrt(s)): the prior forgets what it knew of them at this rate
+  /// (what older windows said, linearized where the estimate was then, fades instead of holding
+  /// the estimate there). Larger: faster from a far start, noisier once there.
+  double imu_time_offset_walk = 1e-3;
+  double camera_time_offset_walk = 1e-4;
   ImuOptions imu;
   InitializerOptions init;
   std::vector<LidarSensorOptions> lidars;

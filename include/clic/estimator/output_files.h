@@ -28,5 +28,8 @@ class TrajectoryWriter {
 /// timing.json: {"stages": {...}, "total", "data_duration", "real_time_factor", "windows", ...}.
 /// "others" is the wall time not in the named stages (reading, conversion, features, output).
 bool WriteTiming(const std::string& path, const Timing& timing, double wall_s, double data_s);
+/// time_offsets.csv: after each window, its end (s, LiDAR clock), the estimates of t_I and t_C (s)
+/// and whether they were estimated in it (1) or still held at their start values (0).
+bool WriteTimeOffsets(const std::string& path, const Timing& timing);
 
 }  // namespace clic::estimator

@@ -43,6 +43,13 @@ class PriorFactor final : public ceres::CostFunction {
   std::vector<double*> Addresses() const;
   const Eigen::MatrixXd& SqrtInformation() const { return sqrt_h_; }
   const Eigen::VectorXd& Offset() const { return r0_; }
+  /// A random walk of the given variance on a one-dimensional Euclidean block (a slowly drifting
+  /// constant): the prior becomes that of x' = x + w, w ~ N(0, variance), the others unchanged.
+  /// In information form H' = H - H e (1/variance + e^T H e)^-1 e^T H (Woodbury: the covariance
+  /// gains the variance on the block, the mean stays); with u = S e and a = 1 / (1/variance +
+  /// |u|^2), S' = K S and r0' = K r0 for K = I - beta u u^T, beta = (1 - sqrt(1 - a |u|^2)) / |u|^2,
+  /// so that K^2 = I - a u u^T. False if the block is not one of the prior's 1-D Euclidean blocks.
+  bool Diffuse(const double* block, double variance);
 
  private:
   std::vector<PriorBlock> blocks_;

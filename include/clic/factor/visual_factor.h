@@ -67,14 +67,16 @@ class HeldFramesReprojectionFactor final : public ceres::SizedCostFunction<2, 1>
   double w_;
 };
 
-/// The same residual when the anchor frame's pose, the extrinsic and t_C are held and only the
-/// target frame is on active control points (an older keyframe seen again by a new frame): with
+/// The same residual when the anchor frame's pose and the extrinsic are held and only the target
+/// frame is on active control points (an older keyframe seen again by a new frame): with
 /// x_G = T_G_Ca f_a / rho fixed up to rho, the blocks are the target's 4 rotation knots, its 4
-/// position knots and rho, and only the target's pose is evaluated on the spline.
+/// position knots, rho and t_C, and only the target's pose is evaluated on the spline. t_C moves
+/// the target along the spline (the second half of Eq. 47):
+///   dx_Cb/dt_C = -R_IC^T ([w_b]x y_b + R_b^T v_b);
+/// the anchor's pose stays where it was held (its frame is before the window).
 class HeldAnchorReprojectionFactor final : public ceres::CostFunction {
  public:
-  /// t_c: the held camera time offset (s) the target's time is corrected by.
-  HeldAnchorReprojectionFactor(const Eigen::Isometry3d& T_w_ca, const SplineTime& target, double dt_ns, double t_c,
+  HeldAnchorReprojectionFactor(const Eigen::Isometry3d& T_w_ca, const SplineTime& target, double dt_ns,
                                const Eigen::Isometry3d& T_i_c, const Eigen::Vector3d& bearing_a,
                                const Eigen::Vector2d& uv_b, std::shared_ptr<const visual::CameraModel> camera,
                                double sigma_px);
@@ -86,7 +88,7 @@ class HeldAnchorReprojectionFactor final : public ceres::CostFunction {
   Eigen::Matrix3d R_w_ca_, R_ic_;
   Eigen::Vector3d p_w_ca_, t_ic_, f_a_;
   SplineTime target_;
-  double dt_ns_, t_c_;
+  double dt_ns_;
   Eigen::Vector2d z_b_;
   std::shared_ptr<const visual::CameraModel> camera_;
   double w_;

@@ -25,6 +25,7 @@ Estimator::Estimator(const EstimatorOptions& options, Logger logger)
       lidar_end_ns_(options.lidars.size(), std::numeric_limits<int64_t>::min()),
       map_(std::make_unique<lidar::LocalMap>(options.map)),
       so3_(std::make_unique<So3Manifold>()) {
+  imu_time_offset_ = o_.imu.time_offset;
   for (const LidarSensorOptions& l : o_.lidars) {
     q_il_.emplace_back(l.T_imu_lidar.linear());
     t_il_.push_back(l.T_imu_lidar.translation());
@@ -73,7 +74,10 @@ void Estimator::AddImu(const ImuSample& s) {
   imu_.push_back(s);
   if (camera_) {
     recent_gyro_.push_back(s);
-    while (recent_gyro_.front().t_ns < s.t_ns - SecToNs(1.0)) recent_gyro_.pop_front();
+    // A second for the tracker's prediction; with the camera's time offset to align, the span its
+    // rays are collected over and the offsets searched.
+    const double keep_s = o_.opt_time_offset && !camera_time_aligned_ ? kRayPairSpanS + 1.0 : 1.0;
+    while (recent_gyro_.front().t_ns < s.t_ns - SecToNs(keep_s)) recent_gyro_.pop_front();
   }
   if (init_) return;
   init_ = initializer_.Add(s);
@@ -115,13 +119,17 @@ void Estimator::AddScan(const LidarScan& scan) {
   timing_.stage_s["others"] += std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
 }
 
+bool Estimator::EstimatesTimeOffset(int64_t w) const {
+  return o_.opt_time_offset && WindowStart(w) - t0_ >= SecToNs(o_.time_offset_delay_s);
+}
+
 bool Estimator::Ready(int64_t w) const {
   if (!trajectory_ || imu_.empty()) return false;
   const int64_t end = WindowStart(w + 1);
-  if (imu_.back().t_ns < end) return false;
+  if (ImuTime(imu_.back().t_ns) < end) return false;
   // Every LiDAR must have delivered its points up to the window's end -- unless the IMU is
   // lidar_wait_s ahead: a silent LiDAR must not stall the estimator (its window goes without it).
-  const bool waited = imu_.back().t_ns >= end + SecToNs(o_.lidar_wait_s);
+  const bool waited = ImuTime(imu_.back().t_ns) >= end + SecToNs(o_.lidar_wait_s);
   for (int64_t e : lidar_end_ns_) {
     if (e < end && !waited) return false;
   }

@@ -20,6 +20,7 @@ void LoadImu(const Config& c, ImuOptions* o) {
   o->accel_walk = c.Require<double>("imu.accel_walk");
   o->rate_hz = c.Require<double>("imu.rate_hz");
   o->gravity = c.Get("imu.gravity", o->gravity);
+  o->time_offset = c.Get("imu.time_offset", o->time_offset);
 }
 
 void LoadInit(const Config& c, InitializerOptions* o, double gravity) {
@@ -116,6 +117,10 @@ CameraOptions LoadCamera(const Config& c) {
   o.time_offset = c.Get("camera.time_offset", o.time_offset);
   o.frontend_thread = c.Get("camera.frontend_thread", o.frontend_thread);
   o.lookahead_s = c.Get("camera.lookahead_s", o.lookahead_s);
+  o.time_offset_search_s = c.Get("camera.time_offset_search_s", o.time_offset_search_s);
+  if (!(o.time_offset_search_s >= 0.002 && o.time_offset_search_s <= 0.5)) {
+    throw ConfigError("config " + c.Source() + ": camera.time_offset_search_s must be in [0.002, 0.5] s");
+  }
   if (!(o.lookahead_s >= 0.0 && o.lookahead_s <= 1.0)) {
     throw ConfigError("config " + c.Source() + ": camera.lookahead_s must be in [0, 1] s");
   }
@@ -164,6 +169,17 @@ EstimatorOptions LoadEstimatorOptions(const Config& c) {
   o.output_rate_hz = c.Get("estimator.output_rate_hz", o.output_rate_hz);
   o.max_points_per_window = c.Get("estimator.max_points_per_window", o.max_points_per_window);
   o.lidar_wait_s = c.Get("estimator.lidar_wait_s", o.lidar_wait_s);
+  o.opt_time_offset = c.Get("estimator.opt_time_offset", o.opt_time_offset);
+  o.time_offset_delay_s = c.Get("estimator.time_offset_delay_s", o.time_offset_delay_s);
+  o.time_offset_max_step_s = c.Get("estimator.time_offset_max_step_s", o.time_offset_max_step_s);
+  o.imu_time_offset_walk = c.Get("estimator.imu_time_offset_walk", o.imu_time_offset_walk);
+  o.camera_time_offset_walk = c.Get("estimator.camera_time_offset_walk", o.camera_time_offset_walk);
+  if (!(o.time_offset_delay_s >= 0.0) || !(o.time_offset_max_step_s > 0.0) || !(o.imu_time_offset_walk >= 0.0) ||
+      !(o.camera_time_offset_walk >= 0.0)) {
+    throw ConfigError("config " + c.Source() +
+                      ": estimator.time_offset_delay_s >= 0, time_offset_max_step_s > 0 and "
+                      "imu/camera_time_offset_walk >= 0 are required");
+  }
   if (!(o.knot_dt > 0.0) || o.eta < 1 || !(o.point_sigma > 0.0) || !(o.output_rate_hz > 0.0) ||
       !(o.smoothing_lag_s >= 0.0 && o.smoothing_lag_s <= 10.0) || !(o.gravity_tilt_sigma >= 0.0)) {
     throw ConfigError("config " + c.Source() +

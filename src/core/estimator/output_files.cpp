@@ -69,4 +69,16 @@ bool WriteTiming(const std::string& path, const Timing& timing, double wall_s, d
   return static_cast<bool>(out);
 }
 
+bool WriteTimeOffsets(const std::string& path, const Timing& timing) {
+  std::ofstream out(path);
+  if (!out) return false;
+  out << "# t_s,t_imu_s,t_camera_s,estimated  (after each window: its end on the LiDAR clock, t_I, t_C, and 1 once "
+         "they are estimated)\n"
+      << std::setprecision(9) << std::fixed;
+  for (const Timing::TimeOffsets& o : timing.time_offsets) {
+    out << NsToSec(o.t_ns) << "," << o.imu << "," << o.camera << "," << (o.estimated ? 1 : 0) << "\n";
+  }
+  return static_cast<bool>(out);
+}
+
 }  // namespace clic::estimator

@@ -98,6 +98,10 @@ void Session::Finish(double processing_s) {
   writer_.Write(estimator_.TakeRemainingPoses());
   for (const auto& keyscan : estimator_.TakeNewKeyscans()) global_map_.Add(keyscan);
   WriteTiming(PathIn(o_.out_dir, "timing.json"), estimator_.Timings(), processing_s, DataSeconds());
+  if (!estimator_.Timings().time_offsets.empty() &&
+      !WriteTimeOffsets(PathIn(o_.out_dir, "time_offsets.csv"), estimator_.Timings())) {
+    log_.Error("cannot write ", PathIn(o_.out_dir, "time_offsets.csv"));
+  }
   std::ofstream(PathIn(o_.out_dir, "config_used.yaml")) << config_yaml_;
   if (!SaveMap(PathIn(o_.out_dir, "map.pcd"))) log_.Error("cannot write ", PathIn(o_.out_dir, "map.pcd"));
   log_.Info("wrote ", writer_.Count(), " poses, a map of ", global_map_.Size(), " points and the timing to ", o_.out_dir,

@@ -7,7 +7,9 @@
 #include <limits>
 #include <mutex>
 #include <set>
+#include <unordered_map>
 
+#include "clic/common/gyro.h"
 #include "clic/factor/visual_factor.h"
 #include "clic/visual/image_codec.h"
 #include "clic/visual/triangulation.h"
@@ -37,19 +39,11 @@ std::optional<Eigen::Isometry3d> Estimator::CameraPose(int64_t stamp_ns) const {
 }
 
 std::optional<Eigen::Quaterniond> Estimator::GyroRotation(int64_t from_ns, int64_t to_ns) const {
-  if (recent_gyro_.empty() || recent_gyro_.front().t_ns > from_ns || to_ns <= from_ns) return std::nullopt;
   // The static period's bias, not the latest estimate: the prediction (and so the tracks) must not
   // depend on how many windows are solved when an image arrives (camera.lookahead_s, threads).
-  // Over one image interval the difference is far below a pixel.
+  // Over one image interval the difference is far below a pixel. from/to are on the LiDAR clock.
   const Eigen::Vector3d bg = init_ ? init_->gyro_bias : Eigen::Vector3d::Zero();
-  Eigen::Quaterniond R = Eigen::Quaterniond::Identity();
-  for (size_t k = 0; k < recent_gyro_.size(); ++k) {
-    const int64_t a = std::max(from_ns, recent_gyro_[k].t_ns);
-    const int64_t b = k + 1 < recent_gyro_.size() ? std::min(to_ns, recent_gyro_[k + 1].t_ns) : to_ns;
-    if (b <= a) continue;  // the last sample's rate holds past it
-    R = R * so3::Exp(((recent_gyro_[k].gyro - bg) * NsToSec(b - a)).eval());
-  }
-  return R.normalized();
+  return IntegrateGyro(recent_gyro_, from_ns, to_ns, bg, SecToNs(imu_time_offset_));
 }
 
 bool Estimator::NewerImage(int64_t t_ns) {
@@ -188,8 +182,81 @@ void Estimator::AddFrame(visual::TrackedFrame tracked) {
     f.uv.push_back(feature.uv);
     f.bearings.push_back(bearing);
   }
+  if (o_.opt_time_offset && !camera_time_aligned_) CollectRayPair(f);
   frames_.push_back(std::move(f));
   while (frames_.size() > 400) frames_.pop_front();  // bounded before the initialization
+}
+
+void Estimator::CollectRayPair(const Frame& f) {
+  if (ray_prev_) {
+    visual::RayPair p;
+    p.prev_ns = ray_prev_->t_ns;
+    p.cur_ns = f.t_ns;
+    std::unordered_map<uint64_t, size_t> prev;
+    for (size_t i = 0; i < ray_prev_->ids.size(); ++i) prev[ray_prev_->ids[i]] = i;
+    for (size_t i = 0; i < f.ids.size() && p.cur.size() < 80; ++i) {
+      const auto it = prev.find(f.ids[i]);
+      if (it == prev.end()) continue;
+      p.prev.push_back(ray_prev_->bearings[it->second]);
+      p.cur.push_back(f.bearings[i]);
+    }
+    if (!p.cur.empty()) ray_pairs_.push_back(std::move(p));
+    while (!ray_pairs_.empty() && ray_pairs_.front().cur_ns < f.t_ns - SecToNs(kRayPairSpanS)) ray_pairs_.pop_front();
+  }
+  ray_prev_ = f;
+}
+
+void Estimator::AlignCameraTimeOffset(Window* win) {
+  if (camera_minus_imu_) {
+    // The alignment found t_C relative to the IMU's clock: t_C follows t_I until that has settled.
+    if (ImuTimeOffsetSettled()) {
+      log_.Info("camera time offset: t_I has settled (", imu_time_offset_ * 1e3, " ms); t_C (",
+                camera_time_offset_ * 1e3, " ms) is estimated from window ", win->index, " on");
+      camera_minus_imu_.reset();
+    } else {
+      camera_time_offset_ = imu_time_offset_ + *camera_minus_imu_;
+      win->camera_time_offset_start = camera_time_offset_;
+    }
+    return;
+  }
+  if (camera_time_aligned_ || !EstimatesTimeOffset(win->index)) return;
+  if (camera_time_align_tried_ns_ > win->begin_ns - SecToNs(1.0)) return;  // once a second at most
+  camera_time_align_tried_ns_ = win->begin_ns;
+  const std::vector<visual::RayPair> pairs(ray_pairs_.begin(), ray_pairs_.end());
+  visual::TimeAlignmentOptions options;
+  options.range_s = o_.camera->time_offset_search_s;
+  const visual::TimeAlignment a = AlignCameraTime(
+      pairs, [this](int64_t from, int64_t to) { return GyroRotation(from, to); }, q_ic_, camera_time_offset_, options);
+  if (!a.ok) {
+    log_.Info("camera time offset: no clear alignment by rotation over ", a.pairs, " image pairs (cost ", a.cost_min,
+              " vs ", a.cost_ends, " at +-", options.range_s * 1e3, " ms); tried again in a second");
+    return;
+  }
+  log_.Info("camera time offset aligned by rotation over ", a.pairs, " image pairs: ", camera_time_offset_ * 1e3,
+            " -> ", a.t_c * 1e3, " ms (cost ", a.cost_min, " vs ", a.cost_ends, " at +-", options.range_s * 1e3, " ms)");
+  camera_time_offset_ = a.t_c;
+  win->camera_time_offset_start = a.t_c;
+  // What the prior knew of t_C was linearized far from there: forgotten.
+  if (prior_) prior_->Diffuse(&camera_time_offset_, 1.0);
+  camera_time_aligned_ = true;
+  // The rotations were the gyro's at the current t_I: what was found is t_C - t_I.
+  if (!ImuTimeOffsetSettled()) camera_minus_imu_ = a.t_c - imu_time_offset_;
+  ray_pairs_.clear();
+  ray_prev_.reset();
+}
+
+bool Estimator::ImuTimeOffsetSettled() const {
+  // The last second of windows estimated t_I, and it moved by less than 0.5 ms over it.
+  const size_t n = static_cast<size_t>(std::ceil(1.0 / NsToSec(window_ns_)));
+  const auto& h = timing_.time_offsets;
+  if (h.size() < n) return false;
+  double lo = h.back().imu, hi = lo;
+  for (size_t i = h.size() - n; i < h.size(); ++i) {
+    if (!h[i].estimated) return false;
+    lo = std::min(lo, h[i].imu);
+    hi = std::max(hi, h[i].imu);
+  }
+  return hi - lo < 5e-4;
 }
 
 std::optional<double> Estimator::TransferAnchor(const visual::Landmark& l) const {
@@ -340,11 +407,11 @@ Estimator::VisualResidual Estimator::MakeVisualResidual(visual::Landmark& l, siz
     if (const auto T_a = CameraPose(l.obs[0].frame_ns)) {
       const Eigen::Isometry3d T_i_c = Eigen::Translation3d(t_ic_) * q_ic_;
       out.cost = std::make_unique<factor::HeldAnchorReprojectionFactor>(
-          *T_a, times[k], static_cast<double>(dt_ns_), camera_time_offset_, T_i_c, l.obs[0].bearing, l.obs[k].uv,
+          *T_a, times[k], static_cast<double>(dt_ns_), T_i_c, l.obs[0].bearing, l.obs[k].uv,
           camera_, ObsSigma(l.obs[0].frame_ns, l.obs[k].frame_ns));
       for (int m = 0; m < factor::kOrder; ++m) out.blocks.push_back(traj.RotationKnot(times[k].segment + m).coeffs().data());
       for (int m = 0; m < factor::kOrder; ++m) out.blocks.push_back(traj.PositionKnot(times[k].segment + m).data());
-      out.blocks.push_back(&l.rho);
+      out.blocks.insert(out.blocks.end(), {&l.rho, &camera_time_offset_});
       for (int m = 0; m < factor::kOrder; ++m) out.knots.push_back(times[k].segment + m);
       return out;
     }
@@ -424,12 +491,12 @@ void Estimator::AddPersistentFactors(Window* win) {
     const auto t = FrameTime(traj, ob.frame_ns, ImageTime(ob.frame_ns));
     if (!t || !(t->segment >= win->first_knot && t->segment + 3 <= win->last_knot)) continue;
     win->visual_owned.push_back(std::make_unique<factor::HeldAnchorReprojectionFactor>(
-        pl.T_w_ca, *t, static_cast<double>(dt_ns_), camera_time_offset_, T_i_c, pl.bearing, ob.uv, camera_,
+        pl.T_w_ca, *t, static_cast<double>(dt_ns_), T_i_c, pl.bearing, ob.uv, camera_,
         ObsSigma(pl.anchor_ns, ob.frame_ns)));
     std::vector<double*> blocks;
     for (int m = 0; m < factor::kOrder; ++m) blocks.push_back(traj.RotationKnot(t->segment + m).coeffs().data());
     for (int m = 0; m < factor::kOrder; ++m) blocks.push_back(traj.PositionKnot(t->segment + m).data());
-    blocks.push_back(&pl.rho);
+    blocks.insert(blocks.end(), {&pl.rho, &camera_time_offset_});
     win->persistent.push_back({win->visual_owned.back().get(), visual_loss_.get(), std::move(blocks)});
     win->persistent_factor_obs.push_back(ob);
   }
@@ -493,7 +560,7 @@ void Estimator::MarginalizeOldestKeyframe(Window* win) {
     kept = kept || rho != &l.rho;
   }
   if (drop.empty() && !kept) return;
-  for (double* b : CameraCalibration()) m.SetConstant(b);
+  for (double* b : CameraBlocksHeldInPriors()) m.SetConstant(b);
   std::unique_ptr<factor::PriorFactor> prior = m.Marginalize(drop);
   if (!prior) return;
   win->fixed.push_back({prior.get(), nullptr, prior->Addresses()});

@@ -66,8 +66,11 @@ void Estimator::Solve(int64_t w) {
   win.first_knot = w * o_.eta;
   win.last_knot = w * o_.eta + o_.eta + 2;
   if (w > 0) biases_.push_back(BiasOf(w - 1));  // the new window's bias starts at the previous one
+  win.imu_time_offset_start = imu_time_offset_;
+  win.camera_time_offset_start = camera_time_offset_;
   for (const ImuSample& s : imu_) {
-    if (s.t_ns >= win.begin_ns && s.t_ns < win.end_ns) win.imu.push_back(s);
+    const int64_t t = ImuTime(s.t_ns);
+    if (t >= win.begin_ns && t < win.end_ns) win.imu.push_back(s);
   }
   for (size_t i = 0; i < features_.size(); ++i) {
     auto& buffer = features_[i];
@@ -87,6 +90,7 @@ void Estimator::Solve(int64_t w) {
   timing_.stage_s["trajectory_update"] += Seconds(t);
   if (camera_) {
     t = Clock::now();
+    if (o_.opt_time_offset) AlignCameraTimeOffset(&win);
     UpdateVisualWindow(&win);
     timing_.stage_s["visual_update"] += Seconds(t);
   }
@@ -116,7 +120,14 @@ void Estimator::Solve(int64_t w) {
   final_ns_ = std::max(final_ns_, map_ns - static_cast<int64_t>(smoothing_.size()) * o_.eta * dt_ns_);
   UpdateMap(map_ns);
   timing_.stage_s["local_map"] += Seconds(t);
-  while (!imu_.empty() && imu_.front().t_ns < win.end_ns) imu_.pop_front();
+  while (!imu_.empty() && ImuTime(imu_.front().t_ns) < win.end_ns) imu_.pop_front();
+  if (o_.opt_time_offset) {
+    const bool estimated = EstimatesTimeOffset(w);
+    if (estimated && (timing_.time_offsets.empty() || !timing_.time_offsets.back().estimated)) {
+      log_.Info("time offsets are estimated from window ", w, " on (", NsToSec(win.begin_ns - t0_), " s after the start)");
+    }
+    timing_.time_offsets.push_back({win.end_ns, imu_time_offset_, camera_time_offset_, estimated});
+  }
   timing_.windows++;
   timing_.lidar_factors += win.num_associated;
   timing_.imu_factors += static_cast<int64_t>(win.imu.size());
@@ -134,7 +145,8 @@ void Estimator::ExtendAndInitialize(int64_t w, Window* win) {
   const factor::ImuNoise noise = factor::ImuNoise::FromDensities(o_.imu.gyro_noise, o_.imu.accel_noise, o_.imu.rate_hz);
   Bias& bias = BiasOf(w);
   for (const ImuSample& s : win->imu) {
-    const auto sp = traj.Locate(s.t_ns);
+    // On the knot grid at the sample's time (stamp + t_I); the factor adds t_I to the stamp itself.
+    const auto sp = traj.Locate(ImuTime(s.t_ns));
     const factor::SplineTime time{sp->segment, static_cast<double>(s.t_ns - traj.KnotTimeNs(sp->segment))};
     win->owned.push_back(std::make_unique<factor::ImuFactor>(time, dt, s.gyro, s.accel, g0, noise));
     std::vector<double*> blocks = SegmentBlocks(traj, sp->segment);
@@ -309,7 +321,8 @@ void Estimator::Optimize(Window* win, int max_iterations) {
   }
   if (camera_ && problem.HasParameterBlock(q_ic_.coeffs().data())) {
     problem.SetManifold(q_ic_.coeffs().data(), so3_.get());
-    for (double* b : CameraCalibration()) problem.SetParameterBlockConstant(b);
+    problem.SetParameterBlockConstant(q_ic_.coeffs().data());
+    problem.SetParameterBlockConstant(t_ic_.data());
   }
   // Also when every factor of the window holds the camera's frames (no q_ic in the problem): a
   // step past zero puts the landmark behind the camera, which fails the evaluation of the step.
@@ -323,7 +336,10 @@ void Estimator::Optimize(Window* win, int max_iterations) {
     problem.SetParameterBlockConstant(q_il_[i].coeffs().data());
     problem.SetParameterBlockConstant(t_il_[i].data());
   }
-  if (problem.HasParameterBlock(&imu_time_offset_)) problem.SetParameterBlockConstant(&imu_time_offset_);
+  for (double* offset : {&imu_time_offset_, &camera_time_offset_}) {
+    const bool held = !EstimatesTimeOffset(win->index) || (offset == &camera_time_offset_ && camera_minus_imu_);
+    if (problem.HasParameterBlock(offset) && held) problem.SetParameterBlockConstant(offset);
+  }
   if (!EstimatesGravity() && problem.HasParameterBlock(gravity_tilt_.data())) {
     problem.SetParameterBlockConstant(gravity_tilt_.data());
   }
@@ -336,12 +352,32 @@ void Estimator::Optimize(Window* win, int max_iterations) {
   // With bounds (the inverse distances') Ceres runs a projected line search after every step, a
   // second evaluation of the problem with its gradient; the step is clamped to the bounds anyway.
   so.max_num_line_search_step_size_iterations = 0;
-  ceres::Solver::Summary summary;
-  ceres::Solve(so, &problem, &summary);
-  win->solver_iterations += static_cast<int>(summary.iterations.size());
-  timing_.solver_iterations += static_cast<int64_t>(summary.iterations.size()) - 1;
-  timing_.solves += 1;
-  timing_.unconverged += summary.termination_type == ceres::NO_CONVERGENCE;
+  const auto solve = [&] {
+    ceres::Solver::Summary summary;
+    ceres::Solve(so, &problem, &summary);
+    win->solver_iterations += static_cast<int>(summary.iterations.size());
+    timing_.solver_iterations += static_cast<int64_t>(summary.iterations.size()) - 1;
+    timing_.solves += 1;
+    timing_.unconverged += summary.termination_type == ceres::NO_CONVERGENCE;
+  };
+  solve();
+  // A time offset that moved more than time_offset_max_step_s in this window (its estimate is far
+  // from linear at first) is held at that step and the window solved again. (Bounds in Ceres
+  // would clamp its step alone: the control points' step, computed for the unclamped offset, no
+  // longer fits, the step fails and the damping grows until the offset barely moves.)
+  if (EstimatesTimeOffset(win->index)) {
+    bool clamped = false;
+    for (auto [offset, start] : {std::pair{&imu_time_offset_, win->imu_time_offset_start},
+                                 std::pair{&camera_time_offset_, win->camera_time_offset_start}}) {
+      if (!problem.HasParameterBlock(offset)) continue;
+      const double held = std::clamp(*offset, start - o_.time_offset_max_step_s, start + o_.time_offset_max_step_s);
+      if (held == *offset) continue;
+      *offset = held;
+      problem.SetParameterBlockConstant(offset);
+      clamped = true;
+    }
+    if (clamped) solve();
+  }
 }
 
 void Estimator::Marginalize(Window* win) {
@@ -352,7 +388,15 @@ void Estimator::Marginalize(Window* win) {
     m.SetConstant(q_il_[i].coeffs().data());
     m.SetConstant(t_il_[i].data());
   }
-  m.SetConstant(&imu_time_offset_);
+  // With estimator.opt_time_offset the offsets are in the prior from the start, also while they
+  // are still held in the solves (before time_offset_delay_s): the prior then keeps how the
+  // control points move with them. Left out until then, the first windows that estimate them
+  // would find the boundary knots pinned, take the IMU's rates there for strong evidence of the
+  // start value, and the estimate would creep towards the truth for a minute.
+  if (!o_.opt_time_offset) {
+    m.SetConstant(&imu_time_offset_);
+    m.SetConstant(&camera_time_offset_);
+  }
   if (!EstimatesGravity()) m.SetConstant(gravity_tilt_.data());
   for (const auto* list : {&win->fixed, &win->lidar, &win->persistent}) {
     for (const auto& r : *list) m.AddFactor(r.cost, r.loss, r.blocks);
@@ -401,12 +445,19 @@ void Estimator::Marginalize(Window* win) {
       m.SetConstant(traj.PositionKnot(k).data());
     }
     if (camera_) {
-      for (double* b : CameraCalibration()) m.SetConstant(b);
+      for (double* b : CameraBlocksHeldInPriors()) m.SetConstant(b);
     }
   }
   std::unique_ptr<factor::PriorFactor> prior = m.Marginalize(drop, {}, smoothing ? &s.conditional : nullptr);
   if (!prior) log_.Warn("window ", win->index, ": marginalization failed; the next window starts without a prior");
   prior_ = std::move(prior);
+  if (prior_ && o_.opt_time_offset) {
+    // The offsets drift (random walk): what older windows said of them, linearized where the
+    // estimate was then, fades instead of holding the estimate there for good.
+    const double window_s = NsToSec(window_ns_);
+    prior_->Diffuse(&imu_time_offset_, o_.imu_time_offset_walk * o_.imu_time_offset_walk * window_s);
+    prior_->Diffuse(&camera_time_offset_, o_.camera_time_offset_walk * o_.camera_time_offset_walk * window_s);
+  }
   for (auto it = persistent_.begin(); it != persistent_.end();) it = it->second.lost ? persistent_.erase(it) : std::next(it);
   if (prior_ && smoothing && !s.conditional.gone.empty()) {
     for (const factor::PriorBlock& b : s.conditional.gone) s.write.push_back(knots.count(b.address) > 0);

@@ -52,6 +52,8 @@ struct Estimator::Window {
   int keyframes_to_marginalize = 0;     ///< oldest keyframes that leave after the solve
   int solver_iterations = 0;
   int64_t num_associated = 0;  ///< points with a plane in the last association
+  /// t_I and t_C when the window was made: each moves at most time_offset_max_step_s from there.
+  double imu_time_offset_start = 0.0, camera_time_offset_start = 0.0;
 };
 
 }  // namespace clic::estimator

@@ -64,6 +64,26 @@ std::vector<double*> PriorFactor::Addresses() const {
   return out;
 }
 
+bool PriorFactor::Diffuse(const double* block, double variance) {
+  int col = 0;
+  for (const PriorBlock& b : blocks_) {
+    if (b.address == block) {
+      if (b.kind != BlockKind::kEuclidean || b.size != 1) return false;
+      const Eigen::VectorXd u = sqrt_h_.col(col);
+      const double uu = u.squaredNorm();
+      if (!(variance > 0.0) || uu == 0.0) return true;  // nothing known about it: nothing to forget
+      const double a = 1.0 / (1.0 / variance + uu);
+      const double beta = (1.0 - std::sqrt(std::max(0.0, 1.0 - a * uu))) / uu;
+      const Eigen::RowVectorXd uS = u.transpose() * sqrt_h_;
+      sqrt_h_ -= beta * u * uS;
+      r0_ -= beta * u * u.dot(r0_);
+      return true;
+    }
+    col += b.TangentSize();
+  }
+  return false;
+}
+
 bool PriorFactor::Evaluate(double const* const* parameters, double* residuals, double** jacobians) const {
   const int rows = static_cast<int>(r0_.size());
   Eigen::VectorXd dx(sqrt_h_.cols());

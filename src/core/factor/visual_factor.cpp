@@ -162,7 +162,7 @@ bool HeldFramesReprojectionFactor::Evaluate(double const* const* parameters, dou
 }
 
 HeldAnchorReprojectionFactor::HeldAnchorReprojectionFactor(const Eigen::Isometry3d& T_w_ca, const SplineTime& target,
-                                                           double dt_ns, double t_c, const Eigen::Isometry3d& T_i_c,
+                                                           double dt_ns, const Eigen::Isometry3d& T_i_c,
                                                            const Eigen::Vector3d& bearing_a, const Eigen::Vector2d& uv_b,
                                                            std::shared_ptr<const visual::CameraModel> camera,
                                                            double sigma_px)
@@ -173,24 +173,26 @@ HeldAnchorReprojectionFactor::HeldAnchorReprojectionFactor(const Eigen::Isometry
       f_a_(bearing_a.normalized()),
       target_(target),
       dt_ns_(dt_ns),
-      t_c_(t_c),
       z_b_(uv_b),
       camera_(std::move(camera)),
       w_(1.0 / sigma_px) {
   set_num_residuals(2);
   for (int k = 0; k < kOrder; ++k) mutable_parameter_block_sizes()->push_back(4);
   for (int k = 0; k < kOrder; ++k) mutable_parameter_block_sizes()->push_back(3);
-  mutable_parameter_block_sizes()->push_back(1);
+  mutable_parameter_block_sizes()->push_back(1);  // rho
+  mutable_parameter_block_sizes()->push_back(1);  // t_C
 }
 
 bool HeldAnchorReprojectionFactor::Evaluate(double const* const* parameters, double* residuals,
                                             double** jacobians) const {
   const double rho = parameters[2 * kOrder][0];
+  const double t_c = parameters[2 * kOrder + 1][0];
   bool knot_jac = false;
   for (int i = 0; jacobians && i < 2 * kOrder; ++i) knot_jac = knot_jac || jacobians[i] != nullptr;
+  const bool rates = jacobians && jacobians[2 * kOrder + 1];
   const KnotUnion knots({target_.segment});
   const FrameState b =
-      EvalFrame(parameters, knots, target_.segment, target_.U(t_c_, dt_ns_), 1e9 / dt_ns_, knot_jac, false);
+      EvalFrame(parameters, knots, target_.segment, target_.U(t_c, dt_ns_), 1e9 / dt_ns_, knot_jac, rates);
   const Eigen::Vector3d x_g = R_w_ca_ * (f_a_ / rho) + p_w_ca_;
   const Eigen::Vector3d y_b = b.R.transpose() * (x_g - b.p);
   const Eigen::Vector3d x_cb = R_ic_.transpose() * (y_b - t_ic_);
@@ -215,6 +217,10 @@ bool HeldAnchorReprojectionFactor::Evaluate(double const* const* parameters, dou
   if (jacobians[2 * kOrder]) {
     const Eigen::Vector2d J = B * (-R_w_ca_ * f_a_ / (rho * rho));
     SetJacobian<2, 1>(J, jacobians[2 * kOrder]);
+  }
+  if (rates) {
+    const Eigen::Vector3d dy_b = -so3::Hat(b.w) * y_b - b.R.transpose() * b.v;
+    SetJacobian<2, 1>((A * dy_b).eval(), jacobians[2 * kOrder + 1]);
   }
   return true;
 }
