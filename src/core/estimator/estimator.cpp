@@ -76,7 +76,7 @@ void Estimator::AddImu(const ImuSample& s) {
     recent_gyro_.push_back(s);
     // A second for the tracker's prediction; with the camera's time offset to align, the span its
     // rays are collected over and the offsets searched.
-    const double keep_s = o_.opt_time_offset && !camera_time_aligned_ ? kRayPairSpanS + 1.0 : 1.0;
+    const double keep_s = o_.opt_time_offset && !camera_time_aligned_ ? kRayPairSpanS + 3.0 : 1.0;
     while (recent_gyro_.front().t_ns < s.t_ns - SecToNs(keep_s)) recent_gyro_.pop_front();
   }
   if (init_) return;

@@ -201,7 +201,9 @@ void Estimator::CollectRayPair(const Frame& f) {
       p.cur.push_back(f.bearings[i]);
     }
     if (!p.cur.empty()) ray_pairs_.push_back(std::move(p));
-    while (!ray_pairs_.empty() && ray_pairs_.front().cur_ns < f.t_ns - SecToNs(kRayPairSpanS)) ray_pairs_.pop_front();
+    // Bounded by the newest frame; the alignment takes those of the span before its window's end
+    // (the frames taken ahead of the window depend on the front end thread's progress).
+    while (!ray_pairs_.empty() && ray_pairs_.front().cur_ns < f.t_ns - SecToNs(kRayPairSpanS + 2.0)) ray_pairs_.pop_front();
   }
   ray_prev_ = f;
 }
@@ -222,7 +224,11 @@ void Estimator::AlignCameraTimeOffset(Window* win) {
   if (camera_time_aligned_ || !EstimatesTimeOffset(win->index)) return;
   if (camera_time_align_tried_ns_ > win->begin_ns - SecToNs(1.0)) return;  // once a second at most
   camera_time_align_tried_ns_ = win->begin_ns;
-  const std::vector<visual::RayPair> pairs(ray_pairs_.begin(), ray_pairs_.end());
+  std::vector<visual::RayPair> pairs;
+  for (const visual::RayPair& p : ray_pairs_) {
+    const int64_t t = ImageTime(p.cur_ns);
+    if (t < win->end_ns && t >= win->end_ns - SecToNs(kRayPairSpanS)) pairs.push_back(p);
+  }
   visual::TimeAlignmentOptions options;
   options.range_s = o_.camera->time_offset_search_s;
   const visual::TimeAlignment a = AlignCameraTime(
