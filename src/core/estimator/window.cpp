@@ -391,8 +391,9 @@ void Estimator::Marginalize(Window* win) {
   // With estimator.opt_time_offset the offsets are in the prior from the start, also while they
   // are still held in the solves (before time_offset_delay_s): the prior then keeps how the
   // control points move with them. Left out until then, the first windows that estimate them
-  // would find the boundary knots pinned, take the IMU's rates there for strong evidence of the
-  // start value, and the estimate would creep towards the truth for a minute.
+  // find the boundary knots pinned by a prior that knows nothing of them (measured, noise-free,
+  // 20 ms off: 15.1 instead of 16.4 ms after 1.4 s, 0.2-0.4 ms more bias once converged; without
+  // the random walk below, either way the estimate crept for a minute).
   if (!o_.opt_time_offset) {
     m.SetConstant(&imu_time_offset_);
     m.SetConstant(&camera_time_offset_);
