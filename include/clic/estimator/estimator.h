@@ -16,7 +16,7 @@
 /// keyframe that leaves it into a prior folded into the next LI prior, triangulates landmarks from
 /// the current spline, and adds reprojection factors to the same problem. Only the window's
 /// control points move; other knots that visual factors touch are held constant (paper Sec. V-B2).
-#include <array>
+#include <cmath>
 #include <condition_variable>
 #include <deque>
 #include <limits>
@@ -217,6 +217,7 @@ class Estimator {
   void AlignCameraTimeOffset(Window* win);
   /// Whether t_I was estimated over the last second and moved by less than 0.5 ms in it.
   bool ImuTimeOffsetSettled() const;
+  size_t WindowsPerSecond() const { return static_cast<size_t>(std::ceil(1.0 / NsToSec(window_ns_))); }
   /// Keeps the rays tracked from the previous image for AlignCameraTimeOffset.
   void CollectRayPair(const Frame& f);
   /// An IMU sample's time on the LiDAR's clock (its stamp + t_I).
@@ -293,6 +294,7 @@ class Estimator {
   std::optional<Frame> ray_prev_;
   bool camera_time_aligned_ = false;
   std::optional<double> camera_minus_imu_;  ///< t_C - t_I found by the alignment while t_C follows t_I
+  std::deque<double> recent_imu_offsets_;   ///< t_I after each of the last second's windows that estimated it
   int64_t camera_time_align_tried_ns_ = std::numeric_limits<int64_t>::min();
   int64_t dropped_images_ = 0;
   // The front-end thread (camera.frontend_thread). The main thread queues (image, predicted

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <limits>
 #include <mutex>
 #include <set>
@@ -253,16 +254,9 @@ void Estimator::AlignCameraTimeOffset(Window* win) {
 
 bool Estimator::ImuTimeOffsetSettled() const {
   // The last second of windows estimated t_I, and it moved by less than 0.5 ms over it.
-  const size_t n = static_cast<size_t>(std::ceil(1.0 / NsToSec(window_ns_)));
-  const auto& h = timing_.time_offsets;
-  if (h.size() < n) return false;
-  double lo = h.back().imu, hi = lo;
-  for (size_t i = h.size() - n; i < h.size(); ++i) {
-    if (!h[i].estimated) return false;
-    lo = std::min(lo, h[i].imu);
-    hi = std::max(hi, h[i].imu);
-  }
-  return hi - lo < 5e-4;
+  if (recent_imu_offsets_.size() < WindowsPerSecond()) return false;
+  const auto [lo, hi] = std::minmax_element(recent_imu_offsets_.begin(), recent_imu_offsets_.end());
+  return *hi - *lo < 5e-4;
 }
 
 std::optional<double> Estimator::TransferAnchor(const visual::Landmark& l) const {

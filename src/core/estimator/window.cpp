@@ -127,6 +127,9 @@ void Estimator::Solve(int64_t w) {
       log_.Info("time offsets are estimated from window ", w, " on (", NsToSec(win.begin_ns - t0_), " s after the start)");
     }
     timing_.time_offsets.push_back({win.end_ns, imu_time_offset_, camera_time_offset_, estimated});
+    // The last second of t_I estimates (ImuTimeOffsetSettled).
+    if (estimated) recent_imu_offsets_.push_back(imu_time_offset_);
+    while (recent_imu_offsets_.size() > WindowsPerSecond()) recent_imu_offsets_.pop_front();
   }
   timing_.windows++;
   timing_.lidar_factors += win.num_associated;
