@@ -41,6 +41,9 @@ estimator:
   time_offset_delay_s: 5.0   # ... from this long after the initialization on (s)
   time_offset_max_step_s: 0.003  # an offset moves at most this far in one window (s)
   imu_time_offset_walk: 1.0e-3     # random walk of t_I (s/sqrt(s)): how fast the prior forgets it
+  time_offset_rerun: true      # once they settle, start again from the first message with them
+  time_offset_rerun_max_s: 30.0         # ... if within this much data (s; the messages are kept until then)
+  time_offset_rerun_min_change_s: 1.0e-3  # ... and one moved more than this from its configured value (s)
   smoothing_lag_s: 1.0       # marginalized knots within this lag follow each window (fixed-lag smoother); poses are final this much later (s)
   gravity_tilt_sigma: 0.02    # gravity direction estimated (prior of its tilt, rad; 0: held along -z, the paper's):
                              # a static start cannot tell an accelerometer bias across gravity from a tilt

@@ -140,7 +140,7 @@ ClicNode::ClicNode(ros::NodeHandle nh, ros::NodeHandle pnh)
   cfg.ApplyOverrides(ParamOverrides(pnh_));
   setup_ = LoadSensorSetup(cfg);
   const estimator::EstimatorOptions options = estimator::LoadEstimatorOptions(cfg);
-  const estimator::SessionOptions session = estimator::LoadSessionOptions(cfg, out_dir_);
+  estimator::SessionOptions session = estimator::LoadSessionOptions(cfg, out_dir_);
   node_ = LoadNodeOptions(cfg, setup_.lidars.size());
   // The launch files name the setup: a mismatch with the config is a user error worth stopping on.
   if (!setup.empty()) {
@@ -155,6 +155,9 @@ ClicNode::ClicNode(ros::NodeHandle nh, ros::NodeHandle pnh)
   }
   cfg.WarnUnused(log_);
   log_.Info("effective config (", config_file, "):\n", cfg.EffectiveYaml());
+  // estimator.time_offset_rerun: the second run catches up in slices of the message callbacks, so
+  // that messages keep flowing (and the first run keeps publishing) meanwhile.
+  session.rerun_slice_s = 0.02;
   session_ = std::make_unique<estimator::Session>(options, session, cfg.EffectiveYaml(), log_);
   for (const auto& l : setup_.lidars) converters_.emplace_back(l, log_);
   const int sources = 1 + static_cast<int>(setup_.lidars.size()) + (setup_.camera_topic.empty() ? 0 : 1);
@@ -306,6 +309,10 @@ void ClicNode::PublishWindow() {
   const auto* traj = session_->Core().Trajectory();
   const Eigen::Vector3d w = *traj->AngularVelocity(state->t_ns);
   window_odom_pub_.publish(ToOdometry(*state, w, node_));
+  if (session_->Restarts() != path_restarts_) {  // the run started again: its path replaces the old one
+    path_.poses.clear();
+    path_restarts_ = session_->Restarts();
+  }
   for (const spline::TimedPose& p : session_->LastFinalPoses()) {
     if (path_.poses.empty() || p.t_ns - ToNs(path_.poses.back().header.stamp) >= 100000000) {  // 10 Hz path
       geometry_msgs::PoseStamped ps;

@@ -1,13 +1,20 @@
 // Online temporal calibration (paper Sec. V-C2): on a short simulated hand-held sequence whose IMU
-// and camera clocks are offset from the LiDAR's by known amounts, CLIC recovers both offsets.
+// and camera clocks are offset from the LiDAR's by known amounts, CLIC recovers both offsets; once
+// they settle the session starts again from the first message with them, and the trajectory of the
+// first seconds (estimated with the wrong offsets) is replaced.
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
 
 #include "clic/common/config.h"
 #include "clic/estimator/estimator.h"
 #include "clic/estimator/options_io.h"
+#include "clic/estimator/session.h"
 #include "clic/sim/simulator.h"
 #include "support/sim_feeder.h"
 
@@ -16,12 +23,49 @@ namespace {
 
 struct Result {
   estimator::Timing timing;
+  int restarts = 0;
+  bool restarted_before_finish = false;  ///< the second run caught up with the messages
+  std::vector<spline::TimedPose> poses;  ///< trajectory.tum as written
+  std::vector<int64_t> offset_times;     ///< time_offsets.csv's window ends
+  std::string timing_json;
   double ape = 0.0;
 };
 
+std::string Slurp(const std::string& path) {
+  std::ifstream in(path);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+/// "s.nnnnnnnnn" -> ns (the outputs' fixed 9 decimals).
+int64_t StampNs(const std::string& field) {
+  const size_t dot = field.find('.');
+  return std::stoll(field.substr(0, dot)) * kNsPerSec + std::stoll(field.substr(dot + 1));
+}
+
+std::vector<spline::TimedPose> ReadTum(const std::string& path) {
+  std::vector<spline::TimedPose> poses;
+  std::ifstream in(path);
+  std::string line;
+  while (std::getline(in, line)) {
+    if (line.empty() || line[0] == '#') continue;
+    std::istringstream f(line);
+    std::string stamp;
+    spline::TimedPose p;
+    double qx, qy, qz, qw;
+    f >> stamp >> p.p_w_b.x() >> p.p_w_b.y() >> p.p_w_b.z() >> qx >> qy >> qz >> qw;
+    p.t_ns = StampNs(stamp);
+    p.q_w_b = Eigen::Quaterniond(qw, qx, qy, qz);
+    poses.push_back(p);
+  }
+  return poses;
+}
+
 /// Simulates the Newer College layout (campus, hand-held, camera) with the IMU's stamps
-/// imu_offset and the camera's camera_offset off the true time, and runs CLIC on it.
-Result RunClic(double duration_s, double imu_offset, double camera_offset, const std::vector<std::string>& overrides) {
+/// imu_offset and the camera's camera_offset off the true time, and runs a CLIC session on it.
+Result RunClic(double duration_s, double imu_offset, double camera_offset, const std::vector<std::string>& overrides,
+               const std::string& name, double rerun_slice_s = 0.0) {
   sim::SimulatorOptions o;
   o.layout = "ncd";
   o.scene = sim::ScenePreset::kCampus;
@@ -35,36 +79,85 @@ Result RunClic(double duration_s, double imu_offset, double camera_offset, const
   EXPECT_TRUE(sim.Init(o, &error)) << error;
   Config cfg = Config::FromFile(std::string(CLIC_SOURCE_DIR) + "/config/ncd/clic.yaml");
   cfg.ApplyOverrides(overrides);
-  estimator::Estimator est(estimator::LoadEstimatorOptions(cfg), Logger(nullptr, LogLevel::kWarn));
-  test::Feeder feeder(&est, o.start_stamp_ns);
-  feeder.images = true;
-  sim.Run(&feeder);
-  for (const auto& p : est.TakeRemainingPoses()) feeder.poses.push_back(p);
+  estimator::SessionOptions so;
+  so.rerun_slice_s = rerun_slice_s;
+  so.out_dir = (std::filesystem::temp_directory_path() / ("clic_time_offsets_" + name + "_" + std::to_string(::getpid())))
+                   .string();
   Result r;
-  r.timing = est.Timings();
-  r.ape = test::Ape(feeder.poses, sim.GroundTruth(), o.start_stamp_ns);
+  {
+    estimator::Session session(estimator::LoadEstimatorOptions(cfg), so, cfg.EffectiveYaml(),
+                               Logger(nullptr, LogLevel::kWarn));
+    test::Feeder feeder(&session, o.start_stamp_ns);
+    feeder.images = true;
+    sim.Run(&feeder);
+    r.restarted_before_finish = session.Restarts() > 0;
+    session.Finish(1.0);
+    r.timing = session.Core().Timings();
+    r.restarts = session.Restarts();
+  }
+  r.poses = ReadTum(so.out_dir + "/trajectory.tum");
+  std::ifstream csv(so.out_dir + "/time_offsets.csv");
+  std::string line;
+  while (std::getline(csv, line)) {
+    if (!line.empty() && line[0] != '#') r.offset_times.push_back(StampNs(line.substr(0, line.find(','))));
+  }
+  r.timing_json = Slurp(so.out_dir + "/timing.json");
+  std::filesystem::remove_all(so.out_dir);
+  r.ape = r.poses.empty() ? 1e9 : test::Ape(r.poses, sim.GroundTruth(), o.start_stamp_ns);
   return r;
 }
 
-TEST(TimeOffsetCalibration, RecoversKnownImuAndCameraOffsets) {
+bool StrictlyIncreasing(const std::vector<int64_t>& t) {
+  for (size_t i = 1; i < t.size(); ++i) {
+    if (t[i] <= t[i - 1]) return false;
+  }
+  return true;
+}
+
+TEST(TimeOffsetCalibration, RecoversKnownImuAndCameraOffsetsAndStartsAgainWithThem) {
   // Stamps = true time + offset, so the offsets to find are their negatives: t_I = +15 ms (an IMU
   // sample stamped t was measured at t + t_I), t_C = -12 ms.
   const double imu_offset = -0.015, camera_offset = 0.012;
-  const Result r = RunClic(14.0, imu_offset, camera_offset, {"estimator.opt_time_offset=true"});
-  ASSERT_FALSE(r.timing.time_offsets.empty());
-  const auto& first = r.timing.time_offsets.front();
-  EXPECT_FALSE(first.estimated);  // held at the start values for time_offset_delay_s
-  EXPECT_EQ(first.imu, 0.0);
-  const auto& last = r.timing.time_offsets.back();
-  ASSERT_TRUE(last.estimated);
-  std::printf("t_I %.3f ms (truth %.1f), t_C %.3f ms (truth %.1f), APE %.4f m\n", last.imu * 1e3, -imu_offset * 1e3,
-              last.camera * 1e3, -camera_offset * 1e3, r.ape);
-  // Measured: t_I 15.061 ms, t_C -11.821 ms after 9 s of estimation (errors 0.06 and 0.18 ms),
-  // APE 0.015 m; the bounds allow 1 ms. (scripts/bench_time_offsets runs the sweep of the paper's
-  // Fig. 11 over 60 s.)
-  EXPECT_NEAR(last.imu, -imu_offset, 1e-3);
-  EXPECT_NEAR(last.camera, -camera_offset, 1e-3);
-  EXPECT_LT(r.ape, 0.05);
+  const double duration_s = 14.0;
+  const Result once = RunClic(duration_s, imu_offset, camera_offset,
+                              {"estimator.opt_time_offset=true", "estimator.time_offset_rerun=false"}, "once");
+  // The second run catches up in slices of 5 ms per message, as in the live node (offline it
+  // catches up at once; the same code with no limit).
+  const Result rerun = RunClic(duration_s, imu_offset, camera_offset, {"estimator.opt_time_offset=true"}, "rerun", 0.005);
+  for (const Result* r : {&once, &rerun}) {
+    ASSERT_FALSE(r->timing.time_offsets.empty());
+    const auto& first = r->timing.time_offsets.front();
+    EXPECT_FALSE(first.estimated);  // held at the start values for time_offset_delay_s
+    const auto& last = r->timing.time_offsets.back();
+    ASSERT_TRUE(last.estimated);
+    std::printf("%s: t_I %.3f ms (truth %.1f), t_C %.3f ms (truth %.1f), APE %.4f m, %zu poses\n",
+                r == &once ? "without restart" : "restarted", last.imu * 1e3, -imu_offset * 1e3, last.camera * 1e3,
+                -camera_offset * 1e3, r->ape, r->poses.size());
+    // Measured: without the restart t_I 15.061 ms, t_C -11.821 ms after 9 s of estimation (errors
+    // 0.06 and 0.18 ms); the bounds allow 1 ms. (scripts/bench_time_offsets runs the sweep of the
+    // paper's Fig. 11 over 60 s.)
+    EXPECT_NEAR(last.imu, -imu_offset, 1e-3);
+    EXPECT_NEAR(last.camera, -camera_offset, 1e-3);
+    std::vector<int64_t> t;
+    for (const auto& p : r->poses) t.push_back(p.t_ns);
+    EXPECT_TRUE(StrictlyIncreasing(t)) << "trajectory.tum";
+    EXPECT_TRUE(StrictlyIncreasing(r->offset_times)) << "time_offsets.csv";
+  }
+  EXPECT_EQ(once.restarts, 0);
+  EXPECT_EQ(once.timing_json.find("time_offset_restart"), std::string::npos);
+  // The restart happened once, timing.json says when, and trajectory.tum was written anew: the
+  // same span of poses as without it, not the first seconds twice.
+  EXPECT_EQ(rerun.restarts, 1);
+  EXPECT_TRUE(rerun.restarted_before_finish);
+  EXPECT_NE(rerun.timing_json.find("\"time_offset_restart\": {\"data_s\": "), std::string::npos);
+  ASSERT_FALSE(once.poses.empty());
+  ASSERT_FALSE(rerun.poses.empty());
+  EXPECT_EQ(rerun.poses.front().t_ns, once.poses.front().t_ns);
+  EXPECT_NEAR(static_cast<double>(rerun.poses.size()), static_cast<double>(once.poses.size()), 2.0);
+  // Its first seconds no longer carry the offsets' error. Measured: APE 0.0149 m without the
+  // restart, 0.0019 m with it (t_I 15.119, t_C -12.352 ms at the end).
+  EXPECT_LT(rerun.ape, 0.5 * once.ape);
+  EXPECT_LT(once.ape, 0.05);
 }
 
 }  // namespace

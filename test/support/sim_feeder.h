@@ -7,16 +7,20 @@
 #include <vector>
 
 #include "clic/estimator/estimator.h"
+#include "clic/estimator/session.h"
 #include "clic/sim/simulator.h"
 
 namespace clic::test {
 
-/// Feeds the simulator's measurements, in recording order, to the estimator.
+/// Feeds the simulator's measurements, in recording order, to the estimator (collecting its final
+/// poses) or to a session (which writes them).
 class Feeder : public sim::SimSink {
  public:
   Feeder(estimator::Estimator* est, int64_t base) : est_(est), base_(base) {}
+  Feeder(estimator::Session* session, int64_t base) : session_(session), base_(base) {}
   void Imu(const sim::ImuSample& s, int64_t stamp_ns, int64_t) override {
-    est_->AddImu({stamp_ns, s.gyro, s.accel});  // base + t + the injected clock offset
+    const ImuSample sample{stamp_ns, s.gyro, s.accel};  // base + t + the injected clock offset
+    if (session_) session_->AddImu(sample); else est_->AddImu(sample);
     Drain();
   }
   void Lidar(const sim::LidarScan& scan, int64_t, int64_t) override {
@@ -38,16 +42,21 @@ class Feeder : public sim::SimSink {
       out.points.push_back(q);
     }
     out.rings = scan.height > 1 ? scan.height : 16;
-    est_->AddScan(out);
+    if (session_) session_->AddScan(out); else est_->AddScan(out);
     Drain();
   }
   void Image(const sim::ImageFrame& f, int64_t stamp_ns, int64_t) override {
     if (!images) return;
-    est_->AddImage(clic::Image{stamp_ns, f.width, f.height, f.pixels, {}});
+    const clic::Image image{stamp_ns, f.width, f.height, f.pixels, {}};
+    if (session_) session_->AddImage(image); else est_->AddImage(image);
     Drain();
   }
   void Prism(const Eigen::Vector3d&, int64_t, int64_t) override {}
   void Drain() {
+    if (session_) {
+      session_->Process();
+      return;
+    }
     if (est_->Process() == 0) return;
     for (const auto& p : est_->TakeFinalPoses()) poses.push_back(p);
   }
@@ -55,7 +64,8 @@ class Feeder : public sim::SimSink {
   bool images = false;  ///< pass the camera's images on (CLIC)
 
  private:
-  estimator::Estimator* est_;
+  estimator::Estimator* est_ = nullptr;
+  estimator::Session* session_ = nullptr;
   int64_t base_;
 };
 

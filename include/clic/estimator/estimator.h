@@ -64,6 +64,10 @@ struct Timing {
     bool estimated;
   };
   std::vector<TimeOffsets> time_offsets;
+  /// estimator.time_offset_rerun (Session): the data time (s from the first message) at which the
+  /// run started again with the settled offsets, and the windows the first run had solved.
+  std::optional<double> restart_data_s;
+  int first_run_windows = 0;
   double Total() const {
     double t = 0.0;
     for (const auto& [name, s] : stage_s) t += s;
@@ -124,6 +128,13 @@ class Estimator {
   Eigen::Vector3d AccelBias() const;
   /// Gravity in the world frame (m/s^2): -z tilted by the estimated tilt.
   Eigen::Vector3d Gravity() const;
+  /// The current time offsets t_I and t_C (s; the configured ones until they are estimated).
+  double ImuTimeOffset() const { return imu_time_offset_; }
+  double CameraTimeOffset() const { return camera_time_offset_; }
+  /// estimator.opt_time_offset: t_I moved by less than 0.5 ms over the last second of windows that
+  /// estimated it, and t_C (with a camera) has been aligned by rotation and still follows t_I or,
+  /// since it stopped, moved by less than that too.
+  bool TimeOffsetsSettled() const;
   /// Whether the gravity's tilt is a state (estimator.gravity_tilt_sigma > 0) or held at zero.
   bool EstimatesGravity() const { return o_.gravity_tilt_sigma > 0.0; }
 
@@ -295,6 +306,7 @@ class Estimator {
   bool camera_time_aligned_ = false;
   std::optional<double> camera_minus_imu_;  ///< t_C - t_I found by the alignment while t_C follows t_I
   std::deque<double> recent_imu_offsets_;   ///< t_I after each of the last second's windows that estimated it
+  std::deque<double> recent_camera_offsets_;  ///< t_C likewise, since it stopped following t_I
   int64_t camera_time_align_tried_ns_ = std::numeric_limits<int64_t>::min();
   int64_t dropped_images_ = 0;
   // The front-end thread (camera.frontend_thread). The main thread queues (image, predicted

@@ -144,6 +144,14 @@ struct EstimatorOptions {
   /// the estimate there). Larger: faster from a far start, noisier once there.
   double imu_time_offset_walk = 1e-3;
   double camera_time_offset_walk = 1e-4;
+  /// Once the offsets have settled (TimeOffsetsSettled), the run starts again from its first
+  /// message with them as the configured offsets (Session), so that the trajectory and the map
+  /// of the first seconds, estimated with the wrong ones, are not kept: only if an offset moved by
+  /// more than rerun_min_change (s) and it settled within rerun_max (s of data; the messages are
+  /// kept until then).
+  bool time_offset_rerun = true;
+  double time_offset_rerun_max_s = 30.0;
+  double time_offset_rerun_min_change_s = 1e-3;
   ImuOptions imu;
   InitializerOptions init;
   std::vector<LidarSensorOptions> lidars;

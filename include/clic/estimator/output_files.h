@@ -18,10 +18,14 @@ class TrajectoryWriter {
   TrajectoryWriter& operator=(const TrajectoryWriter&) = delete;
   bool Ok() const { return file_ != nullptr; }
   void Write(const std::vector<spline::TimedPose>& poses);
+  /// Moves the file (still open) to path, replacing what is there; false if it cannot.
+  bool MoveTo(const std::string& path);
   size_t Count() const { return count_; }
 
  private:
-  std::FILE* file_;
+  void Open();
+  std::string path_;
+  std::FILE* file_ = nullptr;
   size_t count_ = 0;
 };
 

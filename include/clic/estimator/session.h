@@ -3,9 +3,18 @@
 /// (one code path). It feeds the estimator, writes trajectory.tum as windows become final,
 /// accumulates the global map, predicts the IMU pose past the last solved window at the IMU rate,
 /// and writes timing.json, config_used.yaml and map.pcd at the end.
+///
+/// With the online temporal calibration (estimator.time_offset_rerun) it keeps the messages until
+/// the offsets settle, then starts a second run from the first message with them; it catches up
+/// beside the first (all at once, or a slice of wall time per Process() while the first goes on)
+/// and replaces it, trajectory.tum and the global map included, once it has every message.
+#include <chrono>
 #include <deque>
+#include <memory>
 #include <optional>
 #include <string>
+#include <variant>
+#include <vector>
 
 #include "clic/estimator/estimator.h"
 #include "clic/estimator/output_files.h"
@@ -19,6 +28,10 @@ struct SessionOptions {
   /// Global map: voxel edge (m) and size cap (points).
   double map_voxel = 0.2;
   int64_t max_map_points = 5000000;
+  /// Wall time (s) a second run (estimator.time_offset_rerun) catches up for per Process(); 0: all
+  /// at once (offline). The live node takes a slice, so that the messages keep flowing and the
+  /// first run keeps publishing until the second has caught up.
+  double rerun_slice_s = 0.0;
 };
 
 class Session {
@@ -32,40 +45,78 @@ class Session {
   void AddScan(const LidarScan& scan);
   /// CLIC: an image (dropped without a camera in the config).
   void AddImage(const Image& image);
-  /// Solves the windows that are ready and writes their final poses; returns how many.
+  /// Solves the windows that are ready and writes their final poses; returns how many (a second
+  /// run that has just replaced the first counts as one).
   int Process();
 
   /// The IMU state predicted at the newest IMU sample, from the last solved window (spline) and
   /// the IMU integrated past it; nullopt before the first window.
   const std::optional<Estimator::State>& Predicted() const { return predicted_; }
-  const Estimator& Core() const { return estimator_; }
-  const lidar::GlobalMap& GlobalMap() const { return global_map_; }
+  const Estimator& Core() const { return *run_.estimator; }
+  /// How many times a second run replaced the first (0 or 1): trajectory.tum, LastFinalPoses and
+  /// the global map are then the second's.
+  int Restarts() const { return restarts_; }
+  const lidar::GlobalMap& GlobalMap() const { return run_.map; }
   /// First to last measurement time (s).
   double DataSeconds() const;
-  size_t PosesWritten() const { return writer_.Count(); }
-  /// The final poses written by the last Process() that solved a window.
+  size_t PosesWritten() const { return run_.writer->Count(); }
+  /// The final poses written by the last Process() that solved a window (after a restart: all of
+  /// the second run's so far).
   const std::vector<spline::TimedPose>& LastFinalPoses() const { return last_final_; }
 
   /// Writes the global map (PCD); returns false if the file cannot be written.
   bool SaveMap(const std::string& path) const;
-  /// Flushes the last poses and writes timing.json (total = processing_s), config_used.yaml and
-  /// map.pcd. Idempotent.
+  /// Lets a second run catch up, flushes the last poses and writes timing.json (total =
+  /// processing_s), config_used.yaml and map.pcd. Idempotent.
   void Finish(double processing_s);
 
  private:
+  using Message = std::variant<ImuSample, LidarScan, Image>;
+  /// An estimator with its trajectory file and global map.
+  struct Run {
+    std::unique_ptr<Estimator> estimator;
+    std::unique_ptr<TrajectoryWriter> writer;
+    lidar::GlobalMap map;
+  };
+  /// The second run, catching up with the messages.
+  struct Rerun {
+    Run run;
+    std::deque<Message> queue;  ///< messages it has yet to take
+    std::vector<spline::TimedPose> poses;  ///< its final poses so far
+    std::chrono::steady_clock::time_point started;
+    double busy_s = 0.0;
+  };
+
+  void Feed(Estimator* estimator, const Message& m);
+  /// Solves the ready windows of a run, writes its final poses and adds its keyscans to its map.
+  int Solve(Run* run, std::vector<spline::TimedPose>* final_poses);
   void Repredict();
+  /// estimator.time_offset_rerun: after each message, keeps it (or stops keeping past the limit).
+  void Keep(const Message& m);
+  /// Once the offsets have settled: starts the second run (or stops keeping if they hardly moved).
+  void MaybeStartRerun();
+  /// Feeds the second run for up to budget_s of wall time (< 0: until it has every message);
+  /// true once it has replaced the first.
+  bool CatchUp(double budget_s);
+  /// The first run's record of the offsets up to the switch, the second's after it.
+  Timing MergedTimings() const;
 
   SessionOptions o_;
   Logger log_;
   std::string config_yaml_;
-  Estimator estimator_;
-  TrajectoryWriter writer_;
-  lidar::GlobalMap global_map_;
-  std::deque<ImuSample> recent_imu_;  ///< samples past the last solved window
+  EstimatorOptions options_;
+  Run run_;  ///< the run whose estimates are published
+  std::deque<ImuSample> recent_imu_;  ///< the last samples, for the prediction past the last solved window
   std::optional<Estimator::State> predicted_;
   std::vector<spline::TimedPose> last_final_;
   int64_t first_ns_ = -1, last_ns_ = -1;
   bool finished_ = false;
+  bool keeping_ = false;  ///< the messages are kept for a second run
+  std::vector<Message> kept_;
+  std::optional<Rerun> rerun_;
+  int restarts_ = 0;
+  std::optional<Timing> first_run_;  ///< the first run's timing, up to the switch
+  double settled_data_s_ = 0.0;      ///< the data time (s from the first message) the offsets settled at
 };
 
 }  // namespace clic::estimator

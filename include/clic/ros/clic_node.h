@@ -87,6 +87,7 @@ class ClicNode {
   tf2_ros::TransformBroadcaster tf_;
   tf2_ros::StaticTransformBroadcaster static_tf_;
   nav_msgs::Path path_;
+  int path_restarts_ = 0;  ///< the session's restarts the path has seen (estimator.time_offset_rerun)
   int64_t published_scan_end_ = 0;
   double busy_s_ = 0.0;
   bool finished_ = false, received_ = false;

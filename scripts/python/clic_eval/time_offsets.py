@@ -8,9 +8,11 @@ offsets (stamps = true time + offset), so the true t_I and t_C are their negativ
 a clic_offline output with estimator.opt_time_offset on (its time_offsets.csv), "uncalibrated" the
 same bag with it off. For t_I and t_C of every run it reports: the error when the estimation
 starts, the time from then until the error first drops below 1 ms and until it stays there, the
-error 3 s after the start and at the end, and the APE of both runs; then the mean and standard deviation of the final errors, and
-plots the errors over time to DIR/time_offsets.png. Results also go to DIR/results.json and
-DIR/results.md.
+error 3 s after the start and at the end, when the run started again with the settled offsets
+(estimator.time_offset_rerun; timing.json), and the APE of both runs, also relative to the
+calibrated run of the synchronized bag (offset 0) if there is one; then the mean and standard
+deviation of the final errors, and plots the errors over time to DIR/time_offsets.png. Results
+also go to DIR/results.json and DIR/results.md.
 """
 
 import argparse
@@ -71,6 +73,9 @@ def analyse(run):
             "final_error_ms": float(error[-1]) * 1e3,
         }
         out["series"][key] = ((t - t[0]).tolist(), (error * 1e3).tolist())
+    timing = json.loads((Path(run["calibrated"]) / "timing.json").read_text())
+    restart = timing.get("time_offset_restart")
+    out["restart_s"] = restart["data_s"] if restart else None
     for which in ("calibrated", "uncalibrated"):
         if run.get(which):
             result = evaluate(str(Path(run[which]) / "trajectory.tum"), run["ground_truth"])
@@ -88,12 +93,14 @@ def plot(results, path):
             t, e = r["series"][key]
             t, e = np.asarray(t), np.asarray(e)
             keep = t >= r["t_start"] - 1.0
-            ax.plot(t[keep], e[keep], label=f"{r[key]['truth_ms']:+.0f} ms")
+            line = ax.plot(t[keep], e[keep], label=f"{r[key]['truth_ms']:+.0f} ms")[0]
+            if r["restart_s"] is not None:
+                ax.axvline(r["restart_s"], color=line.get_color(), lw=0.8, ls=":")
         ax.axhline(1.0, color="0.6", lw=0.8, ls="--")
         ax.axhline(-1.0, color="0.6", lw=0.8, ls="--")
         ax.set_ylim(-25, 25)
         ax.set_ylabel("error (ms)")
-        ax.set_title(f"{title}: estimate - truth, from the start of the estimation")
+        ax.set_title(f"{title}: estimate - truth, from the start of the estimation (dotted: settled, a second run starts; s of data)")
         ax.grid(True, lw=0.3)
         ax.legend(title="truth", fontsize=8, ncol=5)
     fig.axes[-1].set_xlabel("time since the start of the sequence (s)")
@@ -101,8 +108,8 @@ def plot(results, path):
     fig.savefig(path, dpi=110)
 
 
-def fmt(x, spec=".2f"):
-    return "never" if x is None else format(x, spec)
+def fmt(x, spec=".2f", none="never"):
+    return none if x is None else format(x, spec)
 
 
 def main(argv=None):
@@ -115,9 +122,16 @@ def main(argv=None):
     out.mkdir(parents=True, exist_ok=True)
     results = [analyse(r) for r in runs]
     plot(results, out / "time_offsets.png")
+    synchronized = [r for r, run in zip(results, runs) if run["imu_offset"] == 0 and run["camera_offset"] == 0]
+    reference = synchronized[0].get("ape_calibrated_m") if synchronized else None
+    for r in results:
+        for which in ("calibrated", "uncalibrated"):
+            ape = r.get(f"ape_{which}_m")
+            r[f"ape_{which}_vs_synchronized"] = ape / reference if ape is not None and reference else None
     lines = ["| run | offset | truth (ms) | error at start (ms) | first < 1 ms after (s) | < 1 ms from then on after (s) | "
-             "error +3 s (ms) | final error (ms) | APE calibrated (m) | APE uncalibrated (m) |",
-             "|---|---|---|---|---|---|---|---|---|---|"]
+             "error +3 s (ms) | final error (ms) | restart at (s of data) | APE calibrated (m; x synchronized) | "
+             "APE uncalibrated (m; x synchronized) |",
+             "|---|---|---|---|---|---|---|---|---|---|---|"]
     summary = {}
     for key in ("imu", "camera"):
         finals = [r[key]["final_error_ms"] for r in results]
@@ -132,8 +146,9 @@ def main(argv=None):
             lines.append(f"| {r['name']} | {key} | {s['truth_ms']:+.1f} | {fmt(s['start_error_ms'])} | "
                          f"{fmt(s['first_below_after_s'], '.1f')} | {fmt(s['converged_after_s'], '.1f')} | "
                          f"{fmt(s['error_at_3s_ms'])} | "
-                         f"{s['final_error_ms']:+.3f} | {fmt(r.get('ape_calibrated_m'), '.4f')} | "
-                         f"{fmt(r.get('ape_uncalibrated_m'), '.4f')} |")
+                         f"{s['final_error_ms']:+.3f} | {fmt(r['restart_s'], '.1f', 'no')} | "
+                         f"{fmt(r.get('ape_calibrated_m'), '.4f')}; {fmt(r['ape_calibrated_vs_synchronized'], '.2f', '-')} | "
+                         f"{fmt(r.get('ape_uncalibrated_m'), '.4f')}; {fmt(r['ape_uncalibrated_vs_synchronized'], '.2f', '-')} |")
     lines.append("")
     for key, s in summary.items():
         lines.append(f"{key}: final error mean {s['final_error_mean_ms']:+.3f} ms, std {s['final_error_std_ms']:.3f} ms, "

@@ -174,11 +174,15 @@ EstimatorOptions LoadEstimatorOptions(const Config& c) {
   o.time_offset_max_step_s = c.Get("estimator.time_offset_max_step_s", o.time_offset_max_step_s);
   o.imu_time_offset_walk = c.Get("estimator.imu_time_offset_walk", o.imu_time_offset_walk);
   o.camera_time_offset_walk = c.Get("estimator.camera_time_offset_walk", o.camera_time_offset_walk);
+  o.time_offset_rerun = c.Get("estimator.time_offset_rerun", o.time_offset_rerun);
+  o.time_offset_rerun_max_s = c.Get("estimator.time_offset_rerun_max_s", o.time_offset_rerun_max_s);
+  o.time_offset_rerun_min_change_s = c.Get("estimator.time_offset_rerun_min_change_s", o.time_offset_rerun_min_change_s);
   if (!(o.time_offset_delay_s >= 0.0) || !(o.time_offset_max_step_s > 0.0) || !(o.imu_time_offset_walk >= 0.0) ||
-      !(o.camera_time_offset_walk >= 0.0)) {
+      !(o.camera_time_offset_walk >= 0.0) || !(o.time_offset_rerun_max_s >= 0.0) ||
+      !(o.time_offset_rerun_min_change_s >= 0.0)) {
     throw ConfigError("config " + c.Source() +
                       ": estimator.time_offset_delay_s >= 0, time_offset_max_step_s > 0 and "
-                      "imu/camera_time_offset_walk >= 0 are required");
+                      "imu/camera_time_offset_walk, time_offset_rerun_max_s, time_offset_rerun_min_change_s >= 0 are required");
   }
   if (!(o.knot_dt > 0.0) || o.eta < 1 || !(o.point_sigma > 0.0) || !(o.output_rate_hz > 0.0) ||
       !(o.smoothing_lag_s >= 0.0 && o.smoothing_lag_s <= 10.0) || !(o.gravity_tilt_sigma >= 0.0)) {

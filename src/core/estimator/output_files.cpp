@@ -5,8 +5,18 @@
 
 namespace clic::estimator {
 
-TrajectoryWriter::TrajectoryWriter(const std::string& path) : file_(std::fopen(path.c_str(), "w")) {
+TrajectoryWriter::TrajectoryWriter(const std::string& path) : path_(path) { Open(); }
+
+void TrajectoryWriter::Open() {
+  file_ = std::fopen(path_.c_str(), "w");
   if (file_) std::fprintf(file_, "# timestamp tx ty tz qx qy qz qw  (IMU frame in the world frame, z up)\n");
+  count_ = 0;
+}
+
+bool TrajectoryWriter::MoveTo(const std::string& path) {
+  if (std::rename(path_.c_str(), path.c_str()) != 0) return false;
+  path_ = path;
+  return true;
 }
 
 TrajectoryWriter::~TrajectoryWriter() {
@@ -52,6 +62,12 @@ bool WriteTiming(const std::string& path, const Timing& timing, double wall_s, d
   out << "  \"lidar_factors\": " << timing.lidar_factors << ",\n";
   out << "  \"imu_factors\": " << timing.imu_factors << ",\n";
   out << "  \"still_windows\": " << timing.still_windows << ",\n";
+  if (timing.restart_data_s) {
+    // estimator.time_offset_rerun: the run started again at this data time; the stages include the
+    // first run's time, "windows" and the counts are the second's
+    out << "  \"time_offset_restart\": {\"data_s\": " << *timing.restart_data_s
+        << ", \"first_run_windows\": " << timing.first_run_windows << "},\n";
+  }
   if (visual) {
     out << "  \"images\": " << timing.images << ",\n";
     // true: visual_frontend ran on its own thread, beside the others (not part of "total")

@@ -1,5 +1,7 @@
 #include "clic/estimator/session.h"
 
+#include <chrono>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <stdexcept>
@@ -34,10 +36,12 @@ Session::Session(const EstimatorOptions& options, const SessionOptions& session,
     : o_(session),
       log_(std::move(logger)),
       config_yaml_(effective_config),
-      estimator_(options, log_),
-      writer_(PathIn(MakeOutDir(session.out_dir), "trajectory.tum")),
-      global_map_(session.map_voxel, static_cast<size_t>(session.max_map_points)) {
-  if (!writer_.Ok()) throw std::runtime_error("cannot write " + PathIn(o_.out_dir, "trajectory.tum"));
+      options_(options),
+      run_{std::make_unique<Estimator>(options, log_),
+           std::make_unique<TrajectoryWriter>(PathIn(MakeOutDir(session.out_dir), "trajectory.tum")),
+           lidar::GlobalMap(session.map_voxel, static_cast<size_t>(session.max_map_points))},
+      keeping_(options.opt_time_offset && options.time_offset_rerun) {
+  if (!run_.writer->Ok()) throw std::runtime_error("cannot write " + PathIn(o_.out_dir, "trajectory.tum"));
   std::ofstream(PathIn(o_.out_dir, "config_used.yaml")) << config_yaml_;
 }
 
@@ -46,66 +50,189 @@ Session::~Session() = default;
 void Session::AddImu(const ImuSample& s) {
   if (first_ns_ < 0) first_ns_ = s.t_ns;
   last_ns_ = std::max(last_ns_, s.t_ns);
-  estimator_.AddImu(s);
+  Feed(run_.estimator.get(), s);
   if (predicted_ && s.t_ns > predicted_->t_ns) {
     recent_imu_.push_back(s);
-    Propagate(s, estimator_.Gravity(), &*predicted_);
+    Propagate(s, run_.estimator->Gravity(), &*predicted_);
   }
+  Keep(s);
 }
 
 void Session::AddScan(const LidarScan& scan) {
   if (first_ns_ < 0) first_ns_ = scan.start_ns;
   last_ns_ = std::max(last_ns_, scan.end_ns);
-  estimator_.AddScan(scan);
+  Feed(run_.estimator.get(), scan);
+  Keep(scan);
 }
 
 void Session::AddImage(const Image& image) {
   if (first_ns_ < 0) first_ns_ = image.t_ns;
   last_ns_ = std::max(last_ns_, image.t_ns);
-  estimator_.AddImage(image);
+  Feed(run_.estimator.get(), image);
+  if (run_.estimator->HasCamera()) Keep(image);
+}
+
+void Session::Feed(Estimator* estimator, const Message& m) {
+  if (const auto* s = std::get_if<ImuSample>(&m)) {
+    estimator->AddImu(*s);
+  } else if (const auto* scan = std::get_if<LidarScan>(&m)) {
+    estimator->AddScan(*scan);
+  } else {
+    estimator->AddImage(std::get<Image>(m));
+  }
+}
+
+void Session::Keep(const Message& m) {
+  if (rerun_) {
+    rerun_->queue.push_back(m);  // the second run takes every message the first does
+    return;
+  }
+  if (!keeping_) return;
+  if (DataSeconds() > options_.time_offset_rerun_max_s) {
+    log_.Info("time offsets: not settled within estimator.time_offset_rerun_max_s = ", options_.time_offset_rerun_max_s,
+              " s of data; the run goes on without starting again (t_I ", run_.estimator->ImuTimeOffset() * 1e3,
+              " ms, t_C ", run_.estimator->CameraTimeOffset() * 1e3, " ms)");
+    keeping_ = false;
+    std::vector<Message>().swap(kept_);
+    return;
+  }
+  kept_.push_back(m);
 }
 
 int Session::Process() {
-  const int solved = estimator_.Process();
+  std::vector<spline::TimedPose> final_poses;
+  const int solved = Solve(&run_, &final_poses);
+  if (solved > 0) {
+    last_final_ = std::move(final_poses);
+    Repredict();
+    if (keeping_) MaybeStartRerun();
+  }
+  if (rerun_ && CatchUp(o_.rerun_slice_s > 0.0 ? o_.rerun_slice_s : -1.0)) return std::max(solved, 1);
+  return solved;
+}
+
+int Session::Solve(Run* run, std::vector<spline::TimedPose>* final_poses) {
+  const int solved = run->estimator->Process();
   if (solved == 0) return 0;
-  last_final_ = estimator_.TakeFinalPoses();
-  writer_.Write(last_final_);
-  for (const auto& keyscan : estimator_.TakeNewKeyscans()) {
-    if (!global_map_.Add(keyscan) && global_map_.Full()) {
+  *final_poses = run->estimator->TakeFinalPoses();
+  run->writer->Write(*final_poses);
+  for (const auto& keyscan : run->estimator->TakeNewKeyscans()) {
+    if (!run->map.Add(keyscan) && run->map.Full()) {
       log_.LogOnce(LogLevel::kWarn, "global-map-full", "the global map reached its cap of " +
                    std::to_string(o_.max_map_points) + " points; later keyscans are not saved in map.pcd");
     }
   }
-  Repredict();
   return solved;
 }
 
+void Session::MaybeStartRerun() {
+  const Estimator& first = *run_.estimator;
+  if (!first.TimeOffsetsSettled()) return;
+  keeping_ = false;
+  EstimatorOptions options = options_;
+  options.imu.time_offset = first.ImuTimeOffset();
+  if (options.camera) options.camera->time_offset = first.CameraTimeOffset();
+  const double d_imu = options.imu.time_offset - options_.imu.time_offset;
+  const double d_cam = options.camera ? options.camera->time_offset - options_.camera->time_offset : 0.0;
+  settled_data_s_ = DataSeconds();
+  if (std::max(std::abs(d_imu), std::abs(d_cam)) <= options_.time_offset_rerun_min_change_s) {
+    log_.Info("time offsets settled after ", settled_data_s_, " s of data within ",
+              options_.time_offset_rerun_min_change_s * 1e3, " ms of the configured ones (t_I ", d_imu * 1e3,
+              " ms, t_C ", d_cam * 1e3, " ms from them): no second run");
+    std::vector<Message>().swap(kept_);
+    return;
+  }
+  log_.Info("time offsets settled after ", settled_data_s_, " s of data (t_I ", options_.imu.time_offset * 1e3, " -> ",
+            options.imu.time_offset * 1e3, " ms",
+            options.camera ? ", t_C " + std::to_string(options_.camera->time_offset * 1e3) + " -> " +
+                                 std::to_string(options.camera->time_offset * 1e3) + " ms"
+                           : std::string(),
+            "): a second run starts from the first message with them and replaces this one once it has caught up "
+            "(estimator.time_offset_rerun)");
+  const std::string part = PathIn(o_.out_dir, "trajectory.tum.rerun");
+  rerun_.emplace(Rerun{Run{std::make_unique<Estimator>(options, log_), std::make_unique<TrajectoryWriter>(part),
+                           lidar::GlobalMap(o_.map_voxel, static_cast<size_t>(o_.max_map_points))},
+                       std::deque<Message>(std::make_move_iterator(kept_.begin()), std::make_move_iterator(kept_.end())),
+                       {}, std::chrono::steady_clock::now(), 0.0});
+  std::vector<Message>().swap(kept_);
+  if (!rerun_->run.writer->Ok()) throw std::runtime_error("cannot write " + part);
+}
+
+bool Session::CatchUp(double budget_s) {
+  using Clock = std::chrono::steady_clock;
+  const Clock::time_point t_start = Clock::now();
+  Rerun& r = *rerun_;
+  while (!r.queue.empty()) {
+    Feed(r.run.estimator.get(), r.queue.front());
+    r.queue.pop_front();
+    std::vector<spline::TimedPose> final_poses;
+    if (Solve(&r.run, &final_poses) > 0) r.poses.insert(r.poses.end(), final_poses.begin(), final_poses.end());
+    if (budget_s >= 0.0 && std::chrono::duration<double>(Clock::now() - t_start).count() > budget_s) break;
+  }
+  r.busy_s += std::chrono::duration<double>(Clock::now() - t_start).count();
+  if (!r.queue.empty()) return false;
+  // Every message taken: the second run replaces the first.
+  const std::string path = PathIn(o_.out_dir, "trajectory.tum");
+  if (!r.run.writer->MoveTo(path)) throw std::runtime_error("cannot move the second run's trajectory to " + path);
+  first_run_ = run_.estimator->Timings();
+  run_ = std::move(r.run);  // the first run's estimator (and its front end thread) ends here
+  last_final_ = std::move(r.poses);
+  log_.Info("time offsets: the second run has caught up after ",
+            std::chrono::duration<double>(Clock::now() - r.started).count(), " s (", r.busy_s,
+            " s of it catching up) and replaces the first");
+  rerun_.reset();
+  ++restarts_;
+  Repredict();
+  return true;
+}
+
+Timing Session::MergedTimings() const {
+  Timing t = run_.estimator->Timings();
+  if (!first_run_) return t;
+  // The first run's compute counts (it happened); its offsets up to the switch, the second's after.
+  for (const auto& [name, s] : first_run_->stage_s) t.stage_s[name] += s;
+  const int64_t switch_ns = first_run_->time_offsets.empty() ? 0 : first_run_->time_offsets.back().t_ns;
+  std::vector<Timing::TimeOffsets> offsets = first_run_->time_offsets;
+  for (const auto& row : t.time_offsets) {
+    if (row.t_ns > switch_ns) offsets.push_back(row);
+  }
+  t.time_offsets = std::move(offsets);
+  t.first_run_windows = first_run_->windows;
+  t.restart_data_s = settled_data_s_;
+  return t;
+}
+
 void Session::Repredict() {
-  predicted_ = estimator_.LatestState();
+  predicted_ = run_.estimator->LatestState();
   if (!predicted_) return;
-  while (!recent_imu_.empty() && recent_imu_.front().t_ns <= predicted_->t_ns) recent_imu_.pop_front();
-  for (const ImuSample& s : recent_imu_) Propagate(s, estimator_.Gravity(), &*predicted_);
+  // Two seconds are kept, so that a second run whose last window is older than the first's still
+  // finds the samples past it.
+  while (!recent_imu_.empty() && recent_imu_.front().t_ns <= predicted_->t_ns - SecToNs(2.0)) recent_imu_.pop_front();
+  for (const ImuSample& s : recent_imu_) Propagate(s, run_.estimator->Gravity(), &*predicted_);
 }
 
 double Session::DataSeconds() const { return first_ns_ < 0 ? 0.0 : NsToSec(last_ns_ - first_ns_); }
 
-bool Session::SaveMap(const std::string& path) const { return lidar::WritePcd(path, global_map_.Points()); }
+bool Session::SaveMap(const std::string& path) const { return lidar::WritePcd(path, run_.map.Points()); }
 
 void Session::Finish(double processing_s) {
   if (finished_) return;
   finished_ = true;
-  writer_.Write(estimator_.TakeFinalPoses());
-  writer_.Write(estimator_.TakeRemainingPoses());
-  for (const auto& keyscan : estimator_.TakeNewKeyscans()) global_map_.Add(keyscan);
-  WriteTiming(PathIn(o_.out_dir, "timing.json"), estimator_.Timings(), processing_s, DataSeconds());
-  if (!estimator_.Timings().time_offsets.empty() &&
-      !WriteTimeOffsets(PathIn(o_.out_dir, "time_offsets.csv"), estimator_.Timings())) {
+  if (rerun_) CatchUp(-1.0);
+  Estimator& est = *run_.estimator;
+  run_.writer->Write(est.TakeFinalPoses());
+  run_.writer->Write(est.TakeRemainingPoses());
+  for (const auto& keyscan : est.TakeNewKeyscans()) run_.map.Add(keyscan);
+  const Timing timing = MergedTimings();
+  WriteTiming(PathIn(o_.out_dir, "timing.json"), timing, processing_s, DataSeconds());
+  if (!timing.time_offsets.empty() && !WriteTimeOffsets(PathIn(o_.out_dir, "time_offsets.csv"), timing)) {
     log_.Error("cannot write ", PathIn(o_.out_dir, "time_offsets.csv"));
   }
   std::ofstream(PathIn(o_.out_dir, "config_used.yaml")) << config_yaml_;
   if (!SaveMap(PathIn(o_.out_dir, "map.pcd"))) log_.Error("cannot write ", PathIn(o_.out_dir, "map.pcd"));
-  log_.Info("wrote ", writer_.Count(), " poses, a map of ", global_map_.Size(), " points and the timing to ", o_.out_dir,
-            "; ", estimator_.Timings().windows, " windows in ", processing_s, " s for ", DataSeconds(), " s of data");
+  log_.Info("wrote ", run_.writer->Count(), " poses, a map of ", run_.map.Size(), " points and the timing to ",
+            o_.out_dir, "; ", timing.windows + timing.first_run_windows, " windows in ", processing_s, " s for ",
+            DataSeconds(), " s of data");
 }
 
 }  // namespace clic::estimator

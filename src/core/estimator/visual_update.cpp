@@ -22,6 +22,13 @@ namespace {
 using Clock = std::chrono::steady_clock;
 double Seconds(Clock::time_point since) { return std::chrono::duration<double>(Clock::now() - since).count(); }
 
+/// A full second of estimates (one per window) that moved by less than 0.5 ms over it.
+bool MovedLittle(const std::deque<double>& recent, size_t windows_per_second) {
+  if (recent.size() < windows_per_second) return false;
+  const auto [lo, hi] = std::minmax_element(recent.begin(), recent.end());
+  return *hi - *lo < 5e-4;
+}
+
 }  // namespace
 
 int64_t Estimator::ImageTime(int64_t stamp_ns) const { return stamp_ns + SecToNs(camera_time_offset_); }
@@ -252,11 +259,13 @@ void Estimator::AlignCameraTimeOffset(Window* win) {
   ray_prev_.reset();
 }
 
-bool Estimator::ImuTimeOffsetSettled() const {
-  // The last second of windows estimated t_I, and it moved by less than 0.5 ms over it.
-  if (recent_imu_offsets_.size() < WindowsPerSecond()) return false;
-  const auto [lo, hi] = std::minmax_element(recent_imu_offsets_.begin(), recent_imu_offsets_.end());
-  return *hi - *lo < 5e-4;
+bool Estimator::ImuTimeOffsetSettled() const { return MovedLittle(recent_imu_offsets_, WindowsPerSecond()); }
+
+bool Estimator::TimeOffsetsSettled() const {
+  if (!o_.opt_time_offset || !ImuTimeOffsetSettled()) return false;
+  // t_C, once aligned by rotation, follows t_I until that has settled: it is as settled as t_I
+  // then (what the smoother makes of it on its own is left to a run with these offsets).
+  return !camera_ || (camera_time_aligned_ && (camera_minus_imu_ || MovedLittle(recent_camera_offsets_, WindowsPerSecond())));
 }
 
 std::optional<double> Estimator::TransferAnchor(const visual::Landmark& l) const {

@@ -94,7 +94,12 @@ void Estimator::Solve(int64_t w) {
     UpdateVisualWindow(&win);
     timing_.stage_s["visual_update"] += Seconds(t);
   }
-  for (int round = 0; round < std::max(1, o_.solver.association_rounds); ++round) {
+  // While t_I converges, the associations made on the trajectory of the old offset hold it back: a
+  // second round after the first solve (measured from 20 ms off: below 1 ms after 1.8 s instead of
+  // 2.8 s), only until it has settled.
+  int rounds = std::max(1, o_.solver.association_rounds);
+  if (EstimatesTimeOffset(w) && !ImuTimeOffsetSettled()) rounds = std::max(rounds, 2);
+  for (int round = 0; round < rounds; ++round) {
     t = Clock::now();
     Associate(&win);
     timing_.stage_s["local_map"] += Seconds(t);
@@ -130,6 +135,10 @@ void Estimator::Solve(int64_t w) {
     // The last second of t_I estimates (ImuTimeOffsetSettled).
     if (estimated) recent_imu_offsets_.push_back(imu_time_offset_);
     while (recent_imu_offsets_.size() > WindowsPerSecond()) recent_imu_offsets_.pop_front();
+    if (estimated && camera_ && camera_time_aligned_ && !camera_minus_imu_) {
+      recent_camera_offsets_.push_back(camera_time_offset_);
+      while (recent_camera_offsets_.size() > WindowsPerSecond()) recent_camera_offsets_.pop_front();
+    }
   }
   timing_.windows++;
   timing_.lidar_factors += win.num_associated;
