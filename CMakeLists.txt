@@ -20,7 +20,7 @@ find_package(yaml-cpp REQUIRED)
 find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs video)
 
 # ---------------------------------------------------------------- catkin (the ROS shell only)
-set(CLIC_CATKIN_COMPONENTS roscpp rosbag std_msgs std_srvs sensor_msgs geometry_msgs nav_msgs tf2_ros)
+set(CLIC_CATKIN_COMPONENTS roscpp rosbag std_msgs std_srvs sensor_msgs geometry_msgs nav_msgs tf2_ros visualization_msgs)
 if(CLIC_WITH_ROS)
   find_package(catkin REQUIRED COMPONENTS ${CLIC_CATKIN_COMPONENTS})
   catkin_package(
@@ -57,6 +57,7 @@ add_library(clic_core
   src/core/estimator/options_io.cpp
   src/core/estimator/output_files.cpp
   src/core/estimator/session.cpp
+  src/core/estimator/loop_update.cpp
   src/core/lidar/deskew.cpp
   src/core/lidar/feature_extractor.cpp
   src/core/lidar/global_map.cpp
@@ -69,6 +70,10 @@ add_library(clic_core
   src/core/visual/keyframe_window.cpp
   src/core/visual/time_alignment.cpp
   src/core/visual/triangulation.cpp
+  src/core/loop/loop_closure.cpp
+  src/core/loop/loop_detector.cpp
+  src/core/loop/pose_graph.cpp
+  src/core/loop/spline_correction.cpp
 )
 target_include_directories(clic_core PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>

@@ -89,3 +89,27 @@ solver:
   linear_solver: dense_normal_cholesky  # or dense_qr, dense_schur, sparse_normal_cholesky (SuiteSparse)
   threads: 1                 # the single estimator thread of the benchmarks
   initial_trust_region_radius: 1.0e8  # LM's first damping: small (the window starts near its optimum)
+
+# --- loop closure (paper Sec. V-C3; off as in the paper's configs; README "Loop closure") -------
+loop:
+  enable: false
+  search_radius: 10.0        # a candidate: the nearest past keyscan within this (m) ...
+  min_time_gap_s: 30.0       # ... at least this much older (s) ...
+  min_index_gap: 50          # ... and this many keyscans back
+  min_interval_s: 5.0        # at most one verification per this much data (s)
+  submap_half_width: 10      # the submap: the keyscans within this many of the candidate
+  keyscan_voxel: 0.4         # keyscans kept downsampled to this voxel (m)
+  icp_iterations: 30         # point-to-plane ICP against the submap (the plane fit is the map's)
+  icp_max_residual: 0.5      # residuals beyond this are left out (m)
+  fitness_threshold: 0.1     # accepted: RMS point-to-plane distance of the inliers below this (m) ...
+  min_inlier_ratio: 0.4      # ... with this fraction of the keyscan's points on the submap's planes ...
+  min_constraint: 0.02       # ... whose planes constrain every direction (0-1/3; the ground alone: 0) ...
+  max_correction_m: 1.0      # ... and a correction below this plus max_correction_per_m of the path since
+  max_correction_per_m: 0.05 #     the candidate (m, m/m) ...
+  max_correction_rad: 0.1    # ... and below this rotation (rad)
+  odometry_sigma_m: 0.01     # pose graph: odometry edges' sigmas per sqrt(m) travelled
+  odometry_sigma_rad: 0.001
+  loop_sigma_m: 0.05         # ... the loop edge's
+  loop_sigma_rad: 0.005
+  loop_sigma_tilt_rad: 0.1   # ... about its roll and pitch: weak (gravity knows them better than a registration)
+  async: true                # the correction on its own thread while the odometry goes on (false: in line)

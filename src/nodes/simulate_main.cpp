@@ -20,8 +20,9 @@ using clic::sim::SimulatorOptions;
 ArgParser MakeParser() {
   ArgParser p("clic_simulate", "Simulates a LiDAR-inertial-camera dataset with exact ground truth.");
   p.Option("layout", "dataset layout: lvi, viral or ncd", {}, true);
-  p.Option("scene", "hall, campus or open_field", {}, true);
-  p.Option("motion", "vehicle, handheld, drone or replay:FILE (TUM)", {}, true);
+  p.Option("scene", "hall, campus, open_field or streets (for the hairpin motion: a false loop)", {}, true);
+  p.Option("motion", "vehicle, handheld, drone, hairpin (out, U-turn, back 12 m aside) or replay:FILE (TUM)", {},
+           true);
   p.Option("out", "output folder (created)", {}, true);
   p.Option("duration", "seconds, including 2 s standing still at the start", std::string("60"));
   p.Option("seed", "random seed of scene, motion and noise", std::string("1"));
@@ -35,7 +36,11 @@ ArgParser MakeParser() {
   p.Repeated("dropout", "SENSOR:START:DURATION, sensor imu, camera, lidar, lidar0 or lidar1");
   p.Option("speed", "cruise speed in m/s (0: the motion's default)", std::string("0"));
   p.Option("shake", "handheld shaking scale (1: up to ~3 rad/s)", std::string("1"));
+  p.Option("laps", "vehicle and handheld: drive the closed loop this many times (a loop of 1/laps the length)",
+           std::string("1"));
   p.Option("still", "seconds standing still at the start", std::string("2"));
+  p.Option("lidar-beam-error", "LiDAR intrinsic miscalibration: each laser's elevation off by N(0, this) degrees, "
+           "its points reported along the nominal one (0: exact)", std::string("0"));
   p.Option("clearance", "open_field: only ground within this distance of the path (m; 0: LiDAR range + 10)",
            std::string("0"));
   p.Option("threads", "worker threads for ray casting", std::string("2"));
@@ -59,25 +64,36 @@ bool ParseDropout(const std::string& text, clic::sim::Dropout* d) {
 bool ToOptions(const ArgParser& p, SimulatorOptions* o, std::string* error) {
   o->layout = p.Get("layout");
   if (!clic::sim::ParseScenePreset(p.Get("scene"), &o->scene)) {
-    *error = "--scene: '" + p.Get("scene") + "' is not hall, campus or open_field";
+    *error = "--scene: '" + p.Get("scene") + "' is not hall, campus, open_field or streets";
     return false;
   }
   if (!clic::sim::ParseMotion(p.Get("motion"), &o->motion)) {
-    *error = "--motion: '" + p.Get("motion") + "' is not vehicle, handheld, drone or replay:FILE";
+    *error = "--motion: '" + p.Get("motion") + "' is not vehicle, handheld, drone, hairpin or replay:FILE";
     return false;
   }
-  int64_t seed, lidars, threads;
+  int64_t seed, lidars, threads, laps;
   double start_stamp;
   if (!p.GetDouble("duration", &o->motion.duration_s, error) || !p.GetInt("seed", &seed, error) ||
       !p.GetInt("lidars", &lidars, error) || !p.GetDouble("bias-scale", &o->bias_scale, error) ||
       !p.GetDouble("imu-offset", &o->imu_time_offset, error) ||
       !p.GetDouble("camera-offset", &o->camera_time_offset, error) ||
       !p.GetDouble("lidar-offset", &o->lidar_time_offset, error) || !p.GetDouble("speed", &o->motion.speed, error) ||
-      !p.GetDouble("shake", &o->motion.shake, error) || !p.GetDouble("still", &o->motion.still_s, error) ||
+      !p.GetDouble("shake", &o->motion.shake, error) || !p.GetInt("laps", &laps, error) ||
+      !p.GetDouble("still", &o->motion.still_s, error) ||
       !p.GetDouble("clearance", &o->open_field_clearance, error) ||
+      !p.GetDouble("lidar-beam-error", &o->lidar_beam_error_deg, error) ||
       !p.GetInt("threads", &threads, error) || !p.GetDouble("start-stamp", &start_stamp, error)) {
     return false;
   }
+  if (!(o->lidar_beam_error_deg >= 0.0 && o->lidar_beam_error_deg <= 5.0)) {
+    *error = "--lidar-beam-error: " + std::to_string(o->lidar_beam_error_deg) + " is not between 0 and 5 degrees";
+    return false;
+  }
+  if (laps < 1 || laps > 1000) {
+    *error = "--laps: " + std::to_string(laps) + " is not between 1 and 1000";
+    return false;
+  }
+  o->motion.laps = static_cast<int>(laps);
   o->seed = static_cast<uint32_t>(seed);
   o->num_lidars = static_cast<int>(lidars);
   o->threads = static_cast<int>(std::max<int64_t>(1, threads));
@@ -171,7 +187,8 @@ void WriteSummary(const clic::sim::Simulator& sim, const ArgParser& args, const 
   YAML::Emitter y;
   y << YAML::BeginMap << YAML::Key << "command" << YAML::Value << YAML::BeginMap;
   for (const char* k : {"layout", "scene", "motion", "duration", "seed", "lidars", "bias-scale", "imu-offset",
-                        "camera-offset", "lidar-offset", "speed", "shake", "still", "clearance", "start-stamp"}) {
+                        "camera-offset", "lidar-offset", "speed", "shake", "laps", "still", "clearance", "lidar-beam-error",
+                        "start-stamp"}) {
     y << YAML::Key << k << YAML::Value << args.Get(k);
   }
   y << YAML::Key << "no-camera" << YAML::Value << args.FlagSet("no-camera") << YAML::Key << "noise-free"

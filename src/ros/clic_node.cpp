@@ -3,9 +3,11 @@
 #include <geometry_msgs/TransformStamped.h>
 #include <nav_msgs/Odometry.h>
 #include <sensor_msgs/point_cloud2_iterator.h>
+#include <visualization_msgs/MarkerArray.h>
 
 #include <algorithm>
 #include <filesystem>
+#include <limits>
 #include <set>
 #include <sstream>
 #include <stdexcept>
@@ -167,6 +169,7 @@ ClicNode::ClicNode(ros::NodeHandle nh, ros::NodeHandle pnh)
   path_pub_ = pnh_.advertise<nav_msgs::Path>("path", 2, true);
   scan_pub_ = pnh_.advertise<sensor_msgs::PointCloud2>("scan", 2);
   map_pub_ = pnh_.advertise<sensor_msgs::PointCloud2>("local_map", 1, true);
+  loops_pub_ = pnh_.advertise<visualization_msgs::MarkerArray>("loops", 1, true);
   imu_sub_ = nh_.subscribe(setup_.imu_topic, 2000, &ClicNode::OnImu, this, ros::TransportHints().tcpNoDelay());
   for (size_t i = 0; i < setup_.lidar_topics.size(); ++i) {
     lidar_subs_.push_back(nh_.subscribe<sensor_msgs::PointCloud2>(
@@ -328,6 +331,7 @@ void ClicNode::PublishWindow() {
       path_.poses.push_back(ps);
     }
   }
+  if (session_->Core().Timings().loops.size() != loops_published_) PublishLoops();
   path_.header.stamp = FromNs(state->t_ns);
   path_pub_.publish(path_);
   const auto& est = session_->Core();
@@ -342,6 +346,57 @@ void ClicNode::PublishWindow() {
     for (const Eigen::Vector3d& p : est.Landmarks()) pts.push_back(p.cast<float>());
     landmarks_pub_.publish(ToCloud(pts, node_.odom_frame, FromNs(state->t_ns)));
   }
+}
+
+void ClicNode::PublishLoops() {
+  // A loop moved the past: the path again from the corrected trajectory (10 Hz), and every
+  // loop so far as a line between its two keyscans, with a point at each end.
+  const auto& est = session_->Core();
+  loops_published_ = est.Timings().loops.size();
+  path_.poses.clear();
+  int64_t last_ns = std::numeric_limits<int64_t>::min();
+  for (const spline::TimedPose& p : est.CorrectedPoses()) {
+    if (p.t_ns - last_ns < 100000000) continue;
+    last_ns = p.t_ns;
+    geometry_msgs::PoseStamped ps;
+    ps.header.frame_id = node_.odom_frame;
+    ps.header.stamp = FromNs(p.t_ns);
+    ps.pose.position.x = p.p_w_b.x();
+    ps.pose.position.y = p.p_w_b.y();
+    ps.pose.position.z = p.p_w_b.z();
+    ps.pose.orientation.x = p.q_w_b.x();
+    ps.pose.orientation.y = p.q_w_b.y();
+    ps.pose.orientation.z = p.q_w_b.z();
+    ps.pose.orientation.w = p.q_w_b.w();
+    path_.poses.push_back(ps);
+  }
+  visualization_msgs::MarkerArray markers;
+  visualization_msgs::Marker lines, ends;
+  lines.header.frame_id = ends.header.frame_id = node_.odom_frame;
+  lines.header.stamp = ends.header.stamp = ros::Time::now();
+  lines.ns = "loop_edges";
+  ends.ns = "loop_ends";
+  lines.type = visualization_msgs::Marker::LINE_LIST;
+  ends.type = visualization_msgs::Marker::SPHERE_LIST;
+  lines.action = ends.action = visualization_msgs::Marker::ADD;
+  lines.pose.orientation.w = ends.pose.orientation.w = 1.0;
+  lines.scale.x = 0.1;
+  ends.scale.x = ends.scale.y = ends.scale.z = 0.5;
+  lines.color.r = ends.color.r = 1.0;
+  lines.color.g = ends.color.g = 0.2;
+  lines.color.a = ends.color.a = 1.0;
+  for (const auto& l : est.Timings().loops) {
+    for (const Eigen::Vector3d& p : {l.p_current, l.p_match}) {
+      geometry_msgs::Point g;
+      g.x = p.x();
+      g.y = p.y();
+      g.z = p.z();
+      lines.points.push_back(g);
+      ends.points.push_back(g);
+    }
+  }
+  markers.markers = {lines, ends};
+  loops_pub_.publish(markers);
 }
 
 void ClicNode::PublishMap(const ros::TimerEvent&) {

@@ -49,10 +49,12 @@ void CastColumn(const Scene& scene, const spline::CubicTrajectory& traj, const L
     }
     const double az = encoder - g.azimuth_offset[l], el = g.elevation[l];
     const Eigen::Vector3d dir_l(std::cos(az) * std::cos(el), std::sin(az) * std::cos(el), std::sin(el));
+    const double el_fired = el + (spec.elevation_error.empty() ? 0.0 : spec.elevation_error[static_cast<size_t>(l)]);
+    const Eigen::Vector3d dir_fired(std::cos(az) * std::cos(el_fired), std::sin(az) * std::cos(el_fired), std::sin(el_fired));
     const Eigen::Isometry3d T_w_l = Eigen::Translation3d(pose.p_w_b) * pose.q_w_b * spec.T_imu_lidar;
     Ray ray;
     ray.origin = T_w_l.translation();
-    ray.dir = T_w_l.linear() * dir_l;
+    ray.dir = T_w_l.linear() * dir_fired;
     SurfaceHit hit;
     int& hint = (*hints)[l];
     const double ambient_noise = noise ? 5.0 * gauss(rng) : 0.0;

@@ -129,29 +129,48 @@ Shake RandomShake(std::mt19937& rng, double scale, double base_amp, const double
 
 double MovingTime(const MotionOptions& o) { return WarpTime(o.duration_s, o.still_s, o.ramp_s); }
 
+/// The period of a speed modulation over `laps` laps of m_max / laps each. With several laps a
+/// whole number of periods fits in a lap, so every lap covers the loop length and ends where it
+/// began; a single lap keeps the nominal period, as the sequences of earlier versions did (their
+/// end misses the start by the modulation's net advance, up to ~1.5 m).
+double LapPeriod(double period, double m_max, int laps) {
+  if (laps == 1) return period;
+  const double lap = m_max / laps;
+  return lap / std::max(1.0, std::round(lap / period));
+}
+
+/// A car at (xy, yaw) on flat ground, with the small suspension vibration of the vehicle motions
+/// (f1: its roll frequency, Hz), only while moving (fade = warp').
+TimedPose VehiclePose(const Eigen::Vector2d& xy, double yaw, double m, double fade, double f1) {
+  TimedPose p;
+  p.p_w_b = Eigen::Vector3d(xy.x(), xy.y(), 0.8 + fade * 0.004 * std::sin(2 * M_PI * 2.3 * m));
+  p.q_w_b = Rpy(fade * 0.006 * std::sin(2 * M_PI * f1 * m), fade * 0.008 * std::sin(2 * M_PI * 0.9 * f1 * m + 1.0),
+                yaw);
+  return p;
+}
+
 PoseFn VehicleMotion(const MotionOptions& o, std::mt19937& rng) {
   const double v = o.speed > 0 ? o.speed : 2.5;
   const double m_max = MovingTime(o);
-  const Loop loop = RandomLoop(rng, std::max(60.0, v * m_max));
-  auto progress = std::make_shared<LoopProgress>(loop, [v](double m) { return v * (1.0 + 0.08 * std::sin(2 * M_PI * m / 23.0)); }, m_max);
+  const Loop loop = RandomLoop(rng, std::max(60.0, v * m_max) / o.laps);
+  const double period = LapPeriod(23.0, m_max, o.laps);
+  auto progress = std::make_shared<LoopProgress>(
+      loop, [v, period](double m) { return v * (1.0 + 0.08 * std::sin(2 * M_PI * m / period)); }, m_max);
   const double f1 = 1.3 + 0.4 * std::uniform_real_distribution<double>(0, 1)(rng);
   return [loop, progress, f1](double m, const Warp& w) {
     const double th = progress->Theta(m);
     const Eigen::Vector2d d = loop.dP(th);
-    const double fade = w.dw;  // suspension vibration only while moving
-    TimedPose p;
-    p.p_w_b = Eigen::Vector3d(loop.P(th).x(), loop.P(th).y(), 0.8 + fade * 0.004 * std::sin(2 * M_PI * 2.3 * m));
-    p.q_w_b = Rpy(fade * 0.006 * std::sin(2 * M_PI * f1 * m), fade * 0.008 * std::sin(2 * M_PI * 0.9 * f1 * m + 1.0),
-                  std::atan2(d.y(), d.x()));
-    return p;
+    return VehiclePose(loop.P(th), std::atan2(d.y(), d.x()), m, w.dw, f1);
   };
 }
 
 PoseFn HandheldMotion(const MotionOptions& o, std::mt19937& rng) {
   const double v = o.speed > 0 ? o.speed : 1.3;
   const double m_max = MovingTime(o);
-  const Loop loop = RandomLoop(rng, std::max(30.0, v * m_max));
-  auto progress = std::make_shared<LoopProgress>(loop, [v](double m) { return v * (1.0 + 0.1 * std::sin(2 * M_PI * m / 17.0)); }, m_max);
+  const Loop loop = RandomLoop(rng, std::max(30.0, v * m_max) / o.laps);
+  const double period = LapPeriod(17.0, m_max, o.laps);
+  auto progress = std::make_shared<LoopProgress>(
+      loop, [v, period](double m) { return v * (1.0 + 0.1 * std::sin(2 * M_PI * m / period)); }, m_max);
   const double freqs[3] = {1.3, 2.1, 3.4};
   const Shake shake = RandomShake(rng, o.shake, 0.12, freqs);
   const double step_hz = 1.8 + 0.2 * std::uniform_real_distribution<double>(0, 1)(rng);
@@ -166,6 +185,104 @@ PoseFn HandheldMotion(const MotionOptions& o, std::mt19937& rng) {
     p.p_w_b = Eigen::Vector3d(loop.P(th).x() - sway * d.y(), loop.P(th).y() + sway * d.x(), 1.4 + bob);
     p.q_w_b = Rpy(a.x(), 0.1 + a.y(), std::atan2(d.y(), d.x()) + a.z());
     return p;
+  };
+}
+
+/// A U-turn to the right by arc length s from its start (at the origin, heading +x), ending
+/// heading -x at y = -offset. Its curvature rises over `ramp` metres as a smoothstep to k, stays
+/// at k and falls back as the mirror image, so the yaw rate is C1 (no angular-acceleration step
+/// where a circle would meet the straights). The turn is symmetric about the line y = -offset / 2
+/// through the arc's centre; k is solved for that centre.
+class UTurn {
+ public:
+  UTurn(double offset, double ramp) : ramp_(ramp) {
+    double lo = 1e-3, hi = M_PI / ramp;  // at hi the ramps alone turn by pi
+    for (int i = 0; i < 100; ++i) {
+      k_ = 0.5 * (lo + hi);
+      (Center().y() < -0.5 * offset ? lo : hi) = k_;
+    }
+    arc_ = M_PI / k_ - ramp_;
+    center_ = Center();
+  }
+  double Length() const { return 2.0 * ramp_ + arc_; }
+  /// The radius of the constant-curvature arc (m).
+  double Radius() const { return 1.0 / k_; }
+  /// Position at s in [0, Length()] and the heading, unwrapped from 0 to -pi.
+  Eigen::Vector2d At(double s, double* heading) const {
+    if (s <= ramp_) {
+      *heading = RampHeading(s);
+      return Ramp(s);
+    }
+    const double back = Length() - s;  // the exit ramp mirrors the entry ramp about y = centre.y
+    if (back <= ramp_) {
+      *heading = -M_PI - RampHeading(back);
+      const Eigen::Vector2d q = Ramp(back);
+      return Eigen::Vector2d(q.x(), 2.0 * center_.y() - q.y());
+    }
+    *heading = RampHeading(ramp_) - k_ * (s - ramp_);
+    return center_ + Radius() * Eigen::Vector2d(-std::sin(*heading), std::cos(*heading));
+  }
+
+ private:
+  /// Heading on the entry ramp: minus the integral of k (3 u^2 - 2 u^3), u = s / ramp.
+  double RampHeading(double s) const {
+    const double u = s / ramp_;
+    return -k_ * ramp_ * u * u * u * (1.0 - 0.5 * u);
+  }
+  /// Position on the entry ramp: the integral of (cos, sin)(heading) by 5-point Gauss-Legendre
+  /// (the heading is a quartic below 0.3 rad: the error is 5e-8 m against a fine midpoint rule).
+  Eigen::Vector2d Ramp(double s) const {
+    static constexpr double kNode[5] = {-0.9061798459386640, -0.5384693101056831, 0.0, 0.5384693101056831,
+                                        0.9061798459386640};
+    static constexpr double kWeight[5] = {0.2369268850561891, 0.4786286704993665, 0.5688888888888889,
+                                          0.4786286704993665, 0.2369268850561891};
+    Eigen::Vector2d sum = Eigen::Vector2d::Zero();
+    for (int i = 0; i < 5; ++i) {
+      const double h = RampHeading(0.5 * s * (1.0 + kNode[i]));
+      sum += kWeight[i] * Eigen::Vector2d(std::cos(h), std::sin(h));
+    }
+    return 0.5 * s * sum;
+  }
+  /// Centre of the arc: at the end of the entry ramp, a radius to the right of the heading.
+  Eigen::Vector2d Center() const {
+    const double h = RampHeading(ramp_);
+    return Ramp(ramp_) + Eigen::Vector2d(std::sin(h), -std::cos(h)) / k_;
+  }
+
+  double ramp_, k_ = 0.0, arc_ = 0.0;
+  Eigen::Vector2d center_ = Eigen::Vector2d::Zero();
+};
+
+/// Out along y = 0 for a length L, the U-turn to y = -12 and back to x = 0 at constant speed; L is
+/// what the moving time covers. The curvature ramps over 3 m: the arc's radius is 5.96 m, the turn
+/// 21.7 m long (a half circle: 18.8 m) and it reaches 7.46 m past the lanes' end; at 2.5 m/s the
+/// yaw acceleration peaks at 0.5 rad/s^2. Empty (with *error) if the lanes would be under 20 m.
+PoseFn HairpinMotion(const MotionOptions& o, std::mt19937& rng, std::string* error) {
+  const double v = o.speed > 0 ? o.speed : 2.5;
+  const double offset = 12.0;
+  const UTurn turn(offset, 3.0);
+  const double lane = 0.5 * (v * MovingTime(o) - turn.Length());
+  if (lane < 20.0) {
+    std::ostringstream os;
+    os.setf(std::ios::fixed);
+    os.precision(1);
+    os << "motion: hairpin lanes of " << lane << " m; 20 m need --duration "
+       << o.still_s + 0.5 * o.ramp_s + (40.0 + turn.Length()) / v << " at " << v << " m/s";
+    *error = os.str();
+    return nullptr;
+  }
+  const double f1 = 1.3 + 0.4 * std::uniform_real_distribution<double>(0, 1)(rng);
+  return [turn, lane, offset, v, f1](double m, const Warp& w) {
+    const double s = v * m;
+    double yaw = 0.0;
+    Eigen::Vector2d xy(s, 0.0);
+    if (s > lane + turn.Length()) {
+      yaw = -M_PI;
+      xy = Eigen::Vector2d(2.0 * lane + turn.Length() - s, -offset);
+    } else if (s > lane) {
+      xy = Eigen::Vector2d(lane, 0.0) + turn.At(s - lane, &yaw);
+    }
+    return VehiclePose(xy, yaw, m, w.dw, f1);
   };
 }
 
@@ -278,6 +395,7 @@ bool ParseMotion(const std::string& text, MotionOptions* options) {
   if (text == "vehicle") options->kind = MotionKind::kVehicle;
   else if (text == "handheld") options->kind = MotionKind::kHandheld;
   else if (text == "drone") options->kind = MotionKind::kDrone;
+  else if (text == "hairpin") options->kind = MotionKind::kHairpin;
   else if (text.rfind("replay:", 0) == 0 && text.size() > 7) {
     options->kind = MotionKind::kReplay;
     options->replay_file = text.substr(7);
@@ -292,12 +410,21 @@ std::vector<TimedPose> GeneratePlatformMotion(const MotionOptions& o, double rat
     *error = "motion: need duration > still time, positive rate and ramp";
     return {};
   }
+  if (o.laps < 1) {
+    *error = "motion: laps must be at least 1, not " + std::to_string(o.laps);
+    return {};
+  }
+  if (o.laps > 1 && o.kind != MotionKind::kVehicle && o.kind != MotionKind::kHandheld) {
+    *error = "motion: laps apply to the vehicle and handheld loops only";
+    return {};
+  }
   std::mt19937 rng(o.seed * 747796405U + 2891336453U);
   PoseFn f;
   switch (o.kind) {
     case MotionKind::kVehicle: f = VehicleMotion(o, rng); break;
     case MotionKind::kHandheld: f = HandheldMotion(o, rng); break;
     case MotionKind::kDrone: f = DroneMotion(o, rng); break;
+    case MotionKind::kHairpin: f = HairpinMotion(o, rng, error); break;
     case MotionKind::kReplay: f = ReplayMotion(o, error); break;
   }
   if (!f) return {};

@@ -436,12 +436,45 @@ void BuildOpenField(Builder& b, Scene* scene, double min_distance) {
   }
 }
 
+/// Streets for the hairpin motion (lanes y = 0 out and y = -12 back): a false loop, the return
+/// lane passing 12 m from the first one between structures that look alike. A thin wall at y = -6
+/// between the lanes stops 8 m before the U-turn; identical buildings every 16 m at y = 11 and
+/// y = -23 and identical poles every 8 m at y = 4 and y = -16, one material each, so the places
+/// of one lane resemble one another and those of the other lane. Along x the streets start 15 m
+/// before the path and run to the U-turn, which reaches 7.5 m past the lanes' end.
+void BuildStreets(Builder& b, Scene* scene, double clearance) {
+  Eigen::Vector2d lo, hi;
+  double z_max;
+  b.PathBounds(&lo, &hi, &z_max);
+  const double x0 = lo.x() - 15.0, lane_end = hi.x() - 7.5;
+  scene->SetGround(b.NewMaterial(0.4, 0.2, 1.0, 0.2, 0.15));
+  const double wall_end = lane_end - 8.0;
+  if (wall_end > x0) {
+    b.TryAdd(b.Box(Eigen::Vector3d(0.5 * (x0 + wall_end), -6.0, 1.5), Eigen::Vector3d(0.5 * (wall_end - x0), 0.15, 1.5),
+                   0.0, b.NewMaterial(0.55, 0.35, 0.6, 0.15, 0.15)),
+             clearance);
+  }
+  const int facade = b.NewMaterial(0.5, 0.4, 1.2, 0.12, 0.3);
+  for (int i = 0; x0 + 16.0 * i <= lane_end + 10.0; ++i) {
+    for (const double y : {11.0, -23.0}) {
+      b.TryAdd(b.Box(Eigen::Vector3d(x0 + 16.0 * i, y, 3.0), Eigen::Vector3d(4.0, 4.0, 3.0), 0.0, facade), clearance);
+    }
+  }
+  const int metal = b.NewMaterial(0.5, 0.3, 0.3, 0.1, 0.05);
+  for (int i = 0; x0 + 8.0 * i <= lane_end + 10.0; ++i) {
+    for (const double y : {4.0, -16.0}) {
+      b.TryAdd(b.Cylinder(Eigen::Vector3d(x0 + 8.0 * i, y, 1.5), 0.1, 1.5, metal), clearance);
+    }
+  }
+}
+
 }  // namespace
 
 bool ParseScenePreset(const std::string& name, ScenePreset* preset) {
   if (name == "hall") *preset = ScenePreset::kHall;
   else if (name == "campus") *preset = ScenePreset::kCampus;
   else if (name == "open_field") *preset = ScenePreset::kOpenField;
+  else if (name == "streets") *preset = ScenePreset::kStreets;
   else return false;
   return true;
 }
@@ -457,6 +490,7 @@ Scene BuildScene(const SceneOptions& options, std::string* error) {
     case ScenePreset::kHall: BuildHall(b, &scene); break;
     case ScenePreset::kCampus: BuildCampus(b, &scene); break;
     case ScenePreset::kOpenField: BuildOpenField(b, &scene, options.open_field_min_distance); break;
+    case ScenePreset::kStreets: BuildStreets(b, &scene, options.clearance); break;
   }
   scene.Build();
   return scene;

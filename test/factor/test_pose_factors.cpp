@@ -84,5 +84,70 @@ TEST(RelativePoseFactor, ResidualAndJacobiansForSharedAndSeparateKnots) {
   EXPECT_LT(test::EvaluateResiduals(exact, params).norm(), 1e-9);
 }
 
+TEST(AngularVelocityFactor, ResidualAndJacobians) {
+  std::mt19937 rng(114);
+  for (RotationCase c : {RotationCase::kRandom, RotationCase::kZero, RotationCase::kNearPi}) {
+    for (double u : test::HardUs()) {
+      test::Knots k = test::RandomKnots(rng, 4, c);
+      const AngularVelocityFactor f(test::RandomVector(rng), u, kInvDt, 0.02);
+      const auto segment = k.Segment(0);
+      const std::vector<double*> params(segment.begin(), segment.begin() + 4);  // the rotation knots
+      const auto check = test::CheckJacobians(f, params, std::set<const double*>(params.begin(), params.end()));
+      EXPECT_LT(check.max_error, 1e-6) << test::Name(c) << " u=" << u << "\n" << check.report;
+    }
+  }
+  // The spline's own body rate gives zero.
+  test::Knots k = test::RandomKnots(rng, 4, RotationCase::kRandom);
+  spline::CubicTrajectory traj(30000000, 0);
+  for (int i = 0; i < 4; ++i) traj.PushKnot(k.q[i], k.p[i]);
+  const AngularVelocityFactor exact(*traj.AngularVelocity(12000000), 0.4, kInvDt, 0.02);
+  const auto segment = k.Segment(0);
+  EXPECT_LT(test::EvaluateResiduals(exact, std::vector<double*>(segment.begin(), segment.begin() + 4)).norm(), 1e-9);
+}
+
+TEST(BodyVelocityFactor, ResidualAndJacobians) {
+  std::mt19937 rng(115);
+  for (RotationCase c : {RotationCase::kRandom, RotationCase::kZero, RotationCase::kNearPi}) {
+    for (double u : test::HardUs()) {
+      test::Knots k = test::RandomKnots(rng, 4, c);
+      const BodyVelocityFactor f(test::RandomVector(rng), u, kInvDt, 0.05);
+      const auto params = k.Segment(0);
+      const auto check = test::CheckJacobians(f, params, std::set<const double*>(params.begin(), params.begin() + 4));
+      EXPECT_LT(check.max_error, 1e-6) << test::Name(c) << " u=" << u << "\n" << check.report;
+    }
+  }
+  // R^T v of the spline itself gives zero.
+  test::Knots k = test::RandomKnots(rng, 4, RotationCase::kRandom);
+  spline::CubicTrajectory traj(30000000, 0);
+  for (int i = 0; i < 4; ++i) traj.PushKnot(k.q[i], k.p[i]);
+  const Eigen::Vector3d v_b = traj.Rotation(18000000)->conjugate() * *traj.Velocity(18000000);
+  const BodyVelocityFactor exact(v_b, 0.6, kInvDt, 0.05);
+  EXPECT_LT(test::EvaluateResiduals(exact, k.Segment(0)).norm(), 1e-9);
+}
+
+TEST(PoseGraphEdgeFactor, ResidualAndJacobians) {
+  std::mt19937 rng(116);
+  // Random poses; the same rotation at both ends (zero relative rotation); and a residual rotation
+  // near pi, where Jr^-1 is largest.
+  for (int trial = 0; trial < 12; ++trial) {
+    Eigen::Quaterniond q_i = test::RandomRotation(rng), q_j = test::RandomRotation(rng), dq = test::RandomRotation(rng);
+    if (trial % 3 == 1) {
+      q_j = q_i;
+      dq = Eigen::Quaterniond::Identity();
+    }
+    if (trial % 3 == 2) dq = (q_i.conjugate() * q_j * so3::Exp(test::RandomRotationVector(rng, M_PI - 1e-3))).normalized();
+    Eigen::Vector3d p_i = test::RandomVector(rng, 3.0), p_j = test::RandomVector(rng, 3.0);
+    const PoseGraphEdgeFactor f(dq, test::RandomVector(rng), RandomSqrtInfo(rng));
+    std::vector<double*> params{q_i.coeffs().data(), p_i.data(), q_j.coeffs().data(), p_j.data()};
+    const auto check = test::CheckJacobians(f, params, {q_i.coeffs().data(), q_j.coeffs().data()});
+    EXPECT_LT(check.max_error, 1e-6) << "trial " << trial << "\n" << check.report;
+  }
+  // The relative pose of the two poses themselves gives zero.
+  Eigen::Quaterniond q_i = test::RandomRotation(rng), q_j = test::RandomRotation(rng);
+  Eigen::Vector3d p_i = test::RandomVector(rng), p_j = test::RandomVector(rng);
+  const PoseGraphEdgeFactor exact(q_i.conjugate() * q_j, q_i.conjugate() * (p_j - p_i), RandomSqrtInfo(rng));
+  EXPECT_LT(test::EvaluateResiduals(exact, {q_i.coeffs().data(), p_i.data(), q_j.coeffs().data(), p_j.data()}).norm(), 1e-9);
+}
+
 }  // namespace
 }  // namespace clic::factor

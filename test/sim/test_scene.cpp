@@ -4,6 +4,8 @@
 
 #include <random>
 
+#include "clic/sim/motion.h"
+
 #include "support/numeric.h"
 
 namespace clic::sim {
@@ -132,6 +134,44 @@ TEST(Scene, OpenFieldHasOnlyGroundWithinTheLidarRange) {
   for (const Primitive& p : s.Primitives()) {
     for (const Eigen::Vector3d& q : o.path) EXPECT_GT((p.center - q).head<2>().norm(), 110.0);
   }
+}
+
+TEST(Scene, StreetsLineTheHairpinWithAWallBetweenTheLanes) {
+  MotionOptions motion;
+  motion.kind = MotionKind::kHairpin;
+  motion.duration_s = 50.0;
+  std::string error;
+  const auto poses = GeneratePlatformMotion(motion, 10.0, &error);
+  ASSERT_FALSE(poses.empty()) << error;
+  SceneOptions o;
+  o.preset = ScenePreset::kStreets;
+  o.clearance = 2.5;
+  for (const auto& p : poses) o.path.push_back(p.p_w_b);
+  const Scene s = BuildScene(o, &error);
+  // Lanes of 47.9 m: the wall, 2 x 5 buildings (x = -15 ... 49) and 2 x 10 poles (x = -15 ... 57),
+  // none rejected by the clearance check.
+  EXPECT_EQ(s.Summary(), "31 solids (11 boxes, 20 cylinders, 0 spheres) over a ground plane");
+  for (const Eigen::Vector3d& q : o.path) {
+    for (const Primitive& p : s.Primitives()) EXPECT_GE(p.SignedDistance(q), o.clearance);
+  }
+  // Looking right from either lane, the wall's face 5.85 m away; past the wall's end (8 m before
+  // the U-turn) the view across both lanes is open.
+  auto right_hit = [&](const Eigen::Vector3d& origin, double dir_y) {
+    Ray ray;
+    ray.origin = origin;
+    ray.dir = Eigen::Vector3d(0.0, dir_y, 0.0);
+    SurfaceHit hit;
+    return s.Intersect(ray, 1e-3, 1e3, &hit) ? hit.t : 1e3;
+  };
+  double lane_end = 0.0;
+  for (const auto& p : poses) {
+    if (std::abs(p.p_w_b.y()) < 1e-9) lane_end = std::max(lane_end, p.p_w_b.x());
+  }
+  for (const double x : {3.0, 20.0, lane_end - 9.0}) {
+    EXPECT_NEAR(right_hit(Eigen::Vector3d(x, 0.0, 0.8), -1.0), 5.85, 1e-9) << x;
+    EXPECT_NEAR(right_hit(Eigen::Vector3d(x, -12.0, 0.8), 1.0), 5.85, 1e-9) << x;
+  }
+  EXPECT_GT(right_hit(Eigen::Vector3d(lane_end - 6.5, 0.0, 0.8), -1.0), 12.0);
 }
 
 TEST(Texture, BoxFilteredCellsAverageTheFinePattern) {

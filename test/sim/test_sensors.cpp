@@ -1,5 +1,6 @@
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <fstream>
 
 #include "clic/sim/simulator.h"
@@ -108,6 +109,145 @@ TEST(Motion, ReplayFollowsTheRecordedTrajectoryAfterAStillStart) {
   EXPECT_NE(error.find("shorten --duration"), std::string::npos) << error;
 }
 
+TEST(Motion, OneLapGivesTheSequencesOfEarlierVersions) {
+  // Poses of seed 1, 60 s, at 100 Hz, printed by the code before `laps` existed.
+  struct Expected {
+    MotionKind kind;
+    int k;
+    double p[3], q[4];  // q: w x y z
+  };
+  const Expected expected[] = {
+      {MotionKind::kVehicle, 1000, {-10.970516550807712, 13.575355440491128, 0.80235114100916993},
+       {0.21070405445155682, -0.0014010328840115673, 0.00027989133071356623, 0.97754885310422024}},
+      {MotionKind::kVehicle, 3150, {-53.088454910411208, 0.4005495763085164, 0.79876393202250051},
+       {0.81292613636767752, -0.0018430224575841157, 0.0024809920434087011, -0.58235860494803493}},
+      {MotionKind::kVehicle, 6000, {-0.10072891591440936, 1.4530088024264129, 0.8023511410091696},
+       {0.65939560422936916, 0.0022413310520776612, -0.0034836485245878929, 0.75178472833056231}},
+      {MotionKind::kHandheld, 1000, {-5.8259238647941975, 7.1375607320013819, 1.4249137394559432},
+       {0.21237165726090407, -0.032089525428465999, -0.046646843326202038, 0.97554734050056935}},
+      {MotionKind::kHandheld, 3150, {-27.534706326813836, 0.070597307947472682, 1.4263522136494111},
+       {0.84945933927523276, -0.03577711675703716, 0.0097648028366285177, -0.52634919726375573}},
+      {MotionKind::kHandheld, 6000, {-0.051976997698812574, 0.56052839428073498, 1.3748118639043987},
+       {0.64949345669156056, -0.039478904158120082, 0.024145203678060813, 0.75895762396899813}},
+  };
+  for (const Expected& e : expected) {
+    MotionOptions o;
+    o.kind = e.kind;
+    o.duration_s = 60.0;
+    std::string error;
+    const auto poses = GeneratePlatformMotion(o, 100.0, &error);
+    ASSERT_EQ(poses.size(), 6001u) << error;
+    const spline::TimedPose& p = poses[e.k];
+    EXPECT_EQ(p.p_w_b, Eigen::Vector3d(e.p[0], e.p[1], e.p[2])) << e.k;
+    EXPECT_EQ(p.q_w_b.coeffs(), Eigen::Quaterniond(e.q[0], e.q[1], e.q[2], e.q[3]).coeffs()) << e.k;
+  }
+}
+
+TEST(Motion, EveryLapEndsAtTheStart) {
+  for (MotionKind kind : {MotionKind::kVehicle, MotionKind::kHandheld}) {
+    for (int laps : {2, 3}) {
+      MotionOptions o;
+      o.kind = kind;
+      o.duration_s = 60.0;
+      o.laps = laps;
+      std::string error;
+      const auto poses = GeneratePlatformMotion(o, 100.0, &error);
+      ASSERT_EQ(poses.size(), 6001u) << error;
+      // Motion time m = t - 3 s after the 2 s still and 2 s ramp: 57 s in all, 57 / laps per lap.
+      double worst = 0.0, worst_angle = 0.0;
+      for (int lap = 1; lap <= laps; ++lap) {
+        const spline::TimedPose& p = poses[static_cast<size_t>(std::llround(100.0 * (3.0 + 57.0 * lap / laps)))];
+        worst = std::max(worst, (p.p_w_b - poses.front().p_w_b).norm());
+        worst_angle = std::max(worst_angle, p.q_w_b.angularDistance(poses.front().q_w_b));
+      }
+      const std::string name = std::to_string(static_cast<int>(kind)) + "_" + std::to_string(laps);
+      RecordProperty("worst_return_m_" + name, ::testing::PrintToString(worst));
+      RecordProperty("worst_return_rad_" + name, ::testing::PrintToString(worst_angle));
+      // Measured: vehicle 3.8e-3 m (the suspension; horizontally 1e-12 m), handheld 3.4e-2 m (the
+      // sway and bob); bound 0.05 m. The vehicle's attitude returns up to its vibration (8.3e-3
+      // rad); the handheld's shaking does not repeat per lap.
+      EXPECT_LT(worst, 0.05) << name;
+      if (kind == MotionKind::kVehicle) {
+        EXPECT_LT(worst_angle, 0.02) << name;
+      }
+      // Halfway through a lap the platform is far from the start.
+      const spline::TimedPose& half = poses[static_cast<size_t>(std::llround(100.0 * (3.0 + 28.5 / laps)))];
+      EXPECT_GT((half.p_w_b - poses.front().p_w_b).norm(), 5.0) << name;
+    }
+  }
+  MotionOptions o;
+  o.kind = MotionKind::kVehicle;
+  o.laps = 0;
+  std::string error;
+  EXPECT_TRUE(GeneratePlatformMotion(o, 100.0, &error).empty());
+  EXPECT_NE(error.find("laps"), std::string::npos) << error;
+  o.kind = MotionKind::kDrone;
+  o.laps = 2;
+  error.clear();
+  EXPECT_TRUE(GeneratePlatformMotion(o, 100.0, &error).empty());
+  EXPECT_NE(error.find("laps"), std::string::npos) << error;
+}
+
+TEST(Motion, HairpinComesBackTwelveMetresAsideWithoutRevisitingAPlace) {
+  MotionOptions o;
+  ASSERT_TRUE(ParseMotion("hairpin", &o));
+  o.duration_s = 50.0;
+  std::string error;
+  const auto poses = GeneratePlatformMotion(o, 20.0, &error);
+  ASSERT_EQ(poses.size(), 1001u) << error;
+  // The lanes: out along y = 0 heading +x, back along y = -12 heading -x, to x = 0 at the end.
+  double first_end = 0.0, second_start = 0.0;
+  for (const spline::TimedPose& p : poses) {
+    const Eigen::Vector3d forward = p.q_w_b * Eigen::Vector3d::UnitX();
+    const double yaw = std::atan2(forward.y(), forward.x());
+    if (std::abs(p.p_w_b.y()) < 1e-9) {
+      first_end = std::max(first_end, p.p_w_b.x());
+      EXPECT_NEAR(yaw, 0.0, 0.01);
+    }
+    if (std::abs(p.p_w_b.y() + 12.0) < 1e-6) {
+      second_start = std::max(second_start, p.p_w_b.x());
+      EXPECT_NEAR(std::abs(yaw), M_PI, 0.01);
+    }
+    EXPECT_NEAR(p.p_w_b.z(), 0.8, 0.005);
+  }
+  EXPECT_GT(first_end, 20.0);
+  EXPECT_NEAR(second_start, first_end, 0.3);  // the U-turn is symmetric
+  EXPECT_NEAR(poses.back().p_w_b.x(), 0.0, 1e-6);
+  EXPECT_NEAR(poses.back().p_w_b.y(), -12.0, 1e-6);
+  // Poses more than 30 m apart along the path (the U-turn is 21.7 m long) are at least 12 m apart,
+  // the lanes' spacing, and the return lane passes that close.
+  std::vector<double> along(poses.size(), 0.0);
+  for (size_t i = 1; i < poses.size(); ++i) along[i] = along[i - 1] + (poses[i].p_w_b - poses[i - 1].p_w_b).norm();
+  double closest = 1e9;
+  for (size_t i = 0; i < poses.size(); ++i) {
+    for (size_t j = i + 1; j < poses.size(); ++j) {
+      if (along[j] - along[i] > 30.0) closest = std::min(closest, (poses[j].p_w_b - poses[i].p_w_b).head<2>().norm());
+    }
+  }
+  EXPECT_NEAR(closest, 12.0, 0.1);
+  o.duration_s = 20.0;  // 2 * 20 m + 21.7 m need 24.7 s of motion at 2.5 m/s
+  EXPECT_TRUE(GeneratePlatformMotion(o, 20.0, &error).empty());
+  EXPECT_NE(error.find("hairpin"), std::string::npos) << error;
+}
+
+TEST(Motion, HairpinTurnsWithoutAngularAccelerationSpikes) {
+  const Simulator sim = MakeSim("lvi", ScenePreset::kStreets, MotionKind::kHairpin, 50.0, false);
+  const auto& gt = sim.GroundTruth();
+  double max_rate = 0.0, max_acc = 0.0;
+  const int64_t h = 5000000;
+  for (int64_t t = h; t + h <= gt.MaxTimeNs(); t += h) {
+    max_rate = std::max(max_rate, gt.AngularVelocity(t)->norm());
+    max_acc = std::max(max_acc, (*gt.AngularVelocity(t + h) - *gt.AngularVelocity(t - h)).norm() / NsToSec(2 * h));
+  }
+  RecordProperty("max_angular_rate", ::testing::PrintToString(max_rate));
+  RecordProperty("max_angular_acceleration", ::testing::PrintToString(max_acc));
+  // Measured: 0.43 rad/s in the U-turn (2.5 m/s on the 5.96 m arc, plus the vibration) and
+  // 0.82 rad/s^2, mostly the suspension's vibration; the curvature ramp alone gives 0.5 rad/s^2
+  // (a half circle straight off the lane would step the yaw rate by 0.42 rad/s).
+  EXPECT_NEAR(max_rate, 2.5 / 5.96, 0.05);
+  EXPECT_LT(max_acc, 2.0);
+}
+
 /// Integrates noise-free IMU samples (midpoint on SO(3), trapezoid on velocity/position) from
 /// the ground-truth initial state and compares with the ground truth at the end.
 TEST(Imu, NoiseFreeSamplesIntegrateToTheGroundTruth) {
@@ -190,6 +330,47 @@ TEST(Lidar, NoiseFreePointsMappedAtTheirOwnTimeLieOnTheSurfaces) {
     }
     EXPECT_GT(skewed, 0.05) << layout;
   }
+}
+
+TEST(Lidar, MiscalibratedBeamsReportPointsOffTheSurfaces) {
+  // Each laser fires off its nominal elevation, its points reported along the nominal one: mapped
+  // with the exact pose, they leave the surfaces by about range x the elevation error.
+  SimulatorOptions o;
+  o.layout = "lvi";
+  o.scene = ScenePreset::kHall;
+  o.motion.kind = MotionKind::kHandheld;
+  o.motion.duration_s = 3.0;
+  o.noise = false;
+  o.camera = false;
+  o.seed = 5;
+  o.lidar_beam_error_deg = 0.3;
+  Simulator sim;
+  std::string error;
+  ASSERT_TRUE(sim.Init(o, &error)) << error;
+  const LidarSpec& spec = sim.Layout().lidars.front();
+  ASSERT_EQ(spec.elevation_error.size(), 16u);
+  double sq = 0.0;
+  for (double e : spec.elevation_error) sq += e * e;
+  const double rms_deg = std::sqrt(sq / 16.0) * 180.0 / M_PI;
+  EXPECT_GT(rms_deg, 0.1);  // 16 draws of N(0, 0.3 deg)
+  EXPECT_LT(rms_deg, 0.6);
+  Recorder rec;
+  sim.Run(&rec);
+  ASSERT_FALSE(rec.scans.empty());
+  const LidarScan& scan = rec.scans.back();
+  double sum = 0.0;
+  int n = 0;
+  for (const LidarPoint& pt : scan.points) {
+    if (!pt.valid) continue;
+    const spline::Pose pose = *sim.GroundTruth().PoseAt(pt.t_ns);
+    const Eigen::Vector3d p_w = pose.p_w_b + pose.q_w_b * (spec.T_imu_lidar * pt.p.cast<double>());
+    sum += sim.GetScene().DistanceToSurface(p_w);
+    ++n;
+  }
+  ASSERT_GT(n, 0);
+  RecordProperty("mean_distance_m", ::testing::PrintToString(sum / n));
+  // Measured: 0.012 m mean (exact beams: 1e-6 m, the test above); bound 1 mm.
+  EXPECT_GT(sum / n, 1e-3);
 }
 
 TEST(Lidar, OrganizedOusterScansZeroTheMissingReturnsAndKeepColumnTimes) {

@@ -35,6 +35,7 @@
 #include "clic/common/types.h"
 #include "clic/estimator/options.h"
 #include "clic/factor/marginalization.h"
+#include "clic/loop/loop_closure.h"
 #include "clic/spline/fit.h"
 #include "clic/visual/feature_tracker.h"
 #include "clic/visual/keyframe_window.h"
@@ -68,6 +69,19 @@ struct Timing {
   /// run started again with the settled offsets, and the windows the first run had solved.
   std::optional<double> restart_data_s;
   int first_run_windows = 0;
+  /// loop.enable: every accepted loop, and how many candidates were verified and refused.
+  struct Loop {
+    int64_t t_ns = 0;                      ///< end of the window after which it was applied
+    int64_t current_ns = 0, match_ns = 0;  ///< the two keyscans' times
+    Eigen::Vector3d p_current = Eigen::Vector3d::Zero(), p_match = Eigen::Vector3d::Zero();  ///< corrected
+    double rms = 0.0, inlier_ratio = 0.0;  ///< ICP fitness
+    double correction_m = 0.0, correction_rad = 0.0;  ///< of the current keyscan's pose
+    double icp_s = 0.0, graph_s = 0.0, spline_s = 0.0, apply_s = 0.0;
+    double wall_s = 0.0;          ///< from the start of the verification to its application
+    int windows_meanwhile = 0;    ///< windows the odometry solved meanwhile
+  };
+  std::vector<Loop> loops;
+  int64_t loop_candidates = 0, loop_refusals = 0;
   double Total() const {
     double t = 0.0;
     for (const auto& [name, s] : stage_s) t += s;
@@ -135,6 +149,10 @@ class Estimator {
   /// estimated it, and t_C (with a camera) has been aligned by rotation and still follows t_I or,
   /// since it stopped, moved by less than that too.
   bool TimeOffsetsSettled() const;
+  /// Every pose emitted so far, again from the current trajectory (after loop corrections).
+  std::vector<spline::TimedPose> CorrectedPoses() const;
+  /// loop.enable: waits for a loop correction in progress and applies it.
+  void FinishLoops();
   /// Whether the gravity's tilt is a state (estimator.gravity_tilt_sigma > 0) or held at zero.
   bool EstimatesGravity() const { return o_.gravity_tilt_sigma > 0.0; }
 
@@ -309,6 +327,18 @@ class Estimator {
   std::deque<double> recent_camera_offsets_;  ///< t_C likewise, since it stopped following t_I
   int64_t camera_time_align_tried_ns_ = std::numeric_limits<int64_t>::min();
   int64_t dropped_images_ = 0;
+  // Loop closure (loop.enable; loop_update.cpp).
+  struct LoopJob;
+  std::vector<loop::Keyscan> keyscans_;
+  double path_m_ = 0.0;
+  std::unique_ptr<LoopJob> loop_job_;
+  std::optional<int64_t> loop_tried_ns_;  ///< when a candidate was last verified
+  int64_t first_output_ns_ = -1;
+  /// Records a keyscan for loop detection.
+  void AddLoopKeyscan(int64_t t_ns, const Eigen::Isometry3d& T_w_i, const std::vector<Eigen::Vector3d>& points_w);
+  /// After each window: applies a finished correction, or starts the verification of a candidate.
+  void UpdateLoop(int64_t now_ns);
+  void ApplyLoop(const loop::LoopCorrection& c, int64_t now_ns);
   // The front-end thread (camera.frontend_thread). The main thread queues (image, predicted
   // rotation) jobs and takes the tracked frames in order; track_queued_ (main thread only) holds
   // the stamps queued and not yet taken.

@@ -10,6 +10,7 @@
 #include "clic/factor/loss.h"
 #include "clic/lidar/feature_extractor.h"
 #include "clic/lidar/local_map.h"
+#include "clic/loop/loop_detector.h"
 #include "clic/visual/camera_model.h"
 #include "clic/visual/feature_tracker.h"
 #include "clic/visual/keyframe_window.h"
@@ -152,6 +153,8 @@ struct EstimatorOptions {
   bool time_offset_rerun = true;
   double time_offset_rerun_max_s = 30.0;
   double time_offset_rerun_min_change_s = 1e-3;
+  /// Loop closure (loop.*; off by default, as in the paper's configs).
+  loop::LoopOptions loop;
   ImuOptions imu;
   InitializerOptions init;
   std::vector<LidarSensorOptions> lidars;

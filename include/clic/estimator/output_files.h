@@ -35,5 +35,8 @@ bool WriteTiming(const std::string& path, const Timing& timing, double wall_s, d
 /// time_offsets.csv: after each window, its end (s, LiDAR clock), the estimates of t_I and t_C (s)
 /// and whether they were estimated in it (1) or still held at their start values (0).
 bool WriteTimeOffsets(const std::string& path, const Timing& timing);
+/// loops.csv: every loop closed (loop.enable): when (s, window end), the two keyscans' times and
+/// corrected positions, the ICP fitness, the correction and the time each stage took.
+bool WriteLoops(const std::string& path, const Timing& timing);
 
 }  // namespace clic::estimator

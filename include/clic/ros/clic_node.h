@@ -81,13 +81,15 @@ class ClicNode {
   std::unique_ptr<MessageCache<Item>> cache_;
   ros::Subscriber imu_sub_, image_sub_;
   std::vector<ros::Subscriber> lidar_subs_;
-  ros::Publisher odom_pub_, window_odom_pub_, path_pub_, scan_pub_, map_pub_, landmarks_pub_, tracked_pub_;
+  ros::Publisher odom_pub_, window_odom_pub_, path_pub_, scan_pub_, map_pub_, landmarks_pub_, tracked_pub_, loops_pub_;
   ros::ServiceServer save_map_srv_;
   ros::Timer map_timer_;
   tf2_ros::TransformBroadcaster tf_;
   tf2_ros::StaticTransformBroadcaster static_tf_;
   nav_msgs::Path path_;
-  int path_restarts_ = 0;  ///< the session's restarts the path has seen (estimator.time_offset_rerun)
+  int path_restarts_ = 0;
+  size_t loops_published_ = 0;  ///< loop closures the path and the markers have seen (loop.enable)
+  void PublishLoops();  ///< the session's restarts the path has seen (estimator.time_offset_rerun)
   int64_t published_scan_end_ = 0;
   double busy_s_ = 0.0;
   bool finished_ = false, received_ = false;

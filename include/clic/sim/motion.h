@@ -12,7 +12,9 @@
 
 namespace clic::sim {
 
-enum class MotionKind { kVehicle, kHandheld, kDrone, kReplay };
+/// kHairpin: a vehicle driving out along y = 0, a U-turn to the right and back along y = -12, so
+/// that the return lane passes the first one 12 m away without revisiting it (a false-loop test).
+enum class MotionKind { kVehicle, kHandheld, kDrone, kHairpin, kReplay };
 
 struct MotionOptions {
   MotionKind kind = MotionKind::kDrone;
@@ -22,10 +24,15 @@ struct MotionOptions {
   /// Standing still at the start (s), then a smooth start over ramp_s.
   double still_s = 2.0;
   double ramp_s = 2.0;
-  /// Cruise speed (m/s); 0 selects the kind's default (vehicle 2.5, handheld 1.3, drone 1.5).
+  /// Cruise speed (m/s); 0 selects the kind's default (vehicle and hairpin 2.5, handheld 1.3,
+  /// drone 1.5).
   double speed = 0.0;
   /// Handheld: peak amplitude scale of the shaking (1 gives angular rates up to ~3 rad/s).
   double shake = 1.0;
+  /// Vehicle and handheld: the closed loop is driven this many times; its length is the path
+  /// length over laps. With more than one lap every lap ends exactly where it began (given a path
+  /// longer than the shortest loop: vehicle 60 m, handheld 30 m).
+  int laps = 1;
   /// Replay: TUM file (t x y z qx qy qz qw) of a body pose with z along gravity.
   std::string replay_file;
 };
@@ -35,7 +42,7 @@ struct MotionOptions {
 std::vector<spline::TimedPose> GeneratePlatformMotion(const MotionOptions& options, double rate_hz,
                                                       std::string* error);
 
-/// Parses "vehicle", "handheld", "drone", "replay:FILE".
+/// Parses "vehicle", "handheld", "drone", "hairpin", "replay:FILE".
 bool ParseMotion(const std::string& text, MotionOptions* options);
 
 /// The C2 start ramp: 0 for t < still, then s'(t) rises smoothly from 0 to 1 over ramp seconds.

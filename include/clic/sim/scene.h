@@ -1,6 +1,6 @@
 #pragma once
 /// A seeded scene of textured solids over a textured ground plane, with a bounding-volume
-/// hierarchy for ray casting, and the three presets of the simulator.
+/// hierarchy for ray casting, and the four presets of the simulator.
 #include <string>
 #include <vector>
 
@@ -59,12 +59,15 @@ class Scene {
   int ground_material_ = -1;
 };
 
-enum class ScenePreset { kHall, kCampus, kOpenField };
+/// kStreets: laid out for the hairpin motion (lanes y = 0 and y = -12), structures that repeat
+/// along both lanes for a false-loop test.
+enum class ScenePreset { kHall, kCampus, kOpenField, kStreets };
 
 struct SceneOptions {
   ScenePreset preset = ScenePreset::kHall;
   uint32_t seed = 1;
-  /// Points of the sensor path: no solid comes closer to them than `clearance` (m).
+  /// Points of the sensor path: no solid comes closer to them than `clearance` (m; the streets
+  /// preset applies it, the others their own margins).
   std::vector<Eigen::Vector3d> path;
   double clearance = 2.0;
   /// Open field only: solids stay at least this far (horizontally) from every path point, so a
@@ -75,7 +78,7 @@ struct SceneOptions {
 /// Builds a preset scene around the path; returns an empty scene and sets *error on bad input.
 Scene BuildScene(const SceneOptions& options, std::string* error);
 
-/// Parses "hall", "campus", "open_field".
+/// Parses "hall", "campus", "open_field", "streets".
 bool ParseScenePreset(const std::string& name, ScenePreset* preset);
 
 }  // namespace clic::sim

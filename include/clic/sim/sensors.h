@@ -35,6 +35,9 @@ struct LidarSpec {
   double min_range = 0.5;
   double max_range = 100.0;
   double dropout = 0.005;     ///< probability that a return is lost
+  /// Intrinsic miscalibration (rad, per laser): each laser fires this far off its nominal
+  /// elevation while its points are reported along the nominal one (empty: none).
+  std::vector<double> elevation_error;
 };
 
 /// Beam layout of a model. Lasers are listed in firing order within a column.

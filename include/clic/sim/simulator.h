@@ -40,6 +40,10 @@ struct SimulatorOptions {
   /// open_field: nothing but the ground within this distance of the path (m); <= 0: the LiDARs'
   /// maximum range + 10 m, so that they see the ground only.
   double open_field_clearance = 0.0;
+  /// LiDAR intrinsic miscalibration: each laser's elevation is off by N(0, this) degrees (drawn
+  /// once per laser from the seed), its points reported along the nominal one -- the kind of
+  /// systematic error that makes real LiDAR odometry drift. 0: exact beams.
+  double lidar_beam_error_deg = 0.0;
   /// Header stamp of true time 0 (ns); Unix-like by default.
   int64_t start_stamp_ns = 1600000000LL * 1000000000LL;
   /// Knot spacing of the ground-truth spline (s) and rate of ground_truth.tum (Hz).

@@ -8,6 +8,7 @@
 #include <chrono>
 #include <stdexcept>
 
+#include "loop_job.h"
 #include "window.h"
 #include "clic/factor/so3_manifold.h"
 #include "clic/lidar/deskew.h"
@@ -149,6 +150,7 @@ int Estimator::Process() {
     AwaitFrames(WindowStart(next_window_ + 1));
     Solve(next_window_++);
     ++solved;
+    if (o_.loop.enable) UpdateLoop(WindowStart(next_window_));
   }
   return solved;
 }
@@ -166,6 +168,7 @@ void Estimator::UpdateMap(int64_t final_ns) {
       last_scan_end_ns_ = scan.end_ns;
       if (map_->IsKeyscan(scan.end_ns, T_w_i, scan.lidar)) {
         map_->AddKeyscan(scan.end_ns, T_w_i, last_scan_w_, scan.lidar);
+        if (o_.loop.enable) AddLoopKeyscan(scan.end_ns, T_w_i, last_scan_w_);
         map_->Prune(T_w_i.translation());
         if (new_keyscans_.size() < 64) new_keyscans_.push_back(last_scan_w_);  // bounded if nobody takes them
       }
@@ -199,6 +202,7 @@ void Estimator::EmitPoses(int64_t until_ns, std::vector<spline::TimedPose>* out)
   for (; next_output_ns_ < until_ns; next_output_ns_ += step) {
     const auto pose = trajectory_->PoseAt(next_output_ns_);
     if (!pose) break;
+    if (first_output_ns_ < 0) first_output_ns_ = next_output_ns_;
     out->push_back({next_output_ns_, pose->q_w_b, pose->p_w_b});
   }
 }

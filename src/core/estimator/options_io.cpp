@@ -155,6 +155,44 @@ CameraOptions LoadCamera(const Config& c) {
   return o;
 }
 
+void LoadLoop(const Config& c, loop::LoopOptions* o) {
+  o->enable = c.Get("loop.enable", o->enable);
+  o->search_radius = c.Get("loop.search_radius", o->search_radius);
+  o->min_time_gap_s = c.Get("loop.min_time_gap_s", o->min_time_gap_s);
+  o->min_index_gap = c.Get("loop.min_index_gap", o->min_index_gap);
+  o->min_interval_s = c.Get("loop.min_interval_s", o->min_interval_s);
+  o->submap_half_width = c.Get("loop.submap_half_width", o->submap_half_width);
+  o->keyscan_voxel = c.Get("loop.keyscan_voxel", o->keyscan_voxel);
+  o->icp_iterations = c.Get("loop.icp_iterations", o->icp_iterations);
+  o->icp_max_residual = c.Get("loop.icp_max_residual", o->icp_max_residual);
+  o->fitness_threshold = c.Get("loop.fitness_threshold", o->fitness_threshold);
+  o->min_inlier_ratio = c.Get("loop.min_inlier_ratio", o->min_inlier_ratio);
+  o->min_constraint = c.Get("loop.min_constraint", o->min_constraint);
+  o->max_correction_m = c.Get("loop.max_correction_m", o->max_correction_m);
+  o->max_correction_rad = c.Get("loop.max_correction_rad", o->max_correction_rad);
+  o->max_correction_per_m = c.Get("loop.max_correction_per_m", o->max_correction_per_m);
+  o->odometry_sigma_m = c.Get("loop.odometry_sigma_m", o->odometry_sigma_m);
+  o->odometry_sigma_rad = c.Get("loop.odometry_sigma_rad", o->odometry_sigma_rad);
+  o->loop_sigma_m = c.Get("loop.loop_sigma_m", o->loop_sigma_m);
+  o->loop_sigma_rad = c.Get("loop.loop_sigma_rad", o->loop_sigma_rad);
+  o->loop_sigma_tilt_rad = c.Get("loop.loop_sigma_tilt_rad", o->loop_sigma_tilt_rad);
+  o->async = c.Get("loop.async", o->async);
+  // The plane fit of the ICP is the local map's.
+  o->knn = c.Get("map.knn", o->knn);
+  o->max_neighbor_distance = c.Get("map.max_neighbor_distance", o->max_neighbor_distance);
+  o->plane_threshold = c.Get("map.plane_threshold", o->plane_threshold);
+  if (!(o->search_radius > 0.0) || !(o->min_time_gap_s >= 0.0) || o->min_index_gap < 1 || !(o->min_interval_s >= 0.0) ||
+      o->submap_half_width < 0 || !(o->keyscan_voxel > 0.0) || o->icp_iterations < 1 || !(o->icp_max_residual > 0.0) ||
+      !(o->fitness_threshold > 0.0) || !(o->min_inlier_ratio >= 0.0 && o->min_inlier_ratio <= 1.0) || !(o->min_constraint >= 0.0) ||
+      !(o->max_correction_m >= 0.0) || !(o->max_correction_rad >= 0.0) || !(o->max_correction_per_m >= 0.0) ||
+      !(o->odometry_sigma_m > 0.0) || !(o->odometry_sigma_rad > 0.0) || !(o->loop_sigma_m > 0.0) ||
+      !(o->loop_sigma_rad > 0.0) || !(o->loop_sigma_tilt_rad > 0.0)) {
+    throw ConfigError("config " + c.Source() +
+                      ": loop.search_radius, keyscan_voxel, icp_max_residual, fitness_threshold and the sigmas must be > 0, "
+                      "min_index_gap and icp_iterations >= 1, min_inlier_ratio in [0, 1], the others >= 0");
+  }
+}
+
 }  // namespace
 
 EstimatorOptions LoadEstimatorOptions(const Config& c) {
@@ -195,6 +233,7 @@ EstimatorOptions LoadEstimatorOptions(const Config& c) {
   LoadFeatures(c, &o.features);
   LoadMap(c, &o.map);
   LoadSolver(c, &o.solver);
+  LoadLoop(c, &o.loop);
   for (size_t i = 0; i < c.Size("lidars"); ++i) {
     LidarSensorOptions l;
     l.T_imu_lidar = LoadTransform(c, "lidars." + std::to_string(i) + ".T_imu_lidar");

@@ -62,6 +62,10 @@ bool WriteTiming(const std::string& path, const Timing& timing, double wall_s, d
   out << "  \"lidar_factors\": " << timing.lidar_factors << ",\n";
   out << "  \"imu_factors\": " << timing.imu_factors << ",\n";
   out << "  \"still_windows\": " << timing.still_windows << ",\n";
+  if (timing.loop_candidates > 0) {
+    out << "  \"loops\": {\"closed\": " << timing.loops.size() << ", \"candidates\": " << timing.loop_candidates
+        << ", \"refused\": " << timing.loop_refusals << "},\n";
+  }
   if (timing.restart_data_s) {
     // estimator.time_offset_rerun: the run started again at this data time; the stages include the
     // first run's time, "windows" and the counts are the second's
@@ -95,6 +99,25 @@ bool WriteTimeOffsets(const std::string& path, const Timing& timing) {
     out << NsToSec(o.t_ns) << "," << o.imu << "," << o.camera << "," << (o.estimated ? 1 : 0) << "\n";
   }
   return static_cast<bool>(out);
+}
+
+}  // namespace clic::estimator
+
+namespace clic::estimator {
+
+bool WriteLoops(const std::string& path, const Timing& timing) {
+  std::FILE* f = std::fopen(path.c_str(), "w");
+  if (!f) return false;
+  std::fprintf(f, "# t_s,current_s,match_s,current_x,current_y,current_z,match_x,match_y,match_z,icp_rms_m,"
+                  "inlier_ratio,correction_m,correction_rad,icp_s,graph_s,spline_s,apply_s,wall_s,windows_meanwhile\n");
+  const auto s = [](int64_t ns) { return static_cast<double>(ns) * 1e-9; };
+  for (const Timing::Loop& l : timing.loops) {
+    std::fprintf(f, "%.9f,%.9f,%.9f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.5f,%.4f,%.4f,%.5f,%.4f,%.4f,%.4f,%.4f,%.4f,%d\n",
+                 s(l.t_ns), s(l.current_ns), s(l.match_ns), l.p_current.x(), l.p_current.y(), l.p_current.z(),
+                 l.p_match.x(), l.p_match.y(), l.p_match.z(), l.rms, l.inlier_ratio, l.correction_m, l.correction_rad,
+                 l.icp_s, l.graph_s, l.spline_s, l.apply_s, l.wall_s, l.windows_meanwhile);
+  }
+  return std::fclose(f) == 0;
 }
 
 }  // namespace clic::estimator

@@ -220,8 +220,17 @@ void Session::Finish(double processing_s) {
   finished_ = true;
   if (rerun_) CatchUp(-1.0);
   Estimator& est = *run_.estimator;
+  est.FinishLoops();
   run_.writer->Write(est.TakeFinalPoses());
   run_.writer->Write(est.TakeRemainingPoses());
+  if (options_.loop.enable) {
+    // trajectory.tum holds the poses as they became final; this one the trajectory after every
+    // loop correction (the paper's "w/ loop").
+    TrajectoryWriter corrected(PathIn(o_.out_dir, "trajectory_loop.tum"));
+    corrected.Write(est.CorrectedPoses());
+    if (!corrected.Ok()) log_.Error("cannot write ", PathIn(o_.out_dir, "trajectory_loop.tum"));
+    if (!WriteLoops(PathIn(o_.out_dir, "loops.csv"), est.Timings())) log_.Error("cannot write ", PathIn(o_.out_dir, "loops.csv"));
+  }
   for (const auto& keyscan : est.TakeNewKeyscans()) run_.map.Add(keyscan);
   const Timing timing = MergedTimings();
   WriteTiming(PathIn(o_.out_dir, "timing.json"), timing, processing_s, DataSeconds());

@@ -120,4 +120,75 @@ bool RelativePoseFactor::Evaluate(double const* const* parameters, double* resid
   return true;
 }
 
+AngularVelocityFactor::AngularVelocityFactor(const Eigen::Vector3d& w_b, double u, double inv_dt, double sigma)
+    : w_(w_b), u_(u), inv_dt_(inv_dt), weight_(1.0 / sigma) {}
+
+bool AngularVelocityFactor::Evaluate(double const* const* parameters, double* residuals, double** jacobians) const {
+  const spline::So3Segment<kOrder> rot(parameters, u_, inv_dt_);
+  spline::So3Jacobian<kOrder> J;
+  const Eigen::Vector3d w = rot.AngularVelocity(jacobians ? &J : nullptr);
+  Eigen::Map<Eigen::Vector3d> residual_out(residuals);
+  residual_out = weight_ * (w - w_);
+  if (!jacobians) return true;
+  for (int m = 0; m < kOrder; ++m) {
+    if (!jacobians[m]) continue;
+    const Eigen::Matrix3d J_m = weight_ * J.d_knot[m];
+    SetQuatJacobian<3>(Eigen::Quaterniond(Eigen::Map<const Eigen::Quaterniond>(parameters[m])), J_m, jacobians[m]);
+  }
+  return true;
+}
+
+BodyVelocityFactor::BodyVelocityFactor(const Eigen::Vector3d& v_b, double u, double inv_dt, double sigma)
+    : v_(v_b), u_(u), inv_dt_(inv_dt), weight_(1.0 / sigma) {}
+
+bool BodyVelocityFactor::Evaluate(double const* const* parameters, double* residuals, double** jacobians) const {
+  const spline::So3Segment<kOrder> rot(parameters, u_, inv_dt_);
+  const spline::RdSegment<kOrder> pos(parameters + kOrder, u_, inv_dt_);
+  spline::So3Jacobian<kOrder> J_rot;
+  spline::RdJacobian<kOrder> J_vel;
+  const Eigen::Quaterniond R = rot.Rotation(jacobians ? &J_rot : nullptr);
+  const Eigen::Vector3d v = pos.Velocity(jacobians ? &J_vel : nullptr);
+  const Eigen::Matrix3d Rt = R.toRotationMatrix().transpose();
+  const Eigen::Vector3d v_b = Rt * v;
+  Eigen::Map<Eigen::Vector3d> residual_out(residuals);
+  residual_out = weight_ * (v_b - v_);
+  if (!jacobians) return true;
+  const Eigen::Matrix3d dr_deps = weight_ * so3::Hat(v_b);
+  for (int m = 0; m < kOrder; ++m) {
+    if (jacobians[m]) {
+      const Eigen::Matrix3d J_m = dr_deps * J_rot.d_knot[m];
+      SetQuatJacobian<3>(Eigen::Quaterniond(Eigen::Map<const Eigen::Quaterniond>(parameters[m])), J_m, jacobians[m]);
+    }
+    if (jacobians[kOrder + m]) SetJacobian<3, 3>((weight_ * J_vel.weight[m] * Rt).eval(), jacobians[kOrder + m]);
+  }
+  return true;
+}
+
+PoseGraphEdgeFactor::PoseGraphEdgeFactor(const Eigen::Quaterniond& dq_i_j, const Eigen::Vector3d& dp_i_j,
+                                         const Matrix6d& sqrt_info)
+    : dq_(dq_i_j.normalized()), dp_(dp_i_j), sqrt_info_(sqrt_info) {}
+
+bool PoseGraphEdgeFactor::Evaluate(double const* const* parameters, double* residuals, double** jacobians) const {
+  const Eigen::Map<const Eigen::Quaterniond> q_i(parameters[0]), q_j(parameters[2]);
+  const Eigen::Map<const Eigen::Vector3d> p_i(parameters[1]), p_j(parameters[3]);
+  const Eigen::Matrix3d Ri_t = q_i.toRotationMatrix().transpose();
+  const Eigen::Vector3d dp_est = Ri_t * (p_j - p_i);
+  Eigen::Matrix<double, 6, 1> e;
+  e.head<3>() = so3::Log(Eigen::Quaterniond(dq_.conjugate() * q_i.conjugate() * q_j));
+  e.tail<3>() = dp_est - dp_;
+  Eigen::Map<Eigen::Matrix<double, 6, 1>> residual_out(residuals);
+  residual_out = sqrt_info_ * e;
+  if (!jacobians) return true;
+  const Eigen::Matrix3d jr_inv = so3::RightJacobianInverse(e.head<3>().eval());
+  if (jacobians[0]) {
+    Mat63 J;
+    J << -jr_inv * (q_j.conjugate() * q_i).toRotationMatrix(), so3::Hat(dp_est);
+    SetQuatJacobian<6>(Eigen::Quaterniond(q_i), (sqrt_info_ * J).eval(), jacobians[0]);
+  }
+  if (jacobians[1]) SetJacobian<6, 3>((-sqrt_info_.rightCols<3>() * Ri_t).eval(), jacobians[1]);
+  if (jacobians[2]) SetQuatJacobian<6>(Eigen::Quaterniond(q_j), (sqrt_info_.leftCols<3>() * jr_inv).eval(), jacobians[2]);
+  if (jacobians[3]) SetJacobian<6, 3>((sqrt_info_.rightCols<3>() * Ri_t).eval(), jacobians[3]);
+  return true;
+}
+
 }  // namespace clic::factor

@@ -1,0 +1,158 @@
+// Loop closure in the estimator (loop.enable): keyscans recorded for detection, a candidate's
+// correction started on copies (loop::CloseLoop) and applied between windows: the control points,
+// the keyscans, a prior re-anchored at the corrected states and the local map rebuilt.
+#include <Eigen/Eigenvalues>
+
+#include <algorithm>
+#include <chrono>
+
+#include "loop_job.h"
+
+namespace clic::estimator {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double Seconds(Clock::time_point since) { return std::chrono::duration<double>(Clock::now() - since).count(); }
+
+/// T' = delta * T for a control point (world-frame correction).
+void Correct(const Eigen::Isometry3d& delta, Eigen::Quaterniond* q, Eigen::Vector3d* p) {
+  const Eigen::Quaterniond dq(delta.linear());
+  *q = (dq * *q).normalized();
+  *p = delta * *p;
+}
+
+}  // namespace
+
+void Estimator::AddLoopKeyscan(int64_t t_ns, const Eigen::Isometry3d& T_w_i, const std::vector<Eigen::Vector3d>& points_w) {
+  if (!keyscans_.empty()) path_m_ += (T_w_i.translation() - keyscans_.back().T_w_i.translation()).norm();
+  loop::Keyscan k;
+  k.t_ns = t_ns;
+  k.T_w_i = T_w_i;
+  k.points_i = std::make_shared<const std::vector<Eigen::Vector3f>>(loop::KeyscanPoints(points_w, T_w_i, o_.loop.keyscan_voxel));
+  k.path_m = path_m_;
+  keyscans_.push_back(std::move(k));
+}
+
+void Estimator::UpdateLoop(int64_t now_ns) {
+  if (loop_job_) {
+    // (a deferred job -- loop.async false -- runs here, in line)
+    if (loop_job_->result.wait_for(std::chrono::seconds(0)) == std::future_status::timeout) return;
+    const loop::LoopCorrection c = loop_job_->result.get();
+    const auto wall_start = loop_job_->wall_start;
+    const int64_t windows = timing_.windows - loop_job_->windows_at_start;
+    loop_job_.reset();
+    if (!c.accepted) {
+      ++timing_.loop_refusals;
+      log_.Info("loop candidate refused: keyscan ", c.current, " (", NsToSec(keyscans_[c.current].t_ns - t0_),
+                " s) against ", c.match, " (", NsToSec(keyscans_[c.match].t_ns - t0_), " s): ", c.icp.reason,
+                " (rms ", c.icp.rms, " m, ", c.icp.inlier_ratio * 100.0, " % on planes, correction ", c.icp.correction_m,
+                " m, ", c.icp.correction_rad, " rad)");
+      return;
+    }
+    const auto t_apply = Clock::now();
+    ApplyLoop(c, now_ns);
+    Timing::Loop e;
+    e.t_ns = now_ns;
+    e.current_ns = keyscans_[c.current].t_ns;
+    e.match_ns = keyscans_[c.match].t_ns;
+    e.p_current = keyscans_[c.current].T_w_i.translation();
+    e.p_match = keyscans_[c.match].T_w_i.translation();
+    e.rms = c.icp.rms;
+    e.inlier_ratio = c.icp.inlier_ratio;
+    e.correction_m = c.icp.correction_m;
+    e.correction_rad = c.icp.correction_rad;
+    e.icp_s = c.icp_s;
+    e.graph_s = c.graph_s;
+    e.spline_s = c.spline_s;
+    e.apply_s = Seconds(t_apply);
+    e.wall_s = Seconds(wall_start);
+    e.windows_meanwhile = static_cast<int>(windows);
+    timing_.loops.push_back(e);
+    log_.Info("loop closed: keyscan ", c.current, " (", NsToSec(e.current_ns - t0_), " s) with ", c.match, " (",
+              NsToSec(e.match_ns - t0_), " s, ", keyscans_[c.current].path_m - keyscans_[c.match].path_m,
+              " m before): corrected by ", e.correction_m, " m, ", e.correction_rad, " rad (ICP rms ", e.rms, " m, ",
+              e.inlier_ratio * 100.0, " % on planes); ICP ", e.icp_s, " s, pose graph ", e.graph_s, " s, spline ",
+              e.spline_s, " s, applied in ", e.apply_s, " s; ", e.windows_meanwhile, " windows solved meanwhile");
+    return;
+  }
+  if (keyscans_.empty() || (loop_tried_ns_ && now_ns - *loop_tried_ns_ < SecToNs(o_.loop.min_interval_s))) return;
+  const int current = static_cast<int>(keyscans_.size()) - 1;
+  const auto match = loop::FindCandidate(keyscans_, current, o_.loop);
+  if (!match) return;
+  loop_tried_ns_ = now_ns;
+  ++timing_.loop_candidates;
+  loop_job_ = std::make_unique<LoopJob>();
+  loop_job_->wall_start = Clock::now();
+  loop_job_->windows_at_start = timing_.windows;
+  // Copies: the odometry goes on changing both while the correction is computed.
+  auto job = [keyscans = keyscans_, traj = *trajectory_, current, m = *match, o = o_.loop]() {
+    return loop::CloseLoop(keyscans, current, m, traj, o);
+  };
+  loop_job_->result = std::async(o_.loop.async ? std::launch::async : std::launch::deferred, std::move(job));
+  if (!o_.loop.async) UpdateLoop(now_ns);  // deferred: computed and applied now
+}
+
+void Estimator::ApplyLoop(const loop::LoopCorrection& c, int64_t now_ns) {
+  spline::CubicTrajectory& traj = *trajectory_;
+  // The control points: the corrected range, and every later one by the current keyscan's correction.
+  for (int64_t k = c.first_knot; k <= c.last_knot; ++k) {
+    traj.RotationKnot(k) = c.rotation_knots[static_cast<size_t>(k - c.first_knot)];
+    traj.PositionKnot(k) = c.position_knots[static_cast<size_t>(k - c.first_knot)];
+  }
+  for (int64_t k = c.last_knot + 1; k < static_cast<int64_t>(traj.NumKnots()); ++k) {
+    Correct(c.delta, &traj.RotationKnot(k), &traj.PositionKnot(k));
+  }
+  // The keyscans: the pose graph's nodes corrected, the later ones by the current's correction.
+  for (size_t i = 0; i < c.keyscan_poses.size(); ++i) keyscans_[c.graph_first + i].T_w_i = c.keyscan_poses[i];
+  for (size_t k = static_cast<size_t>(c.current) + 1; k < keyscans_.size(); ++k) keyscans_[k].T_w_i = c.delta * keyscans_[k].T_w_i;
+  // The prior was linearized at the old states: dropped. The blocks it held (the control points
+  // the next window shares with the past, the biases, the offsets) keep an anchor: uncorrelated,
+  // at their corrected values, with the prior's marginal standard deviations.
+  if (prior_) {
+    std::vector<factor::PriorBlock> blocks = prior_->Blocks();
+    for (factor::PriorBlock& b : blocks) b.x0.assign(b.address, b.address + b.size);
+    const Eigen::MatrixXd& S = prior_->SqrtInformation();
+    const Eigen::MatrixXd H = S.transpose() * S;
+    Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(H);
+    const double floor = std::max(1e-12, 1e-9 * es.eigenvalues().maxCoeff());
+    Eigen::VectorXd inv = es.eigenvalues();
+    for (int i = 0; i < inv.size(); ++i) inv[i] = inv[i] > floor ? 1.0 / inv[i] : 0.0;
+    const Eigen::VectorXd var = (es.eigenvectors() * inv.asDiagonal() * es.eigenvectors().transpose()).diagonal();
+    Eigen::VectorXd w(var.size());
+    for (int i = 0; i < var.size(); ++i) w[i] = var[i] > 0.0 ? 1.0 / std::sqrt(var[i]) : 0.0;
+    prior_ = std::make_unique<factor::PriorFactor>(std::move(blocks), Eigen::MatrixXd(w.asDiagonal()),
+                                                   Eigen::VectorXd::Zero(w.size()));
+  }
+  smoothing_.clear();  // their linearization points moved too
+  for (auto& [id, l] : persistent_) l.T_w_ca = c.delta * l.T_w_ca;  // held anchors of far landmarks
+  // The local map again, from the corrected keyscans around the current position.
+  const auto now_pose = traj.PoseAt(std::min(now_ns, traj.MaxTimeNs()));
+  map_ = std::make_unique<lidar::LocalMap>(o_.map);
+  const double r_sq = o_.map.radius * o_.map.radius;
+  for (const loop::Keyscan& k : keyscans_) {
+    if (now_pose && (k.T_w_i.translation() - now_pose->p_w_b).squaredNorm() > r_sq) continue;
+    std::vector<Eigen::Vector3d> world;
+    world.reserve(k.points_i->size());
+    for (const Eigen::Vector3f& p : *k.points_i) world.push_back(k.T_w_i * p.cast<double>());
+    map_->AddKeyscan(k.t_ns, k.T_w_i, world);
+  }
+}
+
+void Estimator::FinishLoops() {
+  if (!loop_job_ || !trajectory_) return;
+  loop_job_->result.wait();
+  UpdateLoop(WindowStart(next_window_));
+}
+
+std::vector<spline::TimedPose> Estimator::CorrectedPoses() const {
+  std::vector<spline::TimedPose> out;
+  if (!trajectory_ || first_output_ns_ < 0) return out;
+  const int64_t step = SecToNs(1.0 / o_.output_rate_hz);
+  for (int64_t t = first_output_ns_; t < next_output_ns_; t += step) {
+    const auto pose = trajectory_->PoseAt(t);
+    if (pose) out.push_back({t, pose->q_w_b, pose->p_w_b});
+  }
+  return out;
+}
+
+}  // namespace clic::estimator

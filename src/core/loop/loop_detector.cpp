@@ -1,0 +1,140 @@
+#include "clic/loop/loop_detector.h"
+
+#include <Eigen/Cholesky>
+#include <Eigen/Eigenvalues>
+
+#include <algorithm>
+#include <cmath>
+#include <unordered_set>
+
+#include "clic/lidar/local_map.h"
+#include "clic/common/time.h"
+#include "clic/lie/so3.h"
+
+namespace clic::loop {
+
+std::vector<Eigen::Vector3f> KeyscanPoints(const std::vector<Eigen::Vector3d>& points_w, const Eigen::Isometry3d& T_w_i,
+                                           double voxel) {
+  const Eigen::Isometry3d T_i_w = T_w_i.inverse();
+  const double inv = 1.0 / voxel;
+  std::unordered_set<int64_t> taken;
+  std::vector<Eigen::Vector3f> out;
+  for (const Eigen::Vector3d& p_w : points_w) {
+    const Eigen::Vector3d p = T_i_w * p_w;
+    // 21 bits per axis: +-1e6 voxels, far beyond any LiDAR range.
+    const auto cell = [inv](double x) { return (static_cast<int64_t>(std::floor(x * inv)) + (1 << 20)) & 0x1fffff; };
+    const int64_t key = (cell(p.x()) << 42) | (cell(p.y()) << 21) | cell(p.z());
+    if (taken.insert(key).second) out.push_back(p.cast<float>());
+  }
+  return out;
+}
+
+std::optional<int> FindCandidate(const std::vector<Keyscan>& keyscans, int current, const LoopOptions& o) {
+  if (current < 0 || current >= static_cast<int>(keyscans.size())) return std::nullopt;
+  const Keyscan& cur = keyscans[static_cast<size_t>(current)];
+  std::optional<int> best;
+  double best_d = o.search_radius;
+  for (int k = 0; k + o.min_index_gap <= current; ++k) {
+    const Keyscan& ks = keyscans[static_cast<size_t>(k)];
+    if (NsToSec(cur.t_ns - ks.t_ns) < o.min_time_gap_s) continue;
+    const double d = (ks.T_w_i.translation() - cur.T_w_i.translation()).norm();
+    if (d <= best_d) {
+      best_d = d;
+      best = k;
+    }
+  }
+  return best;
+}
+
+IcpResult VerifyLoop(const std::vector<Keyscan>& keyscans, int current, int match, const LoopOptions& o) {
+  IcpResult r;
+  const Keyscan& cur = keyscans[static_cast<size_t>(current)];
+  lidar::LocalMapOptions mo;
+  mo.radius = 1e9;  // never pruned
+  mo.knn = o.knn;
+  mo.max_neighbor_distance = o.max_neighbor_distance;
+  mo.plane_threshold = o.plane_threshold;
+  lidar::LocalMap submap(mo);
+  // The keyscans around the candidate, none of those just before the current one.
+  const int lo = std::max(0, match - o.submap_half_width);
+  const int hi = std::min(current - o.min_index_gap, match + o.submap_half_width);
+  for (int k = lo; k <= hi; ++k) {
+    const Keyscan& ks = keyscans[static_cast<size_t>(k)];
+    std::vector<Eigen::Vector3d> world;
+    world.reserve(ks.points_i->size());
+    for (const Eigen::Vector3f& p : *ks.points_i) world.push_back(ks.T_w_i * p.cast<double>());
+    submap.AddKeyscan(ks.t_ns, ks.T_w_i, world);
+  }
+  const std::vector<Eigen::Vector3f>& pts = *cur.points_i;
+  if (pts.empty() || submap.Empty()) {
+    r.reason = "empty keyscan or submap";
+    return r;
+  }
+  Eigen::Matrix3d R = cur.T_w_i.linear();
+  Eigen::Vector3d t = cur.T_w_i.translation();
+  int inliers = 0;
+  double sq = 0.0;
+  Eigen::Matrix3d nn = Eigen::Matrix3d::Zero(), rr = Eigen::Matrix3d::Zero();
+  double p_sq = 0.0;
+  for (r.iterations = 0; r.iterations < o.icp_iterations; ++r.iterations) {
+    // Point-to-plane Gauss-Newton, right perturbation of R and additive t:
+    //   r = n^T (R p + t) + d,  dr/d theta = (p x R^T n)^T,  dr/dt = n^T.
+    Eigen::Matrix<double, 6, 6> H = Eigen::Matrix<double, 6, 6>::Zero();
+    Eigen::Matrix<double, 6, 1> b = Eigen::Matrix<double, 6, 1>::Zero();
+    inliers = 0;
+    sq = 0.0;
+    nn.setZero();
+    rr.setZero();
+    p_sq = 0.0;
+    for (const Eigen::Vector3f& pf : pts) {
+      const Eigen::Vector3d p = pf.cast<double>();
+      const Eigen::Vector3d q = R * p + t;
+      const auto plane = submap.FindPlane(q);
+      if (!plane) continue;
+      const double res = plane->normal.dot(q) + plane->d;
+      if (std::abs(res) > o.icp_max_residual) continue;
+      Eigen::Matrix<double, 6, 1> J;
+      J.head<3>() = p.cross(R.transpose() * plane->normal);
+      J.tail<3>() = plane->normal;
+      H += J * J.transpose();
+      b += J * res;
+      sq += res * res;
+      ++inliers;
+      nn += plane->normal * plane->normal.transpose();
+      rr += J.head<3>() * J.head<3>().transpose();
+      p_sq += p.squaredNorm();
+    }
+    if (inliers < 6) break;
+    const Eigen::Matrix<double, 6, 1> dx = -(H + 1e-6 * Eigen::Matrix<double, 6, 6>::Identity()).ldlt().solve(b);
+    R = R * so3::Exp(Eigen::Vector3d(dx.head<3>())).toRotationMatrix();
+    t += dx.tail<3>();
+    if (dx.head<3>().norm() < 1e-5 && dx.tail<3>().norm() < 1e-4) break;
+  }
+  r.T_w_i.linear() = R;
+  r.T_w_i.translation() = t;
+  r.inlier_ratio = static_cast<double>(inliers) / static_cast<double>(pts.size());
+  r.rms = inliers > 0 ? std::sqrt(sq / inliers) : 0.0;
+  if (inliers > 0) {
+    const double c_t = Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(nn / inliers).eigenvalues().minCoeff();
+    const double c_r = Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(rr / p_sq).eigenvalues().minCoeff();
+    r.constraint = std::min(c_t, c_r);
+  }
+  r.correction_m = (t - cur.T_w_i.translation()).norm();
+  r.correction_rad = Eigen::AngleAxisd(cur.T_w_i.linear().transpose() * R).angle();
+  const double travelled = cur.path_m - keyscans[static_cast<size_t>(match)].path_m;
+  if (r.inlier_ratio < o.min_inlier_ratio) {
+    r.reason = "too few points on the submap's planes";
+  } else if (r.constraint < o.min_constraint) {
+    r.reason = "the matched planes leave a direction unconstrained";
+  } else if (!(r.rms < o.fitness_threshold)) {
+    r.reason = "fitness above the threshold";
+  } else if (r.correction_m > o.max_correction_m + o.max_correction_per_m * travelled ||
+             r.correction_rad > o.max_correction_rad) {
+    r.reason = "a correction larger than the drift can explain";
+  } else {
+    r.accepted = true;
+  }
+  return r;
+}
+
+}  // namespace clic::loop
