@@ -108,6 +108,20 @@ geometry_msgs::TransformStamped ToTransform(const Eigen::Isometry3d& T, const st
   return t;
 }
 
+geometry_msgs::PoseStamped ToPoseStamped(const spline::TimedPose& p, const std::string& frame) {
+  geometry_msgs::PoseStamped ps;
+  ps.header.frame_id = frame;
+  ps.header.stamp = FromNs(p.t_ns);
+  ps.pose.position.x = p.p_w_b.x();
+  ps.pose.position.y = p.p_w_b.y();
+  ps.pose.position.z = p.p_w_b.z();
+  ps.pose.orientation.x = p.q_w_b.x();
+  ps.pose.orientation.y = p.q_w_b.y();
+  ps.pose.orientation.z = p.q_w_b.z();
+  ps.pose.orientation.w = p.q_w_b.w();
+  return ps;
+}
+
 nav_msgs::Odometry ToOdometry(const estimator::Estimator::State& s, const Eigen::Vector3d& w_body, const NodeOptions& o) {
   nav_msgs::Odometry odom;
   odom.header.stamp = FromNs(s.t_ns);
@@ -318,17 +332,7 @@ void ClicNode::PublishWindow() {
   }
   for (const spline::TimedPose& p : session_->LastFinalPoses()) {
     if (path_.poses.empty() || p.t_ns - ToNs(path_.poses.back().header.stamp) >= 100000000) {  // 10 Hz path
-      geometry_msgs::PoseStamped ps;
-      ps.header.frame_id = node_.odom_frame;
-      ps.header.stamp = FromNs(p.t_ns);
-      ps.pose.position.x = p.p_w_b.x();
-      ps.pose.position.y = p.p_w_b.y();
-      ps.pose.position.z = p.p_w_b.z();
-      ps.pose.orientation.x = p.q_w_b.x();
-      ps.pose.orientation.y = p.q_w_b.y();
-      ps.pose.orientation.z = p.q_w_b.z();
-      ps.pose.orientation.w = p.q_w_b.w();
-      path_.poses.push_back(ps);
+      path_.poses.push_back(ToPoseStamped(p, node_.odom_frame));
     }
   }
   if (session_->Core().Timings().loops.size() != loops_published_) PublishLoops();
@@ -358,17 +362,7 @@ void ClicNode::PublishLoops() {
   for (const spline::TimedPose& p : est.CorrectedPoses()) {
     if (p.t_ns - last_ns < 100000000) continue;
     last_ns = p.t_ns;
-    geometry_msgs::PoseStamped ps;
-    ps.header.frame_id = node_.odom_frame;
-    ps.header.stamp = FromNs(p.t_ns);
-    ps.pose.position.x = p.p_w_b.x();
-    ps.pose.position.y = p.p_w_b.y();
-    ps.pose.position.z = p.p_w_b.z();
-    ps.pose.orientation.x = p.q_w_b.x();
-    ps.pose.orientation.y = p.q_w_b.y();
-    ps.pose.orientation.z = p.q_w_b.z();
-    ps.pose.orientation.w = p.q_w_b.w();
-    path_.poses.push_back(ps);
+    path_.poses.push_back(ToPoseStamped(p, node_.odom_frame));
   }
   visualization_msgs::MarkerArray markers;
   visualization_msgs::Marker lines, ends;
