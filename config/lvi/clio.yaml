@@ -11,6 +11,8 @@ imu:
   accel_walk: 5.0e-5
   gravity: 9.81
   time_offset: 0.0           # t_I (s): a sample stamped t was measured at t + t_I on the LiDAR clock
+  max_gyro: 34.9             # full scale (rad/s; 2000 deg/s): samples at or beyond it are saturated, dropped
+  max_accel: 156.9           # ... (m/s^2; 16 g)
 
 # --- LiDARs ------------------------------------------------------------------------------------
 lidars:

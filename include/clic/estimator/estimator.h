@@ -142,6 +142,8 @@ class Estimator {
   Eigen::Vector3d AccelBias() const;
   /// Gravity in the world frame (m/s^2): -z tilted by the estimated tilt.
   Eigen::Vector3d Gravity() const;
+  /// IMU samples dropped: not finite, unstamped, saturated, or not newer than the previous one.
+  int64_t DroppedImu() const { return dropped_imu_; }
   /// The current time offsets t_I and t_C (s; the configured ones until they are estimated).
   double ImuTimeOffset() const { return imu_time_offset_; }
   double CameraTimeOffset() const { return camera_time_offset_; }

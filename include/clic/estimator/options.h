@@ -30,6 +30,10 @@ struct ImuOptions {
   /// t_I (s): an IMU sample stamped t was measured at t + t_I on the LiDAR's clock (the start value
   /// when estimator.opt_time_offset estimates it).
   double time_offset = 0.0;
+  /// Full scale of the sensor (rad/s, m/s^2): a sample with a component at or beyond it is
+  /// saturated (clipped by the sensor) and dropped. Defaults: 2000 deg/s and 16 g.
+  double max_gyro = 34.9;
+  double max_accel = 156.9;
 };
 
 struct LidarSensorOptions {

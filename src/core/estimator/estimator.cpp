@@ -68,8 +68,31 @@ Eigen::Vector3d Estimator::AccelBias() const {
 }
 
 void Estimator::AddImu(const ImuSample& s) {
+  // Samples no estimate can use: dropped, each cause reported once (with how it was recognized).
+  if (!s.gyro.allFinite() || !s.accel.allFinite()) {
+    ++dropped_imu_;
+    log_.LogOnce(LogLevel::kWarn, "imu-nonfinite", "an IMU sample with a NaN or infinite value (at " +
+                 std::to_string(s.t_ns) + " ns): dropped, as is every such sample (reported once)");
+    return;
+  }
+  if (s.t_ns <= 0) {
+    ++dropped_imu_;
+    log_.LogOnce(LogLevel::kWarn, "imu-zero-stamp", "an IMU sample stamped " + std::to_string(s.t_ns) +
+                 " ns (zero or negative: no clock): dropped, as is every such sample (reported once)");
+    return;
+  }
+  if (s.gyro.cwiseAbs().maxCoeff() >= o_.imu.max_gyro || s.accel.cwiseAbs().maxCoeff() >= o_.imu.max_accel) {
+    ++dropped_imu_;
+    log_.LogOnce(LogLevel::kWarn, "imu-saturated", "a saturated IMU sample at " + std::to_string(s.t_ns) +
+                 " ns (a component at or beyond imu.max_gyro = " + std::to_string(o_.imu.max_gyro) +
+                 " rad/s or imu.max_accel = " + std::to_string(o_.imu.max_accel) +
+                 " m/s^2): dropped, as is every such sample (reported once)");
+    return;
+  }
   if (!imu_.empty() && s.t_ns <= imu_.back().t_ns) {
-    if (++dropped_imu_ == 1) log_.Warn("IMU sample at ", s.t_ns, " ns is not newer than the previous one: dropped");
+    ++dropped_imu_;
+    log_.LogOnce(LogLevel::kWarn, "imu-out-of-order", "IMU sample at " + std::to_string(s.t_ns) +
+                 " ns is not newer than the previous one: dropped, as is every such sample (reported once)");
     return;
   }
   imu_.push_back(s);

@@ -21,6 +21,11 @@ void LoadImu(const Config& c, ImuOptions* o) {
   o->rate_hz = c.Require<double>("imu.rate_hz");
   o->gravity = c.Get("imu.gravity", o->gravity);
   o->time_offset = c.Get("imu.time_offset", o->time_offset);
+  o->max_gyro = c.Get("imu.max_gyro", o->max_gyro);
+  o->max_accel = c.Get("imu.max_accel", o->max_accel);
+  if (!(o->max_gyro > 0.0) || !(o->max_accel > 0.0)) {
+    throw ConfigError("config " + c.Source() + ": imu.max_gyro and imu.max_accel must be > 0");
+  }
 }
 
 void LoadInit(const Config& c, InitializerOptions* o, double gravity) {
