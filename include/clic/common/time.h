@@ -1,5 +1,6 @@
 #pragma once
 /// Time inside the core: int64 nanoseconds (suffix _ns). Seconds appear only at the boundaries.
+#include <chrono>
 #include <cmath>
 #include <cstdint>
 
@@ -16,6 +17,11 @@ inline double NsToSec(int64_t ns) {
   const int64_t sec = ns / kNsPerSec;
   const int64_t rem = ns % kNsPerSec;
   return static_cast<double>(sec) + static_cast<double>(rem) * 1e-9;
+}
+
+/// Wall seconds since `since` on the steady clock (the stage timings).
+inline double SecondsSince(std::chrono::steady_clock::time_point since) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - since).count();
 }
 
 }  // namespace clic

@@ -77,6 +77,9 @@ struct Keyscan {
 std::vector<Eigen::Vector3f> KeyscanPoints(const std::vector<Eigen::Vector3d>& points_w, const Eigen::Isometry3d& T_w_i,
                                            double voxel);
 
+/// A keyscan's points in the world frame, at its pose.
+std::vector<Eigen::Vector3d> WorldPoints(const Keyscan& keyscan);
+
 /// The candidate for keyscan `current`: the index of the nearest older keyscan by position within
 /// the search radius and the gaps; nullopt if there is none.
 std::optional<int> FindCandidate(const std::vector<Keyscan>& keyscans, int current, const LoopOptions& o);

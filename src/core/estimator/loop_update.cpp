@@ -12,7 +12,6 @@ namespace clic::estimator {
 namespace {
 
 using Clock = std::chrono::steady_clock;
-double Seconds(Clock::time_point since) { return std::chrono::duration<double>(Clock::now() - since).count(); }
 
 /// T' = delta * T for a control point (world-frame correction).
 void Correct(const Eigen::Isometry3d& delta, Eigen::Quaterniond* q, Eigen::Vector3d* p) {
@@ -64,8 +63,8 @@ void Estimator::UpdateLoop(int64_t now_ns) {
     e.icp_s = c.icp_s;
     e.graph_s = c.graph_s;
     e.spline_s = c.spline_s;
-    e.apply_s = Seconds(t_apply);
-    e.wall_s = Seconds(wall_start);
+    e.apply_s = SecondsSince(t_apply);
+    e.wall_s = SecondsSince(wall_start);
     e.windows_meanwhile = static_cast<int>(windows);
     timing_.loops.push_back(e);
     log_.Info("loop closed: keyscan ", c.current, " (", NsToSec(e.current_ns - t0_), " s) with ", c.match, " (",
@@ -131,10 +130,7 @@ void Estimator::ApplyLoop(const loop::LoopCorrection& c, int64_t now_ns) {
   const double r_sq = o_.map.radius * o_.map.radius;
   for (const loop::Keyscan& k : keyscans_) {
     if (now_pose && (k.T_w_i.translation() - now_pose->p_w_b).squaredNorm() > r_sq) continue;
-    std::vector<Eigen::Vector3d> world;
-    world.reserve(k.points_i->size());
-    for (const Eigen::Vector3f& p : *k.points_i) world.push_back(k.T_w_i * p.cast<double>());
-    map_->AddKeyscan(k.t_ns, k.T_w_i, world);
+    map_->AddKeyscan(k.t_ns, k.T_w_i, loop::WorldPoints(k));
   }
 }
 

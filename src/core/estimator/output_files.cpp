@@ -110,10 +110,9 @@ bool WriteLoops(const std::string& path, const Timing& timing) {
   if (!f) return false;
   std::fprintf(f, "# t_s,current_s,match_s,current_x,current_y,current_z,match_x,match_y,match_z,icp_rms_m,"
                   "inlier_ratio,correction_m,correction_rad,icp_s,graph_s,spline_s,apply_s,wall_s,windows_meanwhile\n");
-  const auto s = [](int64_t ns) { return static_cast<double>(ns) * 1e-9; };
   for (const Timing::Loop& l : timing.loops) {
     std::fprintf(f, "%.9f,%.9f,%.9f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.5f,%.4f,%.4f,%.5f,%.4f,%.4f,%.4f,%.4f,%.4f,%d\n",
-                 s(l.t_ns), s(l.current_ns), s(l.match_ns), l.p_current.x(), l.p_current.y(), l.p_current.z(),
+                 NsToSec(l.t_ns), NsToSec(l.current_ns), NsToSec(l.match_ns), l.p_current.x(), l.p_current.y(), l.p_current.z(),
                  l.p_match.x(), l.p_match.y(), l.p_match.z(), l.rms, l.inlier_ratio, l.correction_m, l.correction_rad,
                  l.icp_s, l.graph_s, l.spline_s, l.apply_s, l.wall_s, l.windows_meanwhile);
   }

@@ -167,9 +167,9 @@ bool Session::CatchUp(double budget_s) {
     r.queue.pop_front();
     std::vector<spline::TimedPose> final_poses;
     if (Solve(&r.run, &final_poses) > 0) r.poses.insert(r.poses.end(), final_poses.begin(), final_poses.end());
-    if (budget_s >= 0.0 && std::chrono::duration<double>(Clock::now() - t_start).count() > budget_s) break;
+    if (budget_s >= 0.0 && SecondsSince(t_start) > budget_s) break;
   }
-  r.busy_s += std::chrono::duration<double>(Clock::now() - t_start).count();
+  r.busy_s += SecondsSince(t_start);
   if (!r.queue.empty()) return false;
   // Every message taken: the second run replaces the first.
   const std::string path = PathIn(o_.out_dir, "trajectory.tum");
@@ -178,7 +178,7 @@ bool Session::CatchUp(double budget_s) {
   run_ = std::move(r.run);  // the first run's estimator (and its front end thread) ends here
   last_final_ = std::move(r.poses);
   log_.Info("time offsets: the second run has caught up after ",
-            std::chrono::duration<double>(Clock::now() - r.started).count(), " s (", r.busy_s,
+            SecondsSince(r.started), " s (", r.busy_s,
             " s of it catching up) and replaces the first");
   rerun_.reset();
   ++restarts_;

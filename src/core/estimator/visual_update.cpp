@@ -20,7 +20,6 @@ namespace clic::estimator {
 namespace {
 
 using Clock = std::chrono::steady_clock;
-double Seconds(Clock::time_point since) { return std::chrono::duration<double>(Clock::now() - since).count(); }
 
 /// A full second of estimates (one per window) that moved by less than 0.5 ms over it.
 bool MovedLittle(const std::deque<double>& recent, size_t windows_per_second) {
@@ -124,7 +123,7 @@ void Estimator::AddImage(const Image& image) {
     return;  // the thread's tracking time is counted when its frames are taken
   }
   AddFrame(tracker_->Track(decoded ? *decoded : image, R_prev_cur));
-  timing_.stage_s["visual_frontend"] += Seconds(t_start);
+  timing_.stage_s["visual_frontend"] += SecondsSince(t_start);
 }
 
 void Estimator::TrackerLoop() {
@@ -147,7 +146,7 @@ void Estimator::TrackerLoop() {
     } else {
       carried_rotation_ = job.R_prev_cur;
     }
-    const double seconds = Seconds(t);
+    const double seconds = SecondsSince(t);
     lock.lock();
     track_done_.push_back(std::move(result));
     track_seconds_ += seconds;

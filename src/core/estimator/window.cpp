@@ -23,7 +23,6 @@ using Clock = std::chrono::steady_clock;
 constexpr double kStillSigma = 0.005;
 constexpr double kMinGyroBiasSigma = 1e-4;  // rad/s
 
-double Seconds(Clock::time_point since) { return std::chrono::duration<double>(Clock::now() - since).count(); }
 
 ceres::LinearSolverType ParseSolver(const std::string& name) {
   if (name == "dense_qr") return ceres::DENSE_QR;
@@ -87,12 +86,12 @@ void Estimator::Solve(int64_t w) {
   }
   auto t = Clock::now();
   ExtendAndInitialize(w, &win);
-  timing_.stage_s["trajectory_update"] += Seconds(t);
+  timing_.stage_s["trajectory_update"] += SecondsSince(t);
   if (camera_) {
     t = Clock::now();
     if (o_.opt_time_offset) AlignCameraTimeOffset(&win);
     UpdateVisualWindow(&win);
-    timing_.stage_s["visual_update"] += Seconds(t);
+    timing_.stage_s["visual_update"] += SecondsSince(t);
   }
   // While t_I converges, the associations made on the trajectory of the old offset hold it back: a
   // second round after the first solve (measured from 20 ms off: below 1 ms after 1.8 s instead of
@@ -102,29 +101,29 @@ void Estimator::Solve(int64_t w) {
   for (int round = 0; round < rounds; ++round) {
     t = Clock::now();
     Associate(&win);
-    timing_.stage_s["local_map"] += Seconds(t);
+    timing_.stage_s["local_map"] += SecondsSince(t);
     t = Clock::now();
     Optimize(&win, o_.solver.max_iterations);
-    timing_.stage_s["trajectory_update"] += Seconds(t);
+    timing_.stage_s["trajectory_update"] += SecondsSince(t);
   }
   t = Clock::now();
   Smooth();
-  timing_.stage_s["prior_update"] += Seconds(t);
+  timing_.stage_s["prior_update"] += SecondsSince(t);
   if (camera_) {
     t = Clock::now();
     RemoveVisualOutliers(&win);
     SlideVisualWindow(&win);
-    timing_.stage_s["visual_update"] += Seconds(t);
+    timing_.stage_s["visual_update"] += SecondsSince(t);
   }
   t = Clock::now();
   Marginalize(&win);
-  timing_.stage_s["prior_update"] += Seconds(t);
+  timing_.stage_s["prior_update"] += SecondsSince(t);
   t = Clock::now();
   // Knots marginalized before the oldest conditional no longer move: segments up to there are final.
   const int64_t map_ns = t0_ + ((w + 1) * o_.eta - 3) * dt_ns_;
   final_ns_ = std::max(final_ns_, map_ns - static_cast<int64_t>(smoothing_.size()) * o_.eta * dt_ns_);
   UpdateMap(map_ns);
-  timing_.stage_s["local_map"] += Seconds(t);
+  timing_.stage_s["local_map"] += SecondsSince(t);
   while (!imu_.empty() && ImuTime(imu_.front().t_ns) < win.end_ns) imu_.pop_front();
   if (o_.opt_time_offset) {
     const bool estimated = EstimatesTimeOffset(w);

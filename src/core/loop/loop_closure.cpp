@@ -10,7 +10,6 @@ namespace clic::loop {
 namespace {
 
 using Clock = std::chrono::steady_clock;
-double Seconds(Clock::time_point since) { return std::chrono::duration<double>(Clock::now() - since).count(); }
 
 spline::Pose ToPose(const Eigen::Isometry3d& T) {
   spline::Pose p;
@@ -30,7 +29,7 @@ LoopCorrection CloseLoop(const std::vector<Keyscan>& keyscans, int current, int 
   c.match = match;
   auto t = Clock::now();
   c.icp = VerifyLoop(keyscans, current, match, o);
-  c.icp_s = Seconds(t);
+  c.icp_s = SecondsSince(t);
   if (!c.icp.accepted) return c;
 
   // Stage 1: the keyscans from the candidate's submap to the current one. The submap's are the
@@ -63,7 +62,7 @@ LoopCorrection CloseLoop(const std::vector<Keyscan>& keyscans, int current, int 
     return c;
   }
   c.graph_iterations = graph.iterations;
-  c.graph_s = Seconds(t);
+  c.graph_s = SecondsSince(t);
 
   // Stage 2: the control points from the last held keyscan on follow the corrected poses.
   t = Clock::now();
@@ -99,7 +98,7 @@ LoopCorrection CloseLoop(const std::vector<Keyscan>& keyscans, int current, int 
     c.keyscan_poses.push_back(k > held_last && p ? ToIsometry(*p) : keyscans[static_cast<size_t>(k)].T_w_i);
   }
   c.delta = c.keyscan_poses.back() * keyscans[static_cast<size_t>(current)].T_w_i.inverse();
-  c.spline_s = Seconds(t);
+  c.spline_s = SecondsSince(t);
   c.accepted = true;
   return c;
 }

@@ -29,6 +29,13 @@ std::vector<Eigen::Vector3f> KeyscanPoints(const std::vector<Eigen::Vector3d>& p
   return out;
 }
 
+std::vector<Eigen::Vector3d> WorldPoints(const Keyscan& keyscan) {
+  std::vector<Eigen::Vector3d> world;
+  world.reserve(keyscan.points_i->size());
+  for (const Eigen::Vector3f& p : *keyscan.points_i) world.push_back(keyscan.T_w_i * p.cast<double>());
+  return world;
+}
+
 std::optional<int> FindCandidate(const std::vector<Keyscan>& keyscans, int current, const LoopOptions& o) {
   if (current < 0 || current >= static_cast<int>(keyscans.size())) return std::nullopt;
   const Keyscan& cur = keyscans[static_cast<size_t>(current)];
@@ -60,10 +67,7 @@ IcpResult VerifyLoop(const std::vector<Keyscan>& keyscans, int current, int matc
   const int hi = std::min(current - o.min_index_gap, match + o.submap_half_width);
   for (int k = lo; k <= hi; ++k) {
     const Keyscan& ks = keyscans[static_cast<size_t>(k)];
-    std::vector<Eigen::Vector3d> world;
-    world.reserve(ks.points_i->size());
-    for (const Eigen::Vector3f& p : *ks.points_i) world.push_back(ks.T_w_i * p.cast<double>());
-    submap.AddKeyscan(ks.t_ns, ks.T_w_i, world);
+    submap.AddKeyscan(ks.t_ns, ks.T_w_i, WorldPoints(ks));
   }
   const std::vector<Eigen::Vector3f>& pts = *cur.points_i;
   if (pts.empty() || submap.Empty()) {

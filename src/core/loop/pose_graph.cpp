@@ -1,13 +1,13 @@
 #include "clic/loop/pose_graph.h"
 
 #include <ceres/problem.h>
-#include <ceres/solver.h>
 
 #include <algorithm>
 #include <cmath>
 #include <memory>
 
 #include "clic/factor/so3_manifold.h"
+#include "sparse_lm.h"
 
 namespace clic::loop {
 namespace {
@@ -66,23 +66,8 @@ bool OptimizePoseGraph(std::vector<spline::Pose>* poses, const std::vector<PoseG
     problem.SetParameterBlockConstant(pose.p_w_b.data());
   }
 
-  ceres::Solver::Options so;
-  so.trust_region_strategy_type = ceres::LEVENBERG_MARQUARDT;
   // A chain with a few loops: its normal equations are sparse (banded plus the loop blocks).
-  so.linear_solver_type =
-      so.sparse_linear_algebra_library_type != ceres::NO_SPARSE ? ceres::SPARSE_NORMAL_CHOLESKY : ceres::DENSE_QR;
-  so.max_num_iterations = options.max_iterations;
-  so.function_tolerance = options.function_tolerance;
-  so.num_threads = options.threads;
-  ceres::Solver::Summary cs;
-  ceres::Solve(so, &problem, &cs);
-  out.iterations = std::max(0, static_cast<int>(cs.iterations.size()) - 1);  // without the initial evaluation
-  out.initial_cost = cs.initial_cost;
-  out.final_cost = cs.final_cost;
-  out.solve_time_s = cs.total_time_in_seconds;
-  out.converged = cs.termination_type == ceres::CONVERGENCE;
-  out.message = cs.message;
-  if (!cs.IsSolutionUsable()) return false;
+  if (!SolveSparseLm(&problem, options.max_iterations, options.function_tolerance, options.threads, &out)) return false;
   for (spline::Pose& pose : work) pose.q_w_b.normalize();
   *poses = std::move(work);
   return true;

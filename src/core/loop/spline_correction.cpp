@@ -1,7 +1,6 @@
 #include "clic/loop/spline_correction.h"
 
 #include <ceres/problem.h>
-#include <ceres/solver.h>
 
 #include <algorithm>
 #include <cmath>
@@ -9,6 +8,7 @@
 
 #include "clic/factor/pose_factors.h"
 #include "clic/factor/so3_manifold.h"
+#include "sparse_lm.h"
 
 namespace clic::loop {
 namespace {
@@ -146,27 +146,6 @@ void TargetErrors(const spline::CubicTrajectory& traj, const std::vector<Located
   }
 }
 
-/// Levenberg-Marquardt on the banded problem (each residual on 4 consecutive knots, up to
-/// thousands of knots): sparse normal equations. Returns whether the solution is usable.
-bool Solve(const SplineCorrectionOptions& options, ceres::Problem* problem, SplineCorrectionSummary* out) {
-  ceres::Solver::Options so;
-  so.trust_region_strategy_type = ceres::LEVENBERG_MARQUARDT;
-  so.linear_solver_type =
-      so.sparse_linear_algebra_library_type != ceres::NO_SPARSE ? ceres::SPARSE_NORMAL_CHOLESKY : ceres::DENSE_QR;
-  so.max_num_iterations = options.max_iterations;
-  so.function_tolerance = options.function_tolerance;
-  so.num_threads = options.threads;
-  ceres::Solver::Summary cs;
-  ceres::Solve(so, problem, &cs);
-  out->iterations = std::max(0, static_cast<int>(cs.iterations.size()) - 1);  // without the initial evaluation
-  out->initial_cost = cs.initial_cost;
-  out->final_cost = cs.final_cost;
-  out->solve_time_s = cs.total_time_in_seconds;
-  out->converged = cs.termination_type == ceres::CONVERGENCE;
-  out->message = cs.message;
-  return cs.IsSolutionUsable();
-}
-
 }  // namespace
 
 bool CorrectSpline(spline::CubicTrajectory* traj, int64_t first_knot, int64_t last_knot,
@@ -213,7 +192,8 @@ bool CorrectSpline(spline::CubicTrajectory* traj, int64_t first_knot, int64_t la
     }
   }
 
-  if (!Solve(options, &problem, &out)) {
+  // The banded problem (each residual on 4 consecutive knots, up to thousands of knots).
+  if (!SolveSparseLm(&problem, options.max_iterations, options.function_tolerance, options.threads, &out)) {
     for (int64_t k = first_knot; k <= last_knot; ++k) {
       traj->RotationKnot(k) = saved[static_cast<size_t>(k - first_knot)].q_w_b;
       traj->PositionKnot(k) = saved[static_cast<size_t>(k - first_knot)].p_w_b;
