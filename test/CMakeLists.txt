@@ -59,6 +59,9 @@ target_compile_definitions(test_clic PRIVATE CLIC_SOURCE_DIR="${PROJECT_SOURCE_D
 clic_add_gtest(test_time_offsets integration/test_time_offsets.cpp)
 target_link_libraries(test_time_offsets PRIVATE clic_sim)
 target_compile_definitions(test_time_offsets PRIVATE CLIC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+clic_add_gtest(test_robustness integration/test_robustness.cpp)
+target_link_libraries(test_robustness PRIVATE clic_sim)
+target_compile_definitions(test_robustness PRIVATE CLIC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 if(CLIC_WITH_ROS)
   clic_add_gtest(test_ros_shell ros/test_ros_shell.cpp)

@@ -12,6 +12,29 @@
 
 namespace clic::test {
 
+/// A simulated scan as the estimator takes it (stamps: base + the simulator's time).
+inline LidarScan ToLidarScan(const sim::LidarScan& scan, int64_t base) {
+  LidarScan out;
+  out.lidar = scan.lidar;
+  out.start_ns = base + scan.start_ns;
+  out.end_ns = out.start_ns;
+  std::vector<uint32_t> per_ring(64, 0);  // unorganized: the order of appearance within each ring
+  for (size_t i = 0; i < scan.points.size(); ++i) {
+    const sim::LidarPoint& p = scan.points[i];
+    if (!p.valid) continue;
+    LidarPoint q;
+    q.p = p.p;
+    q.intensity = p.intensity;
+    q.t_ns = base + p.t_ns;
+    q.ring = p.ring;
+    q.column = scan.height > 1 ? static_cast<uint32_t>(i % scan.width) : per_ring[p.ring]++;
+    out.end_ns = std::max(out.end_ns, q.t_ns);
+    out.points.push_back(q);
+  }
+  out.rings = scan.height > 1 ? scan.height : 16;
+  return out;
+}
+
 /// Feeds the simulator's measurements, in recording order, to the estimator (collecting its final
 /// poses) or to a session (which writes them).
 class Feeder : public sim::SimSink {
@@ -24,24 +47,7 @@ class Feeder : public sim::SimSink {
     Drain();
   }
   void Lidar(const sim::LidarScan& scan, int64_t, int64_t) override {
-    LidarScan out;
-    out.lidar = scan.lidar;
-    out.start_ns = base_ + scan.start_ns;
-    out.end_ns = out.start_ns;
-    std::vector<uint32_t> per_ring(64, 0);  // unorganized: the order of appearance within each ring
-    for (size_t i = 0; i < scan.points.size(); ++i) {
-      const sim::LidarPoint& p = scan.points[i];
-      if (!p.valid) continue;
-      LidarPoint q;
-      q.p = p.p;
-      q.intensity = p.intensity;
-      q.t_ns = base_ + p.t_ns;
-      q.ring = p.ring;
-      q.column = scan.height > 1 ? static_cast<uint32_t>(i % scan.width) : per_ring[p.ring]++;
-      out.end_ns = std::max(out.end_ns, q.t_ns);
-      out.points.push_back(q);
-    }
-    out.rings = scan.height > 1 ? scan.height : 16;
+    const LidarScan out = ToLidarScan(scan, base_);
     if (session_) session_->AddScan(out); else est_->AddScan(out);
     Drain();
   }

@@ -28,4 +28,23 @@ grep -q "missing required key 'imu.gyro_noise'" "$work/bad.log" || fail "no clea
 grep -q "has no messages on: /imu_raw /points_raw (it has: " "$work/bad2.log" || fail "no clear message for missing topics: $(cat "$work/bad2.log")"
 "$offline" --config "$src/config/viral/clio.yaml" --bag "$work/seq/sequence.bag" --out "$work/bad3" --set lidars.0.stamp=end > "$work/bad3.log" 2>&1 && fail "a bad stamp convention was accepted"
 grep -q "expected scan_start or scan_end" "$work/bad3.log" || fail "no clear message for the stamp convention"
-echo "clic_offline end to end: outputs, APE and errors as expected"
+# Nothing lost on Ctrl-C or a kill: SIGINT / SIGTERM mid-run (once trajectory.tum, written as
+# windows become final, has 100 poses) still write timing.json, map.pcd and config_used.yaml.
+full=$(grep -vc '^#' "$work/out/trajectory.tum")
+for sig in INT TERM; do
+  "$offline" --config "$src/config/viral/clio.yaml" --bag "$work/seq/sequence.bag" --out "$work/sig$sig" > "$work/sig$sig.log" 2>&1 &
+  pid=$!
+  for _ in $(seq 1 500); do
+    n=$(grep -vc '^#' "$work/sig$sig/trajectory.tum" 2>/dev/null || true)
+    [ "${n:-0}" -ge 100 ] && break
+    sleep 0.01
+  done
+  kill -$sig $pid 2>/dev/null
+  wait $pid || fail "clic_offline exited with $? on SIG$sig: $(tail -3 "$work/sig$sig.log")"
+  grep -q "interrupted: writing the results so far" "$work/sig$sig.log" || fail "SIG$sig came too late (the run had finished) or was not handled"
+  for f in trajectory.tum timing.json config_used.yaml map.pcd; do [ -s "$work/sig$sig/$f" ] || fail "SIG$sig: missing $f"; done
+  n=$(grep -vc '^#' "$work/sig$sig/trajectory.tum")
+  [ "$n" -ge 100 ] && [ "$n" -lt "$full" ] || fail "SIG$sig: $n poses (full run: $full)"
+  echo "SIG$sig: $n of $full poses, timing.json and map.pcd written"
+done
+echo "clic_offline end to end: outputs, APE, errors and signals as expected"

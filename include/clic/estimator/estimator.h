@@ -82,6 +82,18 @@ struct Timing {
   };
   std::vector<Loop> loops;
   int64_t loop_candidates = 0, loop_refusals = 0;
+  /// Faults met (each reported once in the log; counted here): IMU gaps beyond
+  /// health.max_imu_gap_s, windows a LiDAR or the camera was silent in, scans and images dropped
+  /// for a clock far off the IMU's.
+  int64_t imu_gaps = 0, lidar_silent_windows = 0, camera_silent_windows = 0, clock_skew_drops = 0;
+  /// Session: every time the run started over (a divergence, or time going back).
+  struct Reset {
+    int64_t t_ns = 0;   ///< stamp of the message that triggered it (or the diverged window's end)
+    std::string cause;  ///< "velocity", "bias", "nonfinite", "solver", "association", "imu-only", "time-jump"
+    std::string what;   ///< the log line's detail
+    bool seeded = false;  ///< re-initialized from the last healthy state (else a static initialization)
+  };
+  std::vector<Reset> resets;
   double Total() const {
     double t = 0.0;
     for (const auto& [name, s] : stage_s) t += s;
@@ -119,8 +131,23 @@ class Estimator {
     Eigen::Vector3d v_w = Eigen::Vector3d::Zero();
     Eigen::Vector3d gyro_bias = Eigen::Vector3d::Zero();
     Eigen::Vector3d accel_bias = Eigen::Vector3d::Zero();
+    Eigen::Vector2d gravity_tilt = Eigen::Vector2d::Zero();
   };
   std::optional<State> LatestState() const;
+  /// Divergence (health.*): a window's state beyond physical bounds, its solve failed, the map
+  /// alignment lost or the IMU alone for too long. The estimator then solves no more windows and
+  /// emits no more poses (those final before the diverged window are still taken); the Session
+  /// starts a new one. cause: see Timing::Reset.
+  struct Divergence {
+    int64_t t_ns = 0;  ///< end of the window it was detected in
+    std::string cause, what;
+  };
+  const std::optional<Divergence>& Diverged() const { return divergence_; }
+  /// The state at the end of the last window that passed every health check (nullopt: none yet).
+  const std::optional<State>& LastHealthyState() const { return healthy_; }
+  /// Starts the trajectory from this state instead of a static initialization (a re-initialization
+  /// after a divergence); call before any measurement.
+  void Seed(const InitialState& state);
   /// World points of the keyscans that entered the local map since the last call.
   std::vector<std::vector<Eigen::Vector3d>> TakeNewKeyscans();
   /// The most recent scan with final poses, deskewed into the world frame (each point with the
@@ -178,6 +205,11 @@ class Estimator {
 
   int64_t WindowStart(int64_t w) const { return t0_ + w * window_ns_; }
   bool Ready(int64_t w) const;
+  /// The trajectory starts at this initial state (static initialization or Seed).
+  void StartAt(const InitialState& init);
+  /// After a solve: the health checks (health.*), the silent sensors' reports, the last healthy state.
+  void CheckHealth(const Window& win);
+  void Diverge(int64_t t_ns, const std::string& cause, const std::string& what);
   void Solve(int64_t w);
   void ExtendAndInitialize(int64_t w, Window* win);
   void Associate(Window* win) const;
@@ -293,6 +325,15 @@ class Estimator {
   int64_t final_ns_ = 0;
   Timing timing_;
   int64_t dropped_imu_ = 0, dropped_scans_ = 0;
+  // Health (CheckHealth).
+  std::optional<Divergence> divergence_;
+  std::optional<State> healthy_;
+  bool have_extero_ = false;        ///< a LiDAR scan or an image has been accepted
+  int64_t last_extero_ns_ = 0;      ///< end of the last window with LiDAR points or visual factors
+  double bad_association_s_ = 0.0;  ///< windows in a row with too few associations (s)
+  int failed_solves_ = 0;           ///< windows in a row whose solve failed
+  std::vector<int64_t> lidar_silent_since_;  ///< per LiDAR: start of its silence (-1: delivering)
+  int64_t camera_silent_since_ = -1;
   std::vector<std::vector<Eigen::Vector3d>> new_keyscans_;
   std::vector<Eigen::Vector3d> last_scan_w_;
   int64_t last_scan_end_ns_ = 0;

@@ -38,6 +38,12 @@ struct InitialState {
   /// The part of the accelerometer bias a static period shows: along the mean specific force, its
   /// magnitude less the gravity, (|f| - g) f/|f|. Across gravity it is zero (it looks like a tilt).
   Eigen::Vector3d accel_bias = Eigen::Vector3d::Zero();
+  /// A re-initialization after a divergence (Estimator::Seed) starts from a state in motion: the
+  /// last healthy one, propagated with the IMU. Static initialization: zero, zero, false.
+  Eigen::Vector3d p_w_i = Eigen::Vector3d::Zero();
+  Eigen::Vector3d v_w = Eigen::Vector3d::Zero();
+  Eigen::Vector2d gravity_tilt = Eigen::Vector2d::Zero();
+  bool seeded = false;
 };
 
 class ImuInitializer {

@@ -111,6 +111,35 @@ struct SolverOptions {
   double function_tolerance = 1e-6;
 };
 
+/// Faults and divergence (health.*): what the estimator tolerates and when it starts over. See
+/// README "Faults, divergence and resets".
+struct HealthOptions {
+  /// A window's state beyond these is diverged (m/s, rad/s, m/s^2): no platform of the datasets
+  /// comes near them; the biases of a MEMS IMU stay well inside.
+  double max_velocity = 30.0;
+  double max_gyro_bias = 0.5;
+  double max_accel_bias = 3.0;
+  /// Lost map alignment: windows with at least min_points LiDAR points of which fewer than this
+  /// fraction found a plane in the local map, max_bad_association_s in a row.
+  double min_association_ratio = 0.1;
+  int min_points = 100;
+  double max_bad_association_s = 0.5;
+  /// Windows go on with the IMU alone (a LiDAR dropout without a camera) for at most this long
+  /// (s); beyond it the estimate is not trusted any more: diverged.
+  double max_imu_only_s = 3.0;
+  /// A scan or image that arrives (its stamp against the newest IMU stamp) this far off (s) comes
+  /// from a clock that is not the IMU's: dropped and reported.
+  double max_clock_skew_s = 1.0;
+  /// Reported: an IMU gap longer than this (s).
+  double max_imu_gap_s = 0.1;
+  /// A sensor's stamp this far (s) before its previous one: time went back (a looping bag); the
+  /// run starts over (Session). Smaller steps back are out-of-order messages, dropped.
+  double time_jump_back_s = 1.0;
+  /// On divergence the Session starts a new estimator, from the last healthy state if it is at
+  /// most seed_max_age_s old (propagated with the IMU), else from a static initialization.
+  double seed_max_age_s = 2.0;
+};
+
 struct EstimatorOptions {
   /// Knot spacing of the trajectory (s) and the window length in knots: the window is eta * dt.
   double knot_dt = 0.03;
@@ -159,6 +188,7 @@ struct EstimatorOptions {
   double time_offset_rerun_min_change_s = 1e-3;
   /// Loop closure (loop.*; off by default, as in the paper's configs).
   loop::LoopOptions loop;
+  HealthOptions health;
   ImuOptions imu;
   InitializerOptions init;
   std::vector<LidarSensorOptions> lidars;

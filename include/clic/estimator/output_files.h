@@ -18,6 +18,8 @@ class TrajectoryWriter {
   TrajectoryWriter& operator=(const TrajectoryWriter&) = delete;
   bool Ok() const { return file_ != nullptr; }
   void Write(const std::vector<spline::TimedPose>& poses);
+  /// A "# text" line (a reset; TUM readers such as evo skip it), flushed.
+  void Comment(const std::string& text);
   /// Moves the file (still open) to path, replacing what is there; false if it cannot.
   bool MoveTo(const std::string& path);
   size_t Count() const { return count_; }

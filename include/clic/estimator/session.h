@@ -8,8 +8,17 @@
 /// the offsets settle, then starts a second run from the first message with them; it catches up
 /// beside the first (all at once, or a slice of wall time per Process() while the first goes on)
 /// and replaces it, trajectory.tum and the global map included, once it has every message.
+///
+/// Resets (health.*): when the estimator diverges, the run starts over with a new estimator, from
+/// the last healthy state propagated with the IMU (or a static initialization if it is too old);
+/// trajectory.tum gets a "# reset ..." line and goes on. When a sensor's time goes back by more
+/// than health.time_jump_back_s (a looping bag), the run starts over from a static
+/// initialization in a new segment: trajectory_2.tum and map_2.pcd (then _3, ...); the other
+/// sensors' messages from before the jump are dropped until their time goes back too.
 #include <chrono>
 #include <deque>
+#include <map>
+#include <set>
 #include <memory>
 #include <optional>
 #include <string>
@@ -56,6 +65,10 @@ class Session {
   /// How many times a second run replaced the first (0 or 1): trajectory.tum, LastFinalPoses and
   /// the global map are then the second's.
   int Restarts() const { return restarts_; }
+  /// Every time the run started over (divergence, time going back), oldest first.
+  const std::vector<Timing::Reset>& Resets() const { return resets_; }
+  /// The current segment (1 until time went back; then trajectory_<n>.tum, map_<n>.pcd).
+  int Segment() const { return segment_; }
   const lidar::GlobalMap& GlobalMap() const { return run_.map; }
   /// First to last measurement time (s).
   double DataSeconds() const;
@@ -98,8 +111,19 @@ class Session {
   /// Feeds the second run for up to budget_s of wall time (< 0: until it has every message);
   /// true once it has replaced the first.
   bool CatchUp(double budget_s);
-  /// The first run's record of the offsets up to the switch, the second's after it.
+  /// The first run's record of the offsets up to the switch, the second's after it; with the
+  /// counts and stage times of the runs that ended in a reset.
   Timing MergedTimings() const;
+  /// The current run's (with the first run's, estimator.time_offset_rerun).
+  Timing RunTimings() const;
+  /// Whether a message of this sensor ("imu", "lidar0", "camera") is used: a time jump back
+  /// starts the run over (StartOver); a sensor's messages from before another's jump are dropped.
+  bool CheckTime(const std::string& sensor, int64_t t_ns);
+  /// The run starts over: a new estimator (seeded from the last healthy state after a
+  /// divergence), a "# reset" line; new_segment: new trajectory/map files.
+  void StartOver(const std::string& cause, const std::string& what, int64_t t_ns, bool new_segment);
+  /// The output file of the current segment: name, or name_<n>.ext.
+  std::string SegmentPath(const std::string& name) const;
 
   SessionOptions o_;
   Logger log_;
@@ -117,6 +141,14 @@ class Session {
   int restarts_ = 0;
   std::optional<Timing> first_run_;  ///< the first run's timing, up to the switch
   double settled_data_s_ = 0.0;      ///< the data time (s from the first message) the offsets settled at
+  // Resets.
+  std::deque<ImuSample> imu_history_;  ///< the last seconds of IMU samples (to propagate a seed)
+  std::map<std::string, int64_t> last_stamp_;  ///< per sensor: its newest stamp
+  std::set<std::string> stale_;  ///< sensors whose time has not gone back yet since the last jump
+  std::vector<Timing::Reset> resets_;
+  std::vector<Timing> ended_;    ///< the timings of the runs that ended in a reset
+  int segment_ = 1;
+  double data_s_before_ = 0.0;   ///< data seconds of the segments before this one
 };
 
 }  // namespace clic::estimator

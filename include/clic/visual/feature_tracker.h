@@ -39,6 +39,9 @@ struct TrackerOptions {
   double mask_radius = 0.0;
   /// Features closer than this to the border are dropped (px).
   double border = 5.0;
+  /// After a gap longer than this between images (s; a camera dropout) nothing is tracked across
+  /// it: every feature starts anew.
+  double max_gap_s = 0.5;
 };
 
 struct Feature {

@@ -27,6 +27,7 @@ Estimator::Estimator(const EstimatorOptions& options, Logger logger)
       map_(std::make_unique<lidar::LocalMap>(options.map)),
       so3_(std::make_unique<So3Manifold>()) {
   imu_time_offset_ = o_.imu.time_offset;
+  lidar_silent_since_.assign(o_.lidars.size(), -1);
   for (const LidarSensorOptions& l : o_.lidars) {
     q_il_.emplace_back(l.T_imu_lidar.linear());
     t_il_.push_back(l.T_imu_lidar.translation());
@@ -95,6 +96,13 @@ void Estimator::AddImu(const ImuSample& s) {
                  " ns is not newer than the previous one: dropped, as is every such sample (reported once)");
     return;
   }
+  if (!imu_.empty() && s.t_ns - imu_.back().t_ns > SecToNs(o_.health.max_imu_gap_s)) {
+    ++timing_.imu_gaps;
+    log_.LogOnce(LogLevel::kWarn, "imu-gap", "IMU: no sample for " + std::to_string(NsToSec(s.t_ns - imu_.back().t_ns)) +
+                 " s (before " + std::to_string(NsToSec(s.t_ns)) + " s; health.max_imu_gap_s = " +
+                 std::to_string(o_.health.max_imu_gap_s) + "): the windows in the gap go on with the LiDAR (and camera) "
+                 "alone; every such gap is counted in timing.json (reported once)");
+  }
   imu_.push_back(s);
   if (camera_) {
     recent_gyro_.push_back(s);
@@ -102,6 +110,15 @@ void Estimator::AddImu(const ImuSample& s) {
     // rays are collected over and the offsets searched.
     const double keep_s = o_.opt_time_offset && !camera_time_aligned_ ? kRayPairSpanS + 3.0 : 1.0;
     while (recent_gyro_.front().t_ns < s.t_ns - SecToNs(keep_s)) recent_gyro_.pop_front();
+  }
+  if (init_ && next_window_ == 0 && !have_extero_ && s.t_ns - t0_ > SecToNs(5.0)) {
+    // Initialized, but no LiDAR scan or image has come to start the first window with: start the
+    // initialization again later (bounded memory; the sensor may have moved meanwhile).
+    log_.LogOnce(LogLevel::kWarn, "no-extero", "no usable LiDAR scan or image within 5 s of the IMU initialization: "
+                 "no window is solved without one; the initialization starts again (reported once)");
+    init_.reset();
+    trajectory_.reset();
+    biases_.clear();
   }
   if (init_) return;
   init_ = initializer_.Add(s);
@@ -116,19 +133,47 @@ void Estimator::AddImu(const ImuSample& s) {
     while (!frames_.empty() && ImageTime(frames_.front().t_ns) < keep_from) frames_.pop_front();
     return;
   }
-  t0_ = init_->t_ns;
+  StartAt(*init_);
+}
+
+void Estimator::StartAt(const InitialState& init) {
+  init_ = init;
+  t0_ = init.t_ns;
   trajectory_.emplace(dt_ns_, t0_);
-  biases_.push_back({init_->gyro_bias, init_->accel_bias});
+  biases_.clear();
+  biases_.push_back({init.gyro_bias, init.accel_bias});
   bias_base_ = 0;
+  gravity_tilt_ = init.gravity_tilt;
+  still_ = !init.seeded;
   next_output_ns_ = t0_;
   final_ns_ = t0_;
+  last_extero_ns_ = t0_;
   while (!imu_.empty() && imu_.front().t_ns < t0_) imu_.pop_front();
+}
+
+void Estimator::Seed(const InitialState& state) {
+  if (init_ || !imu_.empty()) throw std::logic_error("Estimator::Seed: call it before any measurement");
+  InitialState s = state;
+  s.seeded = true;
+  StartAt(s);
 }
 
 void Estimator::AddScan(const LidarScan& scan) {
   const auto t_start = std::chrono::steady_clock::now();
   if (scan.lidar < 0 || scan.lidar >= static_cast<int>(o_.lidars.size())) {
-    if (++dropped_scans_ == 1) log_.Error("scan of LiDAR ", scan.lidar, " but only ", o_.lidars.size(), " are configured");
+    ++dropped_scans_;
+    log_.LogOnce(LogLevel::kError, "scan-unknown-lidar", "a scan of LiDAR " + std::to_string(scan.lidar) + " but only " +
+                 std::to_string(o_.lidars.size()) + " are configured: such scans are dropped (reported once)");
+    return;
+  }
+  if (!imu_.empty() && std::abs(scan.end_ns - ImuTime(imu_.back().t_ns)) > SecToNs(o_.health.max_clock_skew_s)) {
+    ++timing_.clock_skew_drops;
+    log_.LogOnce(LogLevel::kError, "lidar-clock-" + std::to_string(scan.lidar),
+                 "LiDAR " + std::to_string(scan.lidar) + ": a scan ending at " + std::to_string(NsToSec(scan.end_ns)) +
+                 " s arrived when the newest IMU sample was at " + std::to_string(NsToSec(imu_.back().t_ns)) +
+                 " s: its clock is " + std::to_string(NsToSec(scan.end_ns - ImuTime(imu_.back().t_ns))) +
+                 " s off the IMU's (beyond health.max_clock_skew_s): such scans are dropped (check the driver's time "
+                 "source; reported once)");
     return;
   }
   if (scan.end_ns <= lidar_end_ns_[scan.lidar]) {
@@ -137,7 +182,14 @@ void Estimator::AddScan(const LidarScan& scan) {
     return;
   }
   lidar_end_ns_[scan.lidar] = scan.end_ns;
+  have_extero_ = true;
   std::vector<LidarPoint> planar = lidar::ExtractPlanarPoints(scan, o_.features);
+  if (init_ && init_->seeded && scan.start_ns < t0_) {
+    // A re-initialization in motion knows nothing of the time before its start (a static one
+    // holds the pose there): those points would be deskewed as if standing still.
+    planar.erase(std::remove_if(planar.begin(), planar.end(), [&](const LidarPoint& p) { return p.t_ns < t0_; }),
+                 planar.end());
+  }
   for (const LidarPoint& p : planar) features_[scan.lidar].push_back(p);
   pending_.push_back({scan.lidar, scan.end_ns, std::move(planar)});
   timing_.stage_s["others"] += std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
@@ -153,7 +205,8 @@ bool Estimator::Ready(int64_t w) const {
   if (ImuTime(imu_.back().t_ns) < end) return false;
   // Every LiDAR must have delivered its points up to the window's end -- unless the IMU is
   // lidar_wait_s ahead: a silent LiDAR must not stall the estimator (its window goes without it).
-  const bool waited = ImuTime(imu_.back().t_ns) >= end + SecToNs(o_.lidar_wait_s);
+  // Not before any scan or image came: the first window needs one.
+  const bool waited = have_extero_ && ImuTime(imu_.back().t_ns) >= end + SecToNs(o_.lidar_wait_s);
   for (int64_t e : lidar_end_ns_) {
     if (e < end && !waited) return false;
   }
@@ -169,7 +222,7 @@ bool Estimator::Ready(int64_t w) const {
 int Estimator::Process() {
   int solved = 0;
   AwaitFrames(std::numeric_limits<int64_t>::min());  // what the front-end thread has done so far
-  while (Ready(next_window_)) {
+  while (!divergence_ && Ready(next_window_)) {
     AwaitFrames(WindowStart(next_window_ + 1));
     Solve(next_window_++);
     ++solved;
@@ -189,7 +242,9 @@ void Estimator::UpdateMap(int64_t final_ns) {
       const Eigen::Isometry3d T_i_l = Eigen::Translation3d(t_il_[scan.lidar]) * q_il_[scan.lidar];
       last_scan_w_ = lidar::ToWorld(scan.points, *trajectory_, T_i_l);
       last_scan_end_ns_ = scan.end_ns;
-      if (map_->IsKeyscan(scan.end_ns, T_w_i, scan.lidar)) {
+      // Not while the association is failing (health.min_association_ratio): a scan that does
+      // not match the map would enter it where the estimate is wrong and hide the failure.
+      if (bad_association_s_ == 0.0 && map_->IsKeyscan(scan.end_ns, T_w_i, scan.lidar)) {
         map_->AddKeyscan(scan.end_ns, T_w_i, last_scan_w_, scan.lidar);
         if (o_.loop.enable) AddLoopKeyscan(scan.end_ns, T_w_i, last_scan_w_);
         map_->Prune(T_w_i.translation());
@@ -217,6 +272,7 @@ std::optional<Estimator::State> Estimator::LatestState() const {
   s.v_w = *trajectory_->Velocity(s.t_ns);
   s.gyro_bias = GyroBias();
   s.accel_bias = AccelBias();
+  s.gravity_tilt = gravity_tilt_;
   return s;
 }
 
@@ -238,6 +294,7 @@ std::vector<spline::TimedPose> Estimator::TakeFinalPoses() {
 
 std::vector<spline::TimedPose> Estimator::TakeRemainingPoses() {
   std::vector<spline::TimedPose> out;
+  if (divergence_) return TakeFinalPoses();  // nothing of the diverged window
   if (trajectory_ && next_window_ > 0) EmitPoses(WindowStart(next_window_) + 1, &out);
   return out;
 }

@@ -103,6 +103,7 @@ void LoadTracker(const Config& c, visual::TrackerOptions* o) {
   o->ransac_threshold = c.Get("tracker.ransac_threshold", o->ransac_threshold);
   o->equalize = c.Get("tracker.equalize", o->equalize);
   o->border = c.Get("tracker.border", o->border);
+  o->max_gap_s = c.Get("tracker.max_gap_s", o->max_gap_s);
   if (o->max_features < 8 || !(o->min_distance >= 0.0) || o->window < 5 || o->pyramid_levels < 0 ||
       !(o->ransac_threshold > 0.0) || !(o->max_fb_error > 0.0)) {
     throw ConfigError("config " + c.Source() + ": tracker: max_features >= 8, window >= 5, pyramid_levels >= 0, "
@@ -198,6 +199,28 @@ void LoadLoop(const Config& c, loop::LoopOptions* o) {
   }
 }
 
+void LoadHealth(const Config& c, HealthOptions* o) {
+  o->max_velocity = c.Get("health.max_velocity", o->max_velocity);
+  o->max_gyro_bias = c.Get("health.max_gyro_bias", o->max_gyro_bias);
+  o->max_accel_bias = c.Get("health.max_accel_bias", o->max_accel_bias);
+  o->min_association_ratio = c.Get("health.min_association_ratio", o->min_association_ratio);
+  o->min_points = c.Get("health.min_points", o->min_points);
+  o->max_bad_association_s = c.Get("health.max_bad_association_s", o->max_bad_association_s);
+  o->max_imu_only_s = c.Get("health.max_imu_only_s", o->max_imu_only_s);
+  o->max_clock_skew_s = c.Get("health.max_clock_skew_s", o->max_clock_skew_s);
+  o->max_imu_gap_s = c.Get("health.max_imu_gap_s", o->max_imu_gap_s);
+  o->time_jump_back_s = c.Get("health.time_jump_back_s", o->time_jump_back_s);
+  o->seed_max_age_s = c.Get("health.seed_max_age_s", o->seed_max_age_s);
+  if (!(o->max_velocity > 0.0) || !(o->max_gyro_bias > 0.0) || !(o->max_accel_bias > 0.0) ||
+      !(o->min_association_ratio >= 0.0 && o->min_association_ratio <= 1.0) || o->min_points < 1 ||
+      !(o->max_bad_association_s > 0.0) || !(o->max_imu_only_s > 0.0) || !(o->max_clock_skew_s > 0.0) ||
+      !(o->max_imu_gap_s > 0.0) || !(o->time_jump_back_s > 0.0) || !(o->seed_max_age_s >= 0.0)) {
+    throw ConfigError("config " + c.Source() +
+                      ": health.min_association_ratio must be in [0, 1], min_points >= 1, seed_max_age_s >= 0 and the "
+                      "other health.* values > 0");
+  }
+}
+
 }  // namespace
 
 EstimatorOptions LoadEstimatorOptions(const Config& c) {
@@ -239,6 +262,10 @@ EstimatorOptions LoadEstimatorOptions(const Config& c) {
   LoadMap(c, &o.map);
   LoadSolver(c, &o.solver);
   LoadLoop(c, &o.loop);
+  LoadHealth(c, &o.health);
+  if (o.health.max_imu_only_s <= o.lidar_wait_s) {
+    throw ConfigError("config " + c.Source() + ": health.max_imu_only_s must exceed estimator.lidar_wait_s");
+  }
   for (size_t i = 0; i < c.Size("lidars"); ++i) {
     LidarSensorOptions l;
     l.T_imu_lidar = LoadTransform(c, "lidars." + std::to_string(i) + ".T_imu_lidar");

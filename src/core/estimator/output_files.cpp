@@ -23,6 +23,12 @@ TrajectoryWriter::~TrajectoryWriter() {
   if (file_) std::fclose(file_);
 }
 
+void TrajectoryWriter::Comment(const std::string& text) {
+  if (!file_) return;
+  std::fprintf(file_, "# %s\n", text.c_str());
+  std::fflush(file_);
+}
+
 void TrajectoryWriter::Write(const std::vector<spline::TimedPose>& poses) {
   if (!file_ || poses.empty()) return;
   for (const spline::TimedPose& p : poses) {
@@ -83,6 +89,17 @@ bool WriteTiming(const std::string& path, const Timing& timing, double wall_s, d
     out << "  \"persistent_observations\": " << timing.persistent_observations << ",\n";
     out << "  \"visual_outliers\": " << timing.visual_outliers << ",\n";
   }
+  // Faults met (README "Faults, divergence and resets") and every time the run started over.
+  out << "  \"faults\": {\"imu_gaps\": " << timing.imu_gaps << ", \"lidar_silent_windows\": " << timing.lidar_silent_windows
+      << ", \"camera_silent_windows\": " << timing.camera_silent_windows
+      << ", \"clock_skew_drops\": " << timing.clock_skew_drops << "},\n";
+  out << "  \"resets\": [";
+  for (size_t i = 0; i < timing.resets.size(); ++i) {
+    const Timing::Reset& r = timing.resets[i];
+    out << (i ? ", " : "") << "{\"t\": " << NsToSec(r.t_ns) << ", \"cause\": \"" << r.cause
+        << "\", \"seeded\": " << (r.seeded ? "true" : "false") << "}";
+  }
+  out << "],\n";
   out << "  \"solves\": " << timing.solves << ",\n";
   out << "  \"solver_iterations\": " << timing.solver_iterations << ",\n";
   out << "  \"unconverged_solves\": " << timing.unconverged << "\n}\n";

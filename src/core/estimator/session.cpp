@@ -48,6 +48,9 @@ Session::Session(const EstimatorOptions& options, const SessionOptions& session,
 Session::~Session() = default;
 
 void Session::AddImu(const ImuSample& s) {
+  if (!CheckTime("imu", s.t_ns)) return;
+  if (imu_history_.empty() || s.t_ns > imu_history_.back().t_ns) imu_history_.push_back(s);
+  while (imu_history_.front().t_ns < s.t_ns - SecToNs(options_.health.seed_max_age_s + 1.0)) imu_history_.pop_front();
   if (first_ns_ < 0) first_ns_ = s.t_ns;
   last_ns_ = std::max(last_ns_, s.t_ns);
   Feed(run_.estimator.get(), s);
@@ -59,6 +62,7 @@ void Session::AddImu(const ImuSample& s) {
 }
 
 void Session::AddScan(const LidarScan& scan) {
+  if (!CheckTime("lidar" + std::to_string(scan.lidar), scan.end_ns)) return;
   if (first_ns_ < 0) first_ns_ = scan.start_ns;
   last_ns_ = std::max(last_ns_, scan.end_ns);
   Feed(run_.estimator.get(), scan);
@@ -66,6 +70,7 @@ void Session::AddScan(const LidarScan& scan) {
 }
 
 void Session::AddImage(const Image& image) {
+  if (!CheckTime("camera", image.t_ns)) return;
   if (first_ns_ < 0) first_ns_ = image.t_ns;
   last_ns_ = std::max(last_ns_, image.t_ns);
   Feed(run_.estimator.get(), image);
@@ -99,9 +104,107 @@ void Session::Keep(const Message& m) {
   kept_.push_back(m);
 }
 
+bool Session::CheckTime(const std::string& sensor, int64_t t_ns) {
+  const int64_t jump = SecToNs(options_.health.time_jump_back_s);
+  const auto last = last_stamp_.find(sensor);
+  const bool back = last != last_stamp_.end() && t_ns < last->second - jump;
+  if (stale_.count(sensor)) {
+    if (!back) {
+      log_.LogOnce(LogLevel::kWarn, "stale-" + sensor, sensor + ": messages stamped before the time went back are "
+                   "dropped until its time goes back too (reported once)");
+      return false;
+    }
+    stale_.erase(sensor);  // its time has gone back too: part of the new run
+  } else if (back) {
+    StartOver("time-jump", sensor + " went back in time from " + std::to_string(NsToSec(last->second)) + " to " +
+                               std::to_string(NsToSec(t_ns)) + " s (beyond health.time_jump_back_s; a looping bag?)",
+              t_ns, true);
+    for (const auto& [name, stamp] : last_stamp_) {
+      if (name != sensor) stale_.insert(name);
+    }
+  }
+  // Small steps back are out-of-order messages (the estimator drops them): the newest stays.
+  if (back || last == last_stamp_.end()) last_stamp_[sensor] = t_ns;
+  else last->second = std::max(last->second, t_ns);
+  return true;
+}
+
+std::string Session::SegmentPath(const std::string& name) const {
+  if (segment_ == 1) return PathIn(o_.out_dir, name.c_str());
+  const std::filesystem::path p(name);
+  return PathIn(o_.out_dir, (p.stem().string() + "_" + std::to_string(segment_) + p.extension().string()).c_str());
+}
+
+void Session::StartOver(const std::string& cause, const std::string& what, int64_t t_ns, bool new_segment) {
+  Estimator& est = *run_.estimator;
+  est.FinishLoops();
+  // The poses final before the divergence (or every pose, when time went back) are kept.
+  run_.writer->Write(est.TakeFinalPoses());
+  if (new_segment) run_.writer->Write(est.TakeRemainingPoses());
+  for (const auto& keyscan : est.TakeNewKeyscans()) run_.map.Add(keyscan);
+  Timing::Reset reset{t_ns, cause, what, false};
+  EstimatorOptions options = options_;
+  options.imu.time_offset = est.ImuTimeOffset();  // calibrations found so far carry over
+  if (options.camera) options.camera->time_offset = est.CameraTimeOffset();
+  auto next = std::make_unique<Estimator>(options, log_);
+  std::string how = "a static initialization";
+  const auto& healthy = est.LastHealthyState();
+  if (!new_segment && healthy && !imu_history_.empty() &&
+      imu_history_.back().t_ns - healthy->t_ns <= SecToNs(options_.health.seed_max_age_s)) {
+    // From the last healthy state, propagated with the IMU to the newest sample.
+    Estimator::State x = *healthy;
+    for (const ImuSample& s : imu_history_) {
+      if (s.t_ns > x.t_ns) Propagate(s, est.Gravity(), &x);
+    }
+    InitialState seed;
+    seed.t_ns = x.t_ns;
+    seed.q_w_i = x.q_w_i;
+    seed.p_w_i = x.p_w_i;
+    seed.v_w = x.v_w;
+    seed.gyro_bias = x.gyro_bias;
+    seed.accel_bias = x.accel_bias;
+    seed.gravity_tilt = x.gravity_tilt;
+    next->Seed(seed);
+    reset.seeded = true;
+    how = "the healthy state at " + std::to_string(NsToSec(healthy->t_ns)) + " s, propagated with the IMU to " +
+          std::to_string(NsToSec(x.t_ns)) + " s";
+  }
+  const std::string line = "reset at " + std::to_string(NsToSec(t_ns)) + " s (" + cause + "): " + what +
+                           (new_segment ? "; the run starts over in trajectory_" + std::to_string(segment_ + 1) + ".tum"
+                                        : "; re-initialized from " + how);
+  run_.writer->Comment(line);
+  log_.LogOnce(LogLevel::kWarn, "reset-" + cause, line + " (reported once per cause; timing.json lists every reset)");
+  ended_.push_back(RunTimings());
+  resets_.push_back(reset);
+  // A second run for the time offsets is given up: the messages it would need are of the old run.
+  keeping_ = false;
+  std::vector<Message>().swap(kept_);
+  rerun_.reset();
+  first_run_.reset();
+  predicted_.reset();
+  recent_imu_.clear();
+  last_final_.clear();
+  run_.estimator = std::move(next);
+  if (new_segment) {
+    if (!SaveMap(SegmentPath("map.pcd"))) log_.Error("cannot write ", SegmentPath("map.pcd"));
+    data_s_before_ += NsToSec(last_ns_ - first_ns_);
+    first_ns_ = last_ns_ = -1;
+    imu_history_.clear();
+    ++segment_;
+    run_.writer = std::make_unique<TrajectoryWriter>(SegmentPath("trajectory.tum"));
+    if (!run_.writer->Ok()) throw std::runtime_error("cannot write " + SegmentPath("trajectory.tum"));
+    run_.map = lidar::GlobalMap(o_.map_voxel, static_cast<size_t>(o_.max_map_points));
+  }
+}
+
 int Session::Process() {
   std::vector<spline::TimedPose> final_poses;
   const int solved = Solve(&run_, &final_poses);
+  if (const auto& d = run_.estimator->Diverged()) {
+    const auto divergence = *d;
+    StartOver(divergence.cause, divergence.what, divergence.t_ns, false);
+    return solved;
+  }
   if (solved > 0) {
     last_final_ = std::move(final_poses);
     Repredict();
@@ -187,6 +290,29 @@ bool Session::CatchUp(double budget_s) {
 }
 
 Timing Session::MergedTimings() const {
+  Timing t = RunTimings();
+  for (const Timing& e : ended_) {
+    for (const auto& [name, s] : e.stage_s) t.stage_s[name] += s;
+    t.windows += e.windows;
+    t.lidar_factors += e.lidar_factors;
+    t.imu_factors += e.imu_factors;
+    t.solves += e.solves;
+    t.solver_iterations += e.solver_iterations;
+    t.unconverged += e.unconverged;
+    t.still_windows += e.still_windows;
+    t.images += e.images;
+    t.visual_factors += e.visual_factors;
+    t.imu_gaps += e.imu_gaps;
+    t.lidar_silent_windows += e.lidar_silent_windows;
+    t.camera_silent_windows += e.camera_silent_windows;
+    t.clock_skew_drops += e.clock_skew_drops;
+    t.first_run_windows += e.first_run_windows;
+  }
+  t.resets = resets_;
+  return t;
+}
+
+Timing Session::RunTimings() const {
   Timing t = run_.estimator->Timings();
   if (!first_run_) return t;
   // The first run's compute counts (it happened); its offsets up to the switch, the second's after.
@@ -211,7 +337,9 @@ void Session::Repredict() {
   for (const ImuSample& s : recent_imu_) Propagate(s, run_.estimator->Gravity(), &*predicted_);
 }
 
-double Session::DataSeconds() const { return first_ns_ < 0 ? 0.0 : NsToSec(last_ns_ - first_ns_); }
+double Session::DataSeconds() const {
+  return data_s_before_ + (first_ns_ < 0 ? 0.0 : NsToSec(last_ns_ - first_ns_));
+}
 
 bool Session::SaveMap(const std::string& path) const { return lidar::WritePcd(path, run_.map.Points()); }
 
@@ -238,7 +366,7 @@ void Session::Finish(double processing_s) {
     log_.Error("cannot write ", PathIn(o_.out_dir, "time_offsets.csv"));
   }
   std::ofstream(PathIn(o_.out_dir, "config_used.yaml")) << config_yaml_;
-  if (!SaveMap(PathIn(o_.out_dir, "map.pcd"))) log_.Error("cannot write ", PathIn(o_.out_dir, "map.pcd"));
+  if (!SaveMap(SegmentPath("map.pcd"))) log_.Error("cannot write ", SegmentPath("map.pcd"));
   log_.Info("wrote ", run_.writer->Count(), " poses, a map of ", run_.map.Size(), " points and the timing to ",
             o_.out_dir, "; ", timing.windows + timing.first_run_windows, " windows in ", processing_s, " s for ",
             DataSeconds(), " s of data");

@@ -92,6 +92,15 @@ void Estimator::DropImage(const std::string& key, const std::string& error) {
 void Estimator::AddImage(const Image& image) {
   if (!camera_) return;
   const auto t_start = Clock::now();
+  if (!imu_.empty() && std::abs(ImageTime(image.t_ns) - ImuTime(imu_.back().t_ns)) > SecToNs(o_.health.max_clock_skew_s)) {
+    ++timing_.clock_skew_drops;
+    log_.LogOnce(LogLevel::kError, "camera-clock", "camera: an image stamped " + std::to_string(NsToSec(image.t_ns)) +
+                 " s arrived when the newest IMU sample was at " + std::to_string(NsToSec(imu_.back().t_ns)) +
+                 " s: its clock is off the IMU's by more than health.max_clock_skew_s: such images are dropped (check "
+                 "the driver's time source; reported once)");
+    ++dropped_images_;
+    return;
+  }
   if (!NewerImage(image.t_ns)) return;
   // On the front end's thread a compressed image is decoded and checked there; otherwise here
   // (a raw image is used as it is, not copied).
@@ -178,6 +187,7 @@ void Estimator::AddTrackedFrame(const visual::TrackedFrame& frame) {
 
 void Estimator::AddFrame(visual::TrackedFrame tracked) {
   last_image_ns_ = std::max(last_image_ns_, tracked.t_ns);  // a queued image may be newer
+  have_extero_ = true;
   last_tracked_ = std::move(tracked);
   ++timing_.images;
   Frame f;

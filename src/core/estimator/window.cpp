@@ -7,6 +7,7 @@
 #include <cmath>
 #include <map>
 #include <set>
+#include <sstream>
 
 #include "clic/factor/imu_factor.h"
 #include "clic/factor/lidar_factor.h"
@@ -22,6 +23,10 @@ using Clock = std::chrono::steady_clock;
 /// initialization (m/s).
 constexpr double kStillSigma = 0.005;
 constexpr double kMinGyroBiasSigma = 1e-4;  // rad/s
+constexpr double kSeedVelocitySigma = 0.2;   // m/s
+constexpr double kSeedGyroBiasSigma = 0.005;  // rad/s
+/// Windows in a row whose solve failed: diverged.
+constexpr int kMaxFailedSolves = 3;
 
 
 ceres::LinearSolverType ParseSolver(const std::string& name) {
@@ -106,6 +111,10 @@ void Estimator::Solve(int64_t w) {
     Optimize(&win, o_.solver.max_iterations);
     timing_.stage_s["trajectory_update"] += SecondsSince(t);
   }
+  // A diverged window changes nothing more: no smoothing of the knots before it, no prior, no
+  // map, no poses (the Session starts over).
+  CheckHealth(win);
+  if (divergence_) return;
   t = Clock::now();
   Smooth();
   timing_.stage_s["prior_update"] += SecondsSince(t);
@@ -144,11 +153,102 @@ void Estimator::Solve(int64_t w) {
   timing_.imu_factors += static_cast<int64_t>(win.imu.size());
 }
 
+void Estimator::Diverge(int64_t t_ns, const std::string& cause, const std::string& what) {
+  divergence_ = Divergence{t_ns, cause, what};
+  log_.LogOnce(LogLevel::kWarn, "diverged-" + cause, "diverged in the window ending at " + std::to_string(NsToSec(t_ns)) +
+               " s: " + what + "; nothing of it is published and the run starts over (reported once per cause; "
+               "timing.json lists every reset)");
+}
+
+void Estimator::CheckHealth(const Window& win) {
+  // The sensors that were silent in this window (Ready let it go on without them).
+  const auto silent = [&](const std::string& name, int64_t last_ns, int64_t* since, int64_t* count) {
+    const std::string key = name == "camera" ? "camera" : "lidar-" + name.substr(6);
+    if (last_ns < win.end_ns) {
+      ++*count;
+      if (*since >= 0) return;
+      *since = win.begin_ns;
+      const std::string others = camera_ && name != "camera" ? "the camera and the IMU" : lidar_end_ns_.size() > 1 ? "the other LiDAR and the IMU" : "the IMU alone";
+      log_.LogOnce(LogLevel::kWarn, key + "-silent",
+                   name + (last_ns == std::numeric_limits<int64_t>::min() ? " has delivered nothing"
+                                                                          : " silent after " + std::to_string(NsToSec(last_ns)) + " s") +
+                       ": the windows go on without it, with " + others +
+                       " (at most health.max_imu_only_s with the IMU alone); its silent windows are counted in "
+                       "timing.json (reported once)");
+    } else if (*since >= 0) {
+      log_.LogOnce(LogLevel::kInfo, key + "-back", name + " delivers again after " +
+                   std::to_string(NsToSec(win.begin_ns - *since)) + " s of silence: its data is used again (reported once)");
+      *since = -1;
+    }
+  };
+  for (size_t i = 0; i < lidar_end_ns_.size(); ++i) {
+    silent("LiDAR " + std::to_string(i), lidar_end_ns_[i], &lidar_silent_since_[i], &timing_.lidar_silent_windows);
+  }
+  if (camera_) {
+    silent("camera", last_image_ns_ == std::numeric_limits<int64_t>::min() ? last_image_ns_ : ImageTime(last_image_ns_),
+           &camera_silent_since_, &timing_.camera_silent_windows);
+  }
+  // Divergence.
+  const auto& h = o_.health;
+  if (!win.points.empty() || !win.visual.empty() || !win.persistent.empty()) last_extero_ns_ = win.end_ns;
+  const auto pose = trajectory_->PoseAt(win.end_ns);
+  const auto v = trajectory_->Velocity(win.end_ns);
+  const Bias& b = BiasOf(win.index);
+  std::ostringstream what;
+  std::string cause;
+  bool bad_association = false;
+  failed_solves_ = win.solver_failed ? failed_solves_ + 1 : 0;
+  if (win.solver_failed) {
+    log_.LogOnce(LogLevel::kWarn, "solver-failed", "the solve of the window ending at " + std::to_string(NsToSec(win.end_ns)) +
+                 " s failed (" + win.solver_message + "): the window keeps its initial values; " +
+                 std::to_string(kMaxFailedSolves) + " in a row are a divergence (reported once)");
+  }
+  if (!map_->Empty() && static_cast<int>(win.points.size()) >= h.min_points) {
+    bad_association = static_cast<double>(win.num_associated) < h.min_association_ratio * static_cast<double>(win.points.size());
+    bad_association_s_ = bad_association ? bad_association_s_ + NsToSec(window_ns_) : 0.0;
+  }
+  if (!pose || !v || !pose->p_w_b.allFinite() || !pose->q_w_b.coeffs().allFinite() || !v->allFinite() ||
+      !b.gyro.allFinite() || !b.accel.allFinite()) {
+    cause = "nonfinite";
+    what << "a NaN or infinite state";
+  } else if (v->norm() > h.max_velocity) {
+    cause = "velocity";
+    what << "speed " << v->norm() << " m/s beyond health.max_velocity = " << h.max_velocity;
+  } else if (b.gyro.norm() > h.max_gyro_bias || b.accel.norm() > h.max_accel_bias) {
+    cause = "bias";
+    what << "biases " << b.gyro.norm() << " rad/s, " << b.accel.norm() << " m/s^2 beyond health.max_gyro_bias = "
+         << h.max_gyro_bias << " / max_accel_bias = " << h.max_accel_bias;
+  } else if (failed_solves_ >= kMaxFailedSolves) {
+    cause = "solver";
+    what << "the solve failed in " << failed_solves_ << " windows in a row (" << win.solver_message << ")";
+  } else if (bad_association_s_ >= h.max_bad_association_s - 1e-9) {
+    cause = "association";
+    what << "for " << bad_association_s_ << " s fewer than health.min_association_ratio = " << h.min_association_ratio
+         << " of the LiDAR points found a plane in the local map (" << win.num_associated << " of " << win.points.size()
+         << " in the last window): the map alignment is lost";
+  } else if (win.end_ns - last_extero_ns_ > SecToNs(h.max_imu_only_s)) {
+    cause = "imu-only";
+    what << "no LiDAR point or image for " << NsToSec(win.end_ns - last_extero_ns_)
+         << " s (health.max_imu_only_s = " << h.max_imu_only_s << "): the IMU alone is not trusted longer";
+  }
+  if (!cause.empty()) return Diverge(win.end_ns, cause, what.str());
+  if (bad_association) return;  // not diverged yet, not healthy either
+  State s;
+  s.t_ns = win.end_ns;
+  s.q_w_i = pose->q_w_b;
+  s.p_w_i = pose->p_w_b;
+  s.v_w = *v;
+  s.gyro_bias = b.gyro;
+  s.accel_bias = b.accel;
+  s.gravity_tilt = gravity_tilt_;
+  healthy_ = s;
+}
+
 void Estimator::ExtendAndInitialize(int64_t w, Window* win) {
   spline::CubicTrajectory& traj = *trajectory_;
   const int64_t first_new = static_cast<int64_t>(traj.NumKnots());
   while (static_cast<int64_t>(traj.NumKnots()) <= win->last_knot) {
-    if (traj.NumKnots() == 0) traj.PushKnot(init_->q_w_i, Eigen::Vector3d::Zero());
+    if (traj.NumKnots() == 0) traj.PushKnot(init_->q_w_i, init_->p_w_i);
     else traj.PushKnot(traj.RotationKnot(traj.NumKnots() - 1), traj.PositionKnot(traj.NumKnots() - 1));
   }
   const double dt = static_cast<double>(dt_ns_), inv_dt = 1e9 / dt;
@@ -182,10 +282,13 @@ void Estimator::ExtendAndInitialize(int64_t w, Window* win) {
     // Anchors of the first window: the initial pose (gauge: position and yaw; with the gravity
     // estimated, the world keeps the initial attitude and the gravity tilts instead), standing
     // still, the initial biases and the gravity's tilt.
-    win->owned.push_back(std::make_unique<factor::AbsolutePoseFactor>(init_->q_w_i, Eigen::Vector3d::Zero(), 0.0, inv_dt,
+    // A re-initialization (seeded) starts in motion: its velocity is known to kSeedVelocitySigma,
+    // its gyro bias to kSeedGyroBiasSigma (the last healthy estimates, propagated).
+    win->owned.push_back(std::make_unique<factor::AbsolutePoseFactor>(init_->q_w_i, init_->p_w_i, 0.0, inv_dt,
                                                                       1e3 * factor::Matrix6d::Identity()));
     win->fixed.push_back({win->owned.back().get(), nullptr, SegmentBlocks(traj, 0)});
-    win->owned.push_back(std::make_unique<factor::VelocityFactor>(Eigen::Vector3d::Zero(), 0.0, inv_dt, 0.01));
+    win->owned.push_back(std::make_unique<factor::VelocityFactor>(init_->v_w, 0.0, inv_dt,
+                                                                  init_->seeded ? kSeedVelocitySigma : 0.01));
     const auto blocks = SegmentBlocks(traj, 0);
     win->fixed.push_back({win->owned.back().get(), nullptr, std::vector<double*>(blocks.begin() + 4, blocks.end())});
     const bool tilt = EstimatesGravity();
@@ -194,12 +297,14 @@ void Estimator::ExtendAndInitialize(int64_t w, Window* win) {
     // axis that happened to be quiet); a looser prior lets the yaw-rate bias, which only the
     // camera observes, wander. The accelerometer bias across gravity is what a tilt hides.
     const double n = std::max(1, init_->samples);
-    sigma.head<6>() << (init_->gyro_std / std::sqrt(n)).cwiseMax(kMinGyroBiasSigma), Eigen::Vector3d::Constant(0.2);
+    sigma.head<6>() << (init_->seeded ? Eigen::Vector3d::Constant(kSeedGyroBiasSigma)
+                                      : Eigen::Vector3d((init_->gyro_std / std::sqrt(n)).cwiseMax(kMinGyroBiasSigma))),
+        Eigen::Vector3d::Constant(0.2);
     std::vector<factor::PriorBlock> pb = {{bias.gyro.data(), factor::BlockKind::kEuclidean, 3, {bias.gyro.x(), bias.gyro.y(), bias.gyro.z()}},
                                           {bias.accel.data(), factor::BlockKind::kEuclidean, 3, {init_->accel_bias.x(), init_->accel_bias.y(), init_->accel_bias.z()}}};
     if (tilt) {
       sigma.tail<2>().setConstant(o_.gravity_tilt_sigma);
-      pb.push_back({gravity_tilt_.data(), factor::BlockKind::kEuclidean, 2, {0.0, 0.0}});
+      pb.push_back({gravity_tilt_.data(), factor::BlockKind::kEuclidean, 2, {init_->gravity_tilt.x(), init_->gravity_tilt.y()}});
     }
     win->owned.push_back(std::make_unique<factor::PriorFactor>(pb, Eigen::MatrixXd(sigma.cwiseInverse().asDiagonal()),
                                                                Eigen::VectorXd::Zero(sigma.size())));
@@ -210,8 +315,9 @@ void Estimator::ExtendAndInitialize(int64_t w, Window* win) {
   // Fig. 5: only the new control points move, under the IMU factors and the velocity that the
   // IMU integrates to at the window's end.
   const auto start = traj.PoseAt(win->begin_ns);
-  const Eigen::Vector3d v_end = IntegrateVelocity(win->imu, win->begin_ns, win->end_ns, start->q_w_b,
-                                                  *traj.Velocity(win->begin_ns), bias.gyro, bias.accel, g);
+  const Eigen::Vector3d v_start = w == 0 ? init_->v_w : *traj.Velocity(win->begin_ns);
+  const Eigen::Vector3d v_end = IntegrateVelocity(win->imu, win->begin_ns, win->end_ns, start->q_w_b, v_start,
+                                                  bias.gyro, bias.accel, g);
   const int64_t last_segment = win->last_knot - 3;
   win->owned.push_back(std::make_unique<factor::VelocityFactor>(v_end, 1.0, inv_dt, o_.init_velocity_sigma));
   const auto blocks = SegmentBlocks(traj, last_segment);
@@ -370,6 +476,10 @@ void Estimator::Optimize(Window* win, int max_iterations) {
     timing_.solver_iterations += static_cast<int64_t>(summary.iterations.size()) - 1;
     timing_.solves += 1;
     timing_.unconverged += summary.termination_type == ceres::NO_CONVERGENCE;
+    if (summary.termination_type == ceres::FAILURE || !summary.IsSolutionUsable()) {
+      win->solver_failed = true;
+      win->solver_message = summary.message;
+    }
   };
   solve();
   // A time offset that moved more than time_offset_max_step_s in this window (its estimate is far

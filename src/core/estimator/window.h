@@ -3,6 +3,7 @@
 #include <ceres/cost_function.h>
 #include <ceres/loss_function.h>
 
+#include <string>
 #include <memory>
 #include <vector>
 
@@ -51,6 +52,8 @@ struct Estimator::Window {
   std::vector<int64_t> constant_knots;  ///< knots of visual factors outside [first_knot, last_knot]
   int keyframes_to_marginalize = 0;     ///< oldest keyframes that leave after the solve
   int solver_iterations = 0;
+  bool solver_failed = false;  ///< a solve ended in FAILURE or with an unusable solution
+  std::string solver_message;  ///< Ceres' account of it
   int64_t num_associated = 0;  ///< points with a plane in the last association
   /// t_I and t_C when the window was made: each moves at most time_offset_max_step_s from there.
   double imu_time_offset_start = 0.0, camera_time_offset_start = 0.0;

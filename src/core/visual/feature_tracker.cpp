@@ -41,6 +41,7 @@ struct FeatureTracker::Impl {
   std::vector<uint64_t> ids;
   std::vector<int> lengths;
   uint64_t next_id = 0;
+  int64_t prev_ns = 0;
   double pixels_per_radian = 460.0;
   std::mt19937 rng{12345};
 
@@ -135,6 +136,12 @@ TrackedFrame FeatureTracker::Track(const Image& image, const std::optional<Eigen
   if (s.clahe) s.clahe->apply(raw, cur);
   else cur = raw.clone();
 
+  if (!s.pts.empty() && image.t_ns - s.prev_ns > static_cast<int64_t>(s.o.max_gap_s * 1e9)) {
+    s.pts.clear();  // too long since the previous image: nothing of it is tracked
+    s.ids.clear();
+    s.lengths.clear();
+  }
+  s.prev_ns = image.t_ns;
   const cv::Size window(s.o.window, s.o.window);
   const cv::TermCriteria criteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 30, 0.01);
   // One pyramid per image, shared by the forward and backward passes and the next image.
