@@ -134,6 +134,7 @@ struct Result {
   double ape = std::numeric_limits<double>::infinity();
   int64_t dropped_imu = 0;
   estimator::Timing timing;
+  std::optional<estimator::Estimator::Divergence> diverged;
 };
 
 /// Runs the estimator on a sequence through a fault.
@@ -153,6 +154,7 @@ Result RunFaulty(const std::string& config, const sim::SimulatorOptions& o, Faul
   if (!r.poses.empty()) r.ape = test::Ape(r.poses, sim.GroundTruth(), o.start_stamp_ns);
   r.dropped_imu = est.DroppedImu();
   r.timing = est.Timings();
+  r.diverged = est.Diverged();
   return r;
 }
 
@@ -254,21 +256,25 @@ TEST(Robustness, OutOfOrderAndDuplicatedMessagesAreDroppedAndReportedOnce) {
   EXPECT_EQ(log.Count("not newer than the previous one", LogLevel::kWarn), 2) << log.All();  // IMU, LiDAR: once each
   // Measured: clean 2.09 mm, faulty 2.10 mm (seed 5, 12 s).
   EXPECT_LT(r.ape, 1.5 * clean.ape);
+  EXPECT_FALSE(r.diverged) << log.All();
   EXPECT_GT(r.poses.size(), clean.poses.size() - 5);
 }
 
 TEST(Robustness, AHalfSecondImuGapIsReportedAndBridged) {
-  Lines log;
-  sim::SimulatorOptions o = Sequence();
-  o.dropouts.push_back({"imu", 6.0, 0.5});
-  const Result r = RunFaulty("viral/clio.yaml", o, nullptr, &log);
-  RecordProperty("ape_m", ::testing::PrintToString(r.ape));
-  EXPECT_EQ(log.Count("IMU: no sample for", LogLevel::kWarn), 1) << log.All();
-  EXPECT_EQ(r.timing.imu_gaps, 1);
-  EXPECT_FALSE(r.timing.resets.size());
-  // Measured: 1.6 mm (clean 2.1).
-  EXPECT_LT(r.ape, 0.005) << log.All();
-  EXPECT_LT(MaxStepSpeed(r.poses), 4.0);  // the drone flies at ~1.5 m/s
+  for (const double gap_s : {0.5, 0.3}) {
+    Lines log;
+    sim::SimulatorOptions o = Sequence();
+    o.dropouts.push_back({"imu", 6.0, gap_s});
+    const Result r = RunFaulty("viral/clio.yaml", o, nullptr, &log);
+    RecordProperty("ape_gap_" + std::to_string(gap_s) + "_m", ::testing::PrintToString(r.ape));
+    EXPECT_EQ(log.Count("IMU: no sample for", LogLevel::kWarn), 1) << log.All();
+    EXPECT_EQ(r.timing.imu_gaps, 1);
+    EXPECT_FALSE(r.diverged) << log.All();
+    // Measured: 2.4 mm for either gap (clean 2.1 mm); a 0.3 s gap had sent the estimate off before
+    // the constant-velocity model across it.
+    EXPECT_LT(r.ape, 0.005) << log.All();
+    EXPECT_LT(MaxStepSpeed(r.poses), 4.0);  // the drone flies at ~1.5 m/s
+  }
 }
 
 TEST(Robustness, ALidarClockSecondsOffIsDroppedWithOneError) {
@@ -390,7 +396,7 @@ TEST(Robustness, ALidarSilentForTwoSecondsIsBridgedByTheImuAndRealigned) {
   EXPECT_EQ(log.Count("LiDAR 0 silent after", LogLevel::kWarn), 1) << log.All();
   EXPECT_EQ(log.Count("LiDAR 0 delivers again"), 1) << log.All();
   EXPECT_GT(r.timing.lidar_silent_windows, 10);  // 2 s of 0.12 s windows, less the waiting
-  EXPECT_TRUE(r.timing.resets.empty());
+  EXPECT_FALSE(r.diverged) << log.All();
   const double end_error = EndError(r.poses, sim.GroundTruth(), o.start_stamp_ns);
   RecordProperty("end_error_m", ::testing::PrintToString(end_error));
   // Measured: 1.9 mm, END at the end (clean: 2.1 mm over 12 s).
@@ -410,7 +416,7 @@ TEST(Robustness, TheSecondLidarOfClio2MissingEntirelyIsReportedAndClio2RunsOnOne
   RecordProperty("ape_m", ::testing::PrintToString(r.ape));
   EXPECT_EQ(log.Count("LiDAR 1 has delivered nothing", LogLevel::kWarn), 1) << log.All();
   EXPECT_EQ(log.Count("LiDAR 0 silent"), 0) << log.All();
-  EXPECT_TRUE(r.timing.resets.empty());
+  EXPECT_FALSE(r.diverged) << log.All();
   EXPECT_GT(r.poses.size(), 1000u);
   // Measured: 2.1 mm.
   EXPECT_LT(r.ape, 0.006) << log.All();
@@ -426,7 +432,7 @@ TEST(Robustness, ClicKeepsGoingOnCameraAndImuWhileTheLidarIsSilentAndAsClioWitho
     EXPECT_EQ(log.Count(sensor == "lidar" ? "LiDAR 0 silent after" : "camera silent after", LogLevel::kWarn), 1)
         << log.All();
     EXPECT_EQ(log.Count(sensor == "lidar" ? "LiDAR 0 delivers again" : "camera delivers again"), 1) << log.All();
-    EXPECT_TRUE(r.timing.resets.empty());
+    EXPECT_FALSE(r.diverged) << log.All();
     EXPECT_GT(sensor == "lidar" ? r.timing.lidar_silent_windows : r.timing.camera_silent_windows, 10);
     EXPECT_GT(r.poses.size(), 850u);
     // Measured (10 s, seed 5): LiDAR silent 2 s 20 mm, camera silent 9.7 mm; see the README for

@@ -25,6 +25,9 @@ constexpr double kStillSigma = 0.005;
 constexpr double kMinGyroBiasSigma = 1e-4;  // rad/s
 constexpr double kSeedVelocitySigma = 0.2;   // m/s
 constexpr double kSeedGyroBiasSigma = 0.005;  // rad/s
+/// The constant-velocity model across an IMU gap (m/s, rad/s).
+constexpr double kGapVelocitySigma = 0.3;
+constexpr double kGapRateSigma = 0.3;
 /// Windows in a row whose solve failed: diverged.
 constexpr int kMaxFailedSolves = 3;
 
@@ -263,6 +266,22 @@ void Estimator::ExtendAndInitialize(int64_t w, Window* win) {
     std::vector<double*> blocks = SegmentBlocks(traj, sp->segment);
     blocks.insert(blocks.end(), {bias.gyro.data(), bias.accel.data(), &imu_time_offset_, gravity_tilt_.data()});
     win->fixed.push_back({win->owned.back().get(), nullptr, blocks});
+  }
+  // An IMU gap (fewer than half the window's samples): nothing but the LiDAR (and camera) holds
+  // the new control points; a weak constant-velocity model bridges it, at the start, the middle
+  // and the end of each segment (measured: without it, or at the middles alone, the end knot of a
+  // window in a 0.3 s gap went off to 17-1000 m/s).
+  if (static_cast<double>(win->imu.size()) < 0.5 * NsToSec(window_ns_) * o_.imu.rate_hz && w > 0) {
+    const Eigen::Vector3d v0 = *traj.Velocity(win->begin_ns), w0 = *traj.AngularVelocity(win->begin_ns);
+    for (int64_t seg = std::max<int64_t>(0, win->first_knot); seg + 3 <= win->last_knot; ++seg) {
+      const auto blocks = SegmentBlocks(traj, seg);
+      for (const double u : {0.0, 0.5, 1.0}) {  // also at the end: only the last knot holds it
+        win->owned.push_back(std::make_unique<factor::VelocityFactor>(v0, u, inv_dt, kGapVelocitySigma));
+        win->fixed.push_back({win->owned.back().get(), nullptr, std::vector<double*>(blocks.begin() + 4, blocks.end())});
+        win->owned.push_back(std::make_unique<factor::AngularVelocityFactor>(w0, u, inv_dt, kGapRateSigma));
+        win->fixed.push_back({win->owned.back().get(), nullptr, std::vector<double*>(blocks.begin(), blocks.begin() + 4)});
+      }
+    }
   }
   if (StillStanding(*win)) {
     ++timing_.still_windows;
