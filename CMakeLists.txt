@@ -13,6 +13,24 @@ set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 option(CLIC_WITH_ROS "Build the ROS shell (clic_ros, nodes); needs catkin and the ROS packages" ON)
 option(CLIC_BUILD_TESTS "Build the gtest suite and register it with CTest" ON)
 option(CLIC_BUILD_BENCHMARKS "Build the benchmark executables (google-benchmark)" ON)
+option(CLIC_SANITIZE "Instrument every target with AddressSanitizer and UndefinedBehaviorSanitizer (scripts/sanitize.sh)" OFF)
+
+# The sanitizers must cover every target of the project (core, sim, ROS shell, nodes, tests,
+# benchmarks), including those added later, hence directory-wide options set before any target.
+# RelWithDebInfo becomes -O1 -g1: a bearable speed, and line tables enough for the reports' stacks
+# (full -g costs 20-70 % more compile time per file); NDEBUG is kept, so the code under test is the
+# shipped code plus the checks. Other build types keep their own flags.
+if(CLIC_SANITIZE)
+  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
+    message(FATAL_ERROR "CLIC_SANITIZE needs GCC or Clang (got ${CMAKE_CXX_COMPILER_ID})")
+  endif()
+  set(CLIC_SANITIZE_FLAGS -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_compile_options(${CLIC_SANITIZE_FLAGS})
+  add_link_options(${CLIC_SANITIZE_FLAGS})
+  set(CMAKE_CXX_FLAGS_RELWITHDEBINFO "-O1 -g1 -DNDEBUG")
+  string(TOUPPER "${CMAKE_BUILD_TYPE}" _clic_config)
+  message(STATUS "clic: ASan + UBSan on; ${CMAKE_BUILD_TYPE} flags: ${CMAKE_CXX_FLAGS_${_clic_config}}")
+endif()
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(Ceres 2.1 REQUIRED)

@@ -16,7 +16,7 @@ set -euo pipefail
 
 APT_PACKAGES=(
   # toolchain
-  build-essential cmake pkg-config git
+  build-essential cmake pkg-config git ninja-build
   # ROS 1 (Debian's own packages)
   catkin ros-core-dev python3-catkin-pkg python3-rospkg python3-empy
   libroscpp-dev librosbag-dev librosbag-storage-dev rosbash rospack-tools
