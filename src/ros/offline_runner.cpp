@@ -163,7 +163,8 @@ int RunOffline(const OfflineOptions& o, const Logger& log, const std::atomic<boo
   const double wall = std::chrono::duration<double>(Clock::now() - t_start).count();
   progress.Update(session->DataSeconds(), wall, true);
   session->Finish(wall);
-  return session->Core().Initialized() ? 0 : 3;
+  // 3: the estimator never initialized (a run that started over counts its earlier segments).
+  return session->Core().Initialized() || !session->Resets().empty() ? 0 : 3;
 }
 
 }  // namespace clic::ros_shell
