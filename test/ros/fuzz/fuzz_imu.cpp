@@ -26,6 +26,7 @@
 #include "clic/common/types.h"
 #include "clic/ros/pointcloud_conversion.h"
 #include "clic/ros/time_conversions.h"
+#include "fuzz_input.h"
 
 #if !CLIC_ASSERTS_ENABLED
 #error "the fuzz targets check their invariants with CLIC_ASSERT: build them with CLIC_ENABLE_ASSERTS"
@@ -33,35 +34,11 @@
 
 namespace clic::fuzz {
 
-/// A named seed input; replay_main.cpp --write-seeds writes them into the seed corpus.
-using Seed = std::pair<std::string, std::vector<uint8_t>>;
-std::vector<Seed> FuzzSeeds();
 
 namespace {
 
 constexpr int kMaxMessages = 16;
 
-/// Reads the input front to back; past its end every read yields zeros.
-class ByteReader {
- public:
-  ByteReader(const uint8_t* data, size_t size) : p_(data), end_(data + size) {}
-  size_t Remaining() const { return static_cast<size_t>(end_ - p_); }
-  uint8_t U8() { return p_ < end_ ? *p_++ : 0; }
-  template <typename T>
-  T Raw() {
-    uint8_t b[sizeof(T)] = {};  // zeros past the end
-    const size_t n = std::min(sizeof(T), Remaining());
-    if (n > 0) std::memcpy(b, p_, n);
-    p_ += n;
-    T v;
-    std::memcpy(&v, b, sizeof(T));
-    return v;
-  }
-
- private:
-  const uint8_t* p_;
-  const uint8_t* end_;
-};
 
 /// A double by tag (see the file comment): the special values each one byte away.
 double Number(ByteReader* in) {

@@ -24,14 +24,11 @@
 #include <utility>
 #include <vector>
 
+#include "fuzz_input.h"  // Seed, FuzzSeeds (defined by each fuzz target next to its input decoder)
+
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size);
 
 namespace clic::fuzz {
-
-using Seed = std::pair<std::string, std::vector<uint8_t>>;
-/// Defined by each fuzz target next to its input decoder.
-std::vector<Seed> FuzzSeeds();
-
 namespace {
 
 /// Default mutation count: in a Release build the PointCloud2 replay takes 1-3 s, the Imu one 0.2 s.
