@@ -26,6 +26,7 @@
 #include "clic/estimator/session.h"
 #include "clic/sim/simulator.h"
 #include "support/sim_feeder.h"
+#include "support/tum_file.h"
 
 namespace clic {
 namespace {
@@ -296,29 +297,6 @@ TEST(Robustness, ALidarClockSecondsOffIsDroppedWithOneError) {
   }
 }
 
-/// Reads a TUM file: poses and comment lines.
-struct TumFile {
-  std::vector<spline::TimedPose> poses;
-  std::vector<std::string> comments;
-};
-TumFile ReadTum(const std::string& path) {
-  TumFile f;
-  std::ifstream in(path);
-  std::string line;
-  while (std::getline(in, line)) {
-    if (line.empty()) continue;
-    if (line[0] == '#') {
-      f.comments.push_back(line);
-      continue;
-    }
-    std::istringstream is(line);
-    double t, x, y, z, qx, qy, qz, qw;
-    is >> t >> x >> y >> z >> qx >> qy >> qz >> qw;
-    f.poses.push_back({static_cast<int64_t>(std::llround(t * 1e9)), Eigen::Quaterniond(qw, qx, qy, qz), {x, y, z}});
-  }
-  return f;
-}
-
 bool StrictlyIncreasing(const std::vector<spline::TimedPose>& poses) {
   for (size_t i = 1; i < poses.size(); ++i) {
     if (poses[i].t_ns <= poses[i - 1].t_ns) return false;
@@ -359,7 +337,7 @@ TEST(Robustness, TimeGoingBackStartsANewSegmentFromAStaticInitialization) {
     EXPECT_EQ(session.Segment(), 2);
   }
   EXPECT_EQ(log.Count("went back in time", LogLevel::kWarn), 1) << log.All();
-  const TumFile first = ReadTum(out + "/trajectory.tum"), second = ReadTum(out + "/trajectory_2.tum");
+  const test::TumFile first = test::ReadTum(out + "/trajectory.tum"), second = test::ReadTum(out + "/trajectory_2.tum");
   ASSERT_GT(first.poses.size(), 700u);   // 100 Hz from the initialization at ~0.5 s
   ASSERT_GT(second.poses.size(), 700u);
   EXPECT_TRUE(StrictlyIncreasing(first.poses));
@@ -476,56 +454,76 @@ TEST(Robustness, AStateBeyondPhysicalBoundsIsDivergence) {
   EXPECT_TRUE(cause == "nonfinite" || cause == "solver") << cause;
 }
 
+/// A CLIO session (viral) on a simulated sequence through a fault: its resets and trajectory.tum.
+struct SessionResult {
+  std::vector<estimator::Timing::Reset> resets;
+  test::TumFile trajectory;
+};
+SessionResult RunSession(sim::Simulator& sim, const sim::SimulatorOptions& o, FaultFeeder::Fault fault, Lines* log,
+                         const std::string& name) {
+  const std::string out = TempDir(name);
+  estimator::SessionOptions so;
+  so.out_dir = out;
+  SessionResult r;
+  {
+    estimator::Session session(Options("viral/clio.yaml"), so, "", Logger(std::shared_ptr<LogSink>(log, [](LogSink*) {})));
+    FaultFeeder feeder(&session, o.start_stamp_ns);
+    feeder.fault = std::move(fault);
+    sim.Run(&feeder);
+    session.Finish(1.0);
+    r.resets = session.Resets();
+  }
+  r.trajectory = test::ReadTum(out + "/trajectory.tum");
+  std::filesystem::remove_all(out);
+  return r;
+}
+
+std::vector<spline::TimedPose> PosesAfter(const std::vector<spline::TimedPose>& poses, int64_t t_ns) {
+  std::vector<spline::TimedPose> after;
+  for (const auto& p : poses) {
+    if (p.t_ns > t_ns) after.push_back(p);
+  }
+  return after;
+}
+
 TEST(Robustness, LostMapAlignmentIsDetectedAndTheRunReinitializedFromTheLastHealthyState) {
-  // From 7 s on the LiDAR sees the world moved by 40 m (as if carried off): hardly a point associates. The run must start over from its last healthy state and go on consistently.
+  // From 7 s on the LiDAR sees the world moved by 40 m (as if carried off): hardly a point
+  // associates. The run must start over from its last healthy state and go on consistently.
   const sim::SimulatorOptions o = Sequence(14.0);
   sim::Simulator sim;
   std::string error;
   ASSERT_TRUE(sim.Init(o, &error)) << error;
   Lines log;
-  const std::string out = TempDir("diverge");
-  estimator::SessionOptions so;
-  so.out_dir = out;
   const int64_t shift_from = o.start_stamp_ns + SecToNs(7.0);
-  {
-    estimator::Session session(Options("viral/clio.yaml"), so, "", Logger(std::shared_ptr<LogSink>(&log, [](LogSink*) {})));
-    FaultFeeder feeder(&session, o.start_stamp_ns);
-    // A static world 40 m away (along no axis of the hall): each point seen from the true pose in a
-    // world moved by d.
-    const Eigen::Vector3d d(31.0, 23.0, 11.5);
-    const Eigen::Matrix3d R_il = Options("viral/clio.yaml").lidars[0].T_imu_lidar.linear();
-    feeder.fault = [&](Message m, std::vector<Message>* out) {
-      if (auto* scan = std::get_if<LidarScan>(&m); scan && scan->start_ns >= shift_from) {
-        for (LidarPoint& p : scan->points) {
-          const Eigen::Matrix3d R_wl = sim.GroundTruth().PoseAt(p.t_ns - o.start_stamp_ns)->q_w_b * R_il;
-          p.p += (R_wl.transpose() * d).cast<float>();
-        }
+  // A static world 40 m away (along no axis of the hall): each point seen from the true pose in a
+  // world moved by d.
+  const Eigen::Vector3d d(31.0, 23.0, 11.5);
+  const Eigen::Matrix3d R_il = Options("viral/clio.yaml").lidars[0].T_imu_lidar.linear();
+  const SessionResult r = RunSession(sim, o, [&](Message m, std::vector<Message>* out) {
+    if (auto* scan = std::get_if<LidarScan>(&m); scan && scan->start_ns >= shift_from) {
+      for (LidarPoint& p : scan->points) {
+        const Eigen::Matrix3d R_wl = sim.GroundTruth().PoseAt(p.t_ns - o.start_stamp_ns)->q_w_b * R_il;
+        p.p += (R_wl.transpose() * d).cast<float>();
       }
-      out->push_back(std::move(m));
-    };
-    sim.Run(&feeder);
-    session.Finish(1.0);
-    ASSERT_GE(session.Resets().size(), 1u) << log.All();
-    EXPECT_EQ(session.Resets()[0].cause, "association") << log.All();
-    EXPECT_TRUE(session.Resets()[0].seeded);
-    EXPECT_EQ(session.Resets().size(), 1u) << log.All();
-  }
+    }
+    out->push_back(std::move(m));
+  }, &log, "diverge");
+  ASSERT_GE(r.resets.size(), 1u) << log.All();
+  EXPECT_EQ(r.resets[0].cause, "association") << log.All();
+  EXPECT_TRUE(r.resets[0].seeded);
+  EXPECT_EQ(r.resets.size(), 1u) << log.All();
   EXPECT_EQ(log.Count("the map alignment is lost", LogLevel::kWarn), 2) << log.All();  // diverged, reset
-  const TumFile f = ReadTum(out + "/trajectory.tum");
+  const test::TumFile& f = r.trajectory;
   ASSERT_EQ(f.comments.size(), 2u);
   EXPECT_NE(f.comments[1].find("reset at"), std::string::npos);
   EXPECT_TRUE(StrictlyIncreasing(f.poses));
   EXPECT_LT(MaxStepSpeed(f.poses), 4.0);  // nothing published from the diverged windows
   // The poses after the reset, on their own, follow the truth (a new map, the same motion).
-  std::vector<spline::TimedPose> after;
-  for (const auto& p : f.poses) {
-    if (p.t_ns > shift_from + SecToNs(1.5)) after.push_back(p);
-  }
+  const std::vector<spline::TimedPose> after = PosesAfter(f.poses, shift_from + SecToNs(1.5));
   ASSERT_GT(after.size(), 300u);
   const double ape_after = test::Ape(after, sim.GroundTruth(), o.start_stamp_ns);
   RecordProperty("ape_after_reset_m", ::testing::PrintToString(ape_after));
   EXPECT_LT(ape_after, 0.01);  // measured 3.2 mm
-  std::filesystem::remove_all(out);
 }
 
 TEST(Robustness, TheImuAloneForTooLongIsDivergenceAndTheRunGoesOnWhenTheLidarReturns) {
@@ -535,30 +533,17 @@ TEST(Robustness, TheImuAloneForTooLongIsDivergenceAndTheRunGoesOnWhenTheLidarRet
   sim::Simulator sim;
   std::string error;
   ASSERT_TRUE(sim.Init(o, &error)) << error;
-  const std::string out = TempDir("imu_only");
-  estimator::SessionOptions so;
-  so.out_dir = out;
-  {
-    estimator::Session session(Options("viral/clio.yaml"), so, "", Logger(std::shared_ptr<LogSink>(&log, [](LogSink*) {})));
-    FaultFeeder feeder(&session, o.start_stamp_ns);
-    sim.Run(&feeder);
-    session.Finish(1.0);
-    ASSERT_EQ(session.Resets().size(), 1u) << log.All();
-    EXPECT_EQ(session.Resets()[0].cause, "imu-only");
-    EXPECT_TRUE(session.Resets()[0].seeded);
-  }
-  const TumFile f = ReadTum(out + "/trajectory.tum");
-  EXPECT_TRUE(StrictlyIncreasing(f.poses));
-  EXPECT_LT(MaxStepSpeed(f.poses), 4.0);
-  std::vector<spline::TimedPose> after;
-  for (const auto& p : f.poses) {
-    if (p.t_ns > o.start_stamp_ns + SecToNs(12.0)) after.push_back(p);
-  }
+  const SessionResult r = RunSession(sim, o, nullptr, &log, "imu_only");
+  ASSERT_EQ(r.resets.size(), 1u) << log.All();
+  EXPECT_EQ(r.resets[0].cause, "imu-only");
+  EXPECT_TRUE(r.resets[0].seeded);
+  EXPECT_TRUE(StrictlyIncreasing(r.trajectory.poses));
+  EXPECT_LT(MaxStepSpeed(r.trajectory.poses), 4.0);
+  const std::vector<spline::TimedPose> after = PosesAfter(r.trajectory.poses, o.start_stamp_ns + SecToNs(12.0));
   ASSERT_GT(after.size(), 200u) << log.All();
   const double ape_after = test::Ape(after, sim.GroundTruth(), o.start_stamp_ns);
   RecordProperty("ape_after_return_m", ::testing::PrintToString(ape_after));
   EXPECT_LT(ape_after, 0.006);  // measured 1.5 mm
-  std::filesystem::remove_all(out);
 }
 
 }  // namespace

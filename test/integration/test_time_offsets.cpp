@@ -17,6 +17,7 @@
 #include "clic/estimator/session.h"
 #include "clic/sim/simulator.h"
 #include "support/sim_feeder.h"
+#include "support/tum_file.h"
 
 namespace clic {
 namespace {
@@ -36,30 +37,6 @@ std::string Slurp(const std::string& path) {
   std::stringstream s;
   s << in.rdbuf();
   return s.str();
-}
-
-/// "s.nnnnnnnnn" -> ns (the outputs' fixed 9 decimals).
-int64_t StampNs(const std::string& field) {
-  const size_t dot = field.find('.');
-  return std::stoll(field.substr(0, dot)) * kNsPerSec + std::stoll(field.substr(dot + 1));
-}
-
-std::vector<spline::TimedPose> ReadTum(const std::string& path) {
-  std::vector<spline::TimedPose> poses;
-  std::ifstream in(path);
-  std::string line;
-  while (std::getline(in, line)) {
-    if (line.empty() || line[0] == '#') continue;
-    std::istringstream f(line);
-    std::string stamp;
-    spline::TimedPose p;
-    double qx, qy, qz, qw;
-    f >> stamp >> p.p_w_b.x() >> p.p_w_b.y() >> p.p_w_b.z() >> qx >> qy >> qz >> qw;
-    p.t_ns = StampNs(stamp);
-    p.q_w_b = Eigen::Quaterniond(qw, qx, qy, qz);
-    poses.push_back(p);
-  }
-  return poses;
 }
 
 /// Simulates the Newer College layout (campus, hand-held, camera) with the IMU's stamps
@@ -95,11 +72,11 @@ Result RunClic(double duration_s, double imu_offset, double camera_offset, const
     r.timing = session.Core().Timings();
     r.restarts = session.Restarts();
   }
-  r.poses = ReadTum(so.out_dir + "/trajectory.tum");
+  r.poses = test::ReadTum(so.out_dir + "/trajectory.tum").poses;
   std::ifstream csv(so.out_dir + "/time_offsets.csv");
   std::string line;
   while (std::getline(csv, line)) {
-    if (!line.empty() && line[0] != '#') r.offset_times.push_back(StampNs(line.substr(0, line.find(','))));
+    if (!line.empty() && line[0] != '#') r.offset_times.push_back(test::StampNs(line.substr(0, line.find(','))));
   }
   r.timing_json = Slurp(so.out_dir + "/timing.json");
   std::filesystem::remove_all(so.out_dir);

@@ -165,13 +165,12 @@ void Estimator::Diverge(int64_t t_ns, const std::string& cause, const std::strin
 
 void Estimator::CheckHealth(const Window& win) {
   // The sensors that were silent in this window (Ready let it go on without them).
-  const auto silent = [&](const std::string& name, int64_t last_ns, int64_t* since, int64_t* count) {
-    const std::string key = name == "camera" ? "camera" : "lidar-" + name.substr(6);
+  const auto silent = [&](const std::string& key, const std::string& name, const std::string& others, int64_t last_ns,
+                          int64_t* since, int64_t* count) {
     if (last_ns < win.end_ns) {
       ++*count;
       if (*since >= 0) return;
       *since = win.begin_ns;
-      const std::string others = camera_ && name != "camera" ? "the camera and the IMU" : lidar_end_ns_.size() > 1 ? "the other LiDAR and the IMU" : "the IMU alone";
       log_.LogOnce(LogLevel::kWarn, key + "-silent",
                    name + (last_ns == std::numeric_limits<int64_t>::min() ? " has delivered nothing"
                                                                           : " silent after " + std::to_string(NsToSec(last_ns)) + " s") +
@@ -184,11 +183,15 @@ void Estimator::CheckHealth(const Window& win) {
       *since = -1;
     }
   };
+  const std::string lidar_others =
+      camera_ ? "the camera and the IMU" : lidar_end_ns_.size() > 1 ? "the other LiDAR and the IMU" : "the IMU alone";
   for (size_t i = 0; i < lidar_end_ns_.size(); ++i) {
-    silent("LiDAR " + std::to_string(i), lidar_end_ns_[i], &lidar_silent_since_[i], &timing_.lidar_silent_windows);
+    silent("lidar-" + std::to_string(i), "LiDAR " + std::to_string(i), lidar_others, lidar_end_ns_[i],
+           &lidar_silent_since_[i], &timing_.lidar_silent_windows);
   }
   if (camera_) {
-    silent("camera", last_image_ns_ == std::numeric_limits<int64_t>::min() ? last_image_ns_ : ImageTime(last_image_ns_),
+    silent("camera", "camera", lidar_end_ns_.size() > 1 ? "the other LiDAR and the IMU" : "the IMU alone",
+           last_image_ns_ == std::numeric_limits<int64_t>::min() ? last_image_ns_ : ImageTime(last_image_ns_),
            &camera_silent_since_, &timing_.camera_silent_windows);
   }
   // Divergence.
