@@ -190,7 +190,7 @@ void Estimator::CheckHealth(const Window& win) {
            &lidar_silent_since_[i], &timing_.lidar_silent_windows);
   }
   if (camera_) {
-    silent("camera", "camera", lidar_end_ns_.size() > 1 ? "the other LiDAR and the IMU" : "the IMU alone",
+    silent("camera", "camera", lidar_end_ns_.size() > 1 ? "the LiDARs and the IMU" : "the LiDAR and the IMU",
            last_image_ns_ == std::numeric_limits<int64_t>::min() ? last_image_ns_ : ImageTime(last_image_ns_),
            &camera_silent_since_, &timing_.camera_silent_windows);
   }
