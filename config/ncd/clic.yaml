@@ -71,6 +71,7 @@ estimator:
 init:
   window_s: 0.5              # length of the static period averaged (s)
   max_gyro_std: 0.05         # static if every gyro axis' std stays below this (rad/s)
+  max_gyro_mean: 0.05        # ... and its mean rate (rad/s): a steady turn is no static period
   max_accel_std: 0.3         # ... and every accelerometer axis' std below this (m/s^2)
   max_gravity_error: 0.5     # |mean specific force| within this of the gravity (m/s^2)
   motion_sigmas: 4.0         # held still (zero velocity) until a window's mean gyro or specific force

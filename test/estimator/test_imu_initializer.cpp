@@ -72,5 +72,24 @@ TEST(ImuInitializer, AMovingSensorIsNotStatic) {
   }
 }
 
+TEST(ImuInitializer, ASteadyTurnIsNotStatic) {
+  // A smooth yaw at 0.08 rad/s with the usual noise: the standard deviations look static, the
+  // mean rate does not (a gyro bias that large is none of a common IMU's).
+  std::mt19937 rng(8);
+  std::normal_distribution<double> n(0.0, 1.0);
+  ImuInitializer init(InitializerOptions{}, Logger(nullptr, LogLevel::kWarn));
+  for (int k = 0; k < 800; ++k) {
+    ImuSample s;
+    s.t_ns = 1000000000LL + k * 2500000LL;
+    s.gyro = Eigen::Vector3d(0.0, 0.0, 0.08) + 0.01 * Eigen::Vector3d(n(rng), n(rng), n(rng));
+    s.accel = Eigen::Vector3d(0.0, 0.0, kG) + 0.05 * Eigen::Vector3d(n(rng), n(rng), n(rng));
+    EXPECT_FALSE(init.Add(s).has_value()) << "sample " << k;
+  }
+  // The same sensor standing still, with a gyro bias of 0.02 rad/s: static.
+  EXPECT_TRUE(RunStatic(Eigen::Quaterniond::Identity(), Eigen::Vector3d(0.0, 0.02, -0.02), Eigen::Vector3d::Zero(),
+                        1.0, &rng)
+                  .has_value());
+}
+
 }  // namespace
 }  // namespace clic::estimator

@@ -18,6 +18,10 @@ struct InitializerOptions {
   /// discrete IMU noise of common sensors, far below any hand-held or vehicle motion.
   double max_gyro_std = 0.05;
   double max_accel_std = 0.3;
+  /// ... and the mean rate (the gyro bias it would be) below this on every axis (rad/s): a smooth,
+  /// steady turn has a small standard deviation too (a drone yawing at 0.07-0.13 rad/s passed the
+  /// test without it). Well above the zero-rate offset of the common MEMS gyros (~0.02 rad/s).
+  double max_gyro_mean = 0.05;
   /// The mean specific force must be within this of the gravity magnitude (m/s^2).
   double max_gravity_error = 0.5;
   /// After the initialization the sensor is held still (zero-velocity factors) until a window's

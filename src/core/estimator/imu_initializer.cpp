@@ -31,12 +31,13 @@ std::optional<InitialState> ImuInitializer::Add(const ImuSample& s) {
   Stats(window_, true, &gyro_mean, &gyro_std);
   Stats(window_, false, &acc_mean, &acc_std);
   const bool still = gyro_std.maxCoeff() < o_.max_gyro_std && acc_std.maxCoeff() < o_.max_accel_std &&
+                     gyro_mean.cwiseAbs().maxCoeff() < o_.max_gyro_mean &&
                      std::abs(acc_mean.norm() - o_.gravity) < o_.max_gravity_error;
   if (!still) {
     if (rejections_++ == 0 || rejections_ % 20 == 0) {
-      log_.Warn("IMU initialization: the sensor is not static (gyro std ", gyro_std.maxCoeff(), " rad/s, accel std ",
-                acc_std.maxCoeff(), " m/s^2, |f| ", acc_mean.norm(), " m/s^2); waiting for a static period of ",
-                o_.window_s, " s");
+      log_.Warn("IMU initialization: the sensor is not static (gyro std ", gyro_std.maxCoeff(), " rad/s, mean rate ",
+                gyro_mean.cwiseAbs().maxCoeff(), " rad/s, accel std ", acc_std.maxCoeff(), " m/s^2, |f| ",
+                acc_mean.norm(), " m/s^2); waiting for a static period of ", o_.window_s, " s");
     }
     while (!window_.empty() && window_.back().t_ns - window_.front().t_ns > span / 2) window_.pop_front();
     return std::nullopt;

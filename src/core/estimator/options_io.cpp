@@ -32,6 +32,7 @@ void LoadInit(const Config& c, InitializerOptions* o, double gravity) {
   o->window_s = c.Get("init.window_s", o->window_s);
   o->max_gyro_std = c.Get("init.max_gyro_std", o->max_gyro_std);
   o->max_accel_std = c.Get("init.max_accel_std", o->max_accel_std);
+  o->max_gyro_mean = c.Get("init.max_gyro_mean", o->max_gyro_mean);
   o->max_gravity_error = c.Get("init.max_gravity_error", o->max_gravity_error);
   o->motion_sigmas = c.Get("init.motion_sigmas", o->motion_sigmas);
   if (!(o->motion_sigmas >= 0.0)) throw ConfigError("config " + c.Source() + ": init.motion_sigmas must be >= 0");
