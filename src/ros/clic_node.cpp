@@ -177,7 +177,10 @@ ClicNode::ClicNode(ros::NodeHandle nh, ros::NodeHandle pnh)
   session_ = std::make_unique<estimator::Session>(options, session, cfg.EffectiveYaml(), log_);
   for (const auto& l : setup_.lidars) converters_.emplace_back(l, log_);
   const int sources = 1 + static_cast<int>(setup_.lidars.size()) + (setup_.camera_topic.empty() ? 0 : 1);
-  cache_ = std::make_unique<MessageCache<Item>>(sources, SecToNs(node_.cache_delay_s), SecToNs(2.0));
+  // A bag played in a loop: the cache releases the old pass before ordering the new one, and the
+  // Session starts a new segment (health.time_jump_back_s).
+  cache_ = std::make_unique<MessageCache<Item>>(sources, SecToNs(node_.cache_delay_s), SecToNs(2.0),
+                                                SecToNs(options.health.time_jump_back_s));
   odom_pub_ = pnh_.advertise<nav_msgs::Odometry>("odometry", 200);
   window_odom_pub_ = pnh_.advertise<nav_msgs::Odometry>("window_odometry", 20);
   path_pub_ = pnh_.advertise<nav_msgs::Path>("path", 2, true);
@@ -326,9 +329,16 @@ void ClicNode::PublishWindow() {
   const auto* traj = session_->Core().Trajectory();
   const Eigen::Vector3d w = *traj->AngularVelocity(state->t_ns);
   window_odom_pub_.publish(ToOdometry(*state, w, node_));
-  if (session_->Restarts() != path_restarts_) {  // the run started again: its path replaces the old one
+  if (session_->Restarts() != path_restarts_ || session_->Segment() != path_segment_) {
+    // The run started again (time offsets), or a new segment (time went back, or a static
+    // initialization after a divergence: a new world frame): its path replaces the old one.
     path_.poses.clear();
     path_restarts_ = session_->Restarts();
+    path_segment_ = session_->Segment();
+  }
+  if (session_->Resets().size() != resets_seen_) {  // a new estimator: its loops count from 0
+    resets_seen_ = session_->Resets().size();
+    loops_published_ = 0;
   }
   for (const spline::TimedPose& p : session_->LastFinalPoses()) {
     if (path_.poses.empty() || p.t_ns - ToNs(path_.poses.back().header.stamp) >= 100000000) {  // 10 Hz path

@@ -36,5 +36,27 @@ TEST(MessageCache, EqualTimesKeepTheirArrivalOrder) {
   EXPECT_EQ(cache.Pop(), (std::vector<int>{1, 2, 3}));
 }
 
+TEST(MessageCache, TimeGoingBackReleasesTheOldEpochFirstThenOrdersTheNewOne) {
+  MessageCache<int> cache(2, 0, 1000, 500);
+  cache.Push(0, 1000, 1);
+  cache.Push(1, 1010, 2);
+  cache.Push(0, 1020, 3);
+  EXPECT_EQ(cache.Pop(), (std::vector<int>{1, 2}));  // horizon min(1020, 1010)
+  cache.Push(0, 100, 4);  // source 0 goes back by 920 (> 500): a bag played again
+  EXPECT_EQ(cache.Epochs(), 1);
+  cache.Push(1, 90, 5);  // source 1 follows: the same new epoch
+  EXPECT_EQ(cache.Epochs(), 1);
+  cache.Push(0, 110, 6);
+  // The old epoch's item first (not sorted among the new, earlier times), then the new epoch up
+  // to its own horizon min(110, 90).
+  EXPECT_EQ(cache.Pop(), (std::vector<int>{3, 5}));
+  cache.Push(1, 120, 7);
+  EXPECT_EQ(cache.Pop(), (std::vector<int>{4, 6}));  // horizon min(110, 120): in time order again
+  cache.Push(0, 105, 8);  // a small step back (out of order) is no new epoch
+  EXPECT_EQ(cache.Epochs(), 1);
+  EXPECT_EQ(cache.Size(), 2u);
+  EXPECT_EQ(cache.Flush(), (std::vector<int>{8, 7}));
+}
+
 }  // namespace
 }  // namespace clic

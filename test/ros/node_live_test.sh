@@ -73,7 +73,48 @@ assert n > 1000 and len(head[1]) == 12 * n, "map.pcd: %d points, %d bytes" % (n,
 json.load(open(d + "/timing.json"))
 print("after Ctrl-C: trajectory.tum %d poses, map.pcd %d points, timing.json readable" % (len(rows), n))
 PY
-# 3. CLIC: a short bag with the camera (raw Image, viral layout); the node publishes the landmarks
+# 3. A bag played again (time goes back): a new segment, trajectory_2.tum, and the path starts over
+# in it. The second pass plays 4 s, the first 6 s, so a path that kept the first pass would end later.
+"$node" __name:=clic _config_file:="$cfg" _out:="$work/looped" > "$work/node3.log" 2>&1 & node_pid=$!; pids+=($node_pid)
+sleep 2
+rosbag play --clock -d 1 -q -u 6 "$bag" > "$work/play3.log" 2>&1 || fail "rosbag play (first pass)"
+rosbag play --clock -q -u 4 "$bag" >> "$work/play3.log" 2>&1 || fail "rosbag play (second pass)"
+sleep 1
+/usr/bin/python3 - "$work/path3.json" <<'PY' || fail "no latched path after the second pass"
+import json, sys
+import rospy
+from nav_msgs.msg import Path
+rospy.init_node("path_check", anonymous=True, disable_signals=True)
+m = rospy.wait_for_message("/clic/path", Path, timeout=10)
+json.dump({"size": len(m.poses), "first": m.poses[0].header.stamp.to_sec() if m.poses else 0,
+           "last": m.poses[-1].header.stamp.to_sec() if m.poses else 0}, open(sys.argv[1], "w"))
+PY
+kill -INT $node_pid
+wait $node_pid || fail "the node did not exit cleanly after the looped bag: $(tail -3 "$work/node3.log")"
+cat "$work/path3.json"; echo
+/usr/bin/python3 - "$work/looped" "$work/path3.json" <<'PY' || fail "looped bag: $(grep -m3 -i 'reset\|back in time' "$work/node3.log")"
+import json, os, sys
+d, path = sys.argv[1], json.load(open(sys.argv[2]))
+def tum(name):
+    lines = open(d + "/" + name).read().splitlines()
+    return [l for l in lines if l.startswith("#")], [float(l.split()[0]) for l in lines if l and not l.startswith("#")]
+c1, t1 = tum("trajectory.tum")
+c2, t2 = tum("trajectory_2.tum")
+checks = {
+  "trajectory.tum: the first pass, then a reset line naming trajectory_2.tum":
+      len(t1) > 400 and any("reset" in c and "trajectory_2.tum" in c for c in c1),
+  "trajectory_2.tum: the second pass (4 s), increasing": len(t2) > 250 and all(b > a for a, b in zip(t2, t2[1:])),
+  "map.pcd and map_2.pcd": all(os.path.getsize(d + "/" + f) > 1000 for f in ("map.pcd", "map_2.pcd")),
+  # (~path holds the final poses, ~1.2 s behind the newest window: ~2.6 s of the second pass's 4 s
+  # against ~4.6 s of the first's 6 s)
+  "the path is of the second pass only": path["size"] > 10 and t2[0] - 0.2 <= path["first"] and path["last"] <= t2[-1] + 0.2
+      and path["last"] < t1[-1] - 1.0,
+}
+print("\n".join(("ok   " if ok else "FAIL ") + k for k, ok in checks.items()))
+sys.exit(0 if all(checks.values()) else 1)
+PY
+
+# 4. CLIC: a short bag with the camera (raw Image, viral layout); the node publishes the landmarks
 # and the tracked image with the features drawn.
 bash "$src/scripts/simulate" --layout viral --scene hall --motion drone --duration 6 --seed 6 \
   --out "$work/seq_cam" > "$work/sim_cam.log" 2>&1 || fail "simulate with the camera"

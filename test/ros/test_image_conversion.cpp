@@ -102,7 +102,7 @@ TEST(ImageConversion, CompressedJpegDecodesToGrey) {
 }
 
 TEST(ImageConversion, TrackedImageDrawsFeatures) {
-  Image img{7, 40, 30, std::vector<uint8_t>(40 * 30, 100)};
+  Image img{7, 40, 30, std::vector<uint8_t>(40 * 30, 100), {}};
   visual::TrackedFrame frame;
   frame.t_ns = 7;
   frame.features.push_back({1, Eigen::Vector2d(10, 10), 1});   // new: red

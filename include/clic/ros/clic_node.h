@@ -87,9 +87,11 @@ class ClicNode {
   tf2_ros::TransformBroadcaster tf_;
   tf2_ros::StaticTransformBroadcaster static_tf_;
   nav_msgs::Path path_;
-  int path_restarts_ = 0;
-  size_t loops_published_ = 0;  ///< loop closures the path and the markers have seen (loop.enable)
-  void PublishLoops();  ///< the session's restarts the path has seen (estimator.time_offset_rerun)
+  int path_restarts_ = 0;  ///< the session's restarts the path has seen (estimator.time_offset_rerun)
+  int path_segment_ = 1;   ///< the session's segment the path is of
+  size_t resets_seen_ = 0;  ///< the session's resets seen (each starts a new estimator)
+  size_t loops_published_ = 0;  ///< the estimator's loop closures the path and the markers have seen (loop.enable)
+  void PublishLoops();
   int64_t published_scan_end_ = 0;
   double busy_s_ = 0.0;
   bool finished_ = false, received_ = false;
