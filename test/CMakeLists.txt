@@ -23,6 +23,7 @@ target_compile_definitions(test_bad_imu PRIVATE CLIC_SOURCE_DIR="${PROJECT_SOURC
 clic_add_gtest(test_message_cache common/test_message_cache.cpp)
 clic_add_gtest(test_feature_extractor lidar/test_feature_extractor.cpp)
 clic_add_gtest(test_local_map lidar/test_local_map.cpp)
+clic_add_gtest(test_global_map lidar/test_global_map.cpp)
 clic_add_gtest(test_deskew lidar/test_deskew.cpp)
 clic_add_gtest(test_so3 lie/test_so3.cpp)
 clic_add_gtest(test_so3_manifold factor/test_so3_manifold.cpp)

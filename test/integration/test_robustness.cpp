@@ -17,6 +17,7 @@
 #include <string>
 #include <thread>
 #include <chrono>
+#include <optional>
 #include <variant>
 #include <vector>
 
@@ -458,15 +459,18 @@ TEST(Robustness, AStateBeyondPhysicalBoundsIsDivergence) {
 struct SessionResult {
   std::vector<estimator::Timing::Reset> resets;
   test::TumFile trajectory;
+  std::optional<test::TumFile> trajectory_2;  ///< a second segment's, if there is one
+  bool map_2 = false;                         ///< map_2.pcd written
 };
 SessionResult RunSession(sim::Simulator& sim, const sim::SimulatorOptions& o, FaultFeeder::Fault fault, Lines* log,
-                         const std::string& name) {
+                         const std::string& name,
+                         const estimator::EstimatorOptions& options = Options("viral/clio.yaml")) {
   const std::string out = TempDir(name);
   estimator::SessionOptions so;
   so.out_dir = out;
   SessionResult r;
   {
-    estimator::Session session(Options("viral/clio.yaml"), so, "", Logger(std::shared_ptr<LogSink>(log, [](LogSink*) {})));
+    estimator::Session session(options, so, "", Logger(std::shared_ptr<LogSink>(log, [](LogSink*) {})));
     FaultFeeder feeder(&session, o.start_stamp_ns);
     feeder.fault = std::move(fault);
     sim.Run(&feeder);
@@ -474,8 +478,34 @@ SessionResult RunSession(sim::Simulator& sim, const sim::SimulatorOptions& o, Fa
     r.resets = session.Resets();
   }
   r.trajectory = test::ReadTum(out + "/trajectory.tum");
+  if (std::filesystem::exists(out + "/trajectory_2.tum")) r.trajectory_2 = test::ReadTum(out + "/trajectory_2.tum");
+  r.map_2 = std::filesystem::exists(out + "/map_2.pcd");
   std::filesystem::remove_all(out);
   return r;
+}
+
+/// A fault: from shift_from on, the LiDAR sees a static world 40 m away (along no axis of the
+/// hall), as if carried off: each point as seen from the true pose in the world moved.
+FaultFeeder::Fault WorldMovedFrom(const sim::Simulator& sim, const sim::SimulatorOptions& o, int64_t shift_from) {
+  const Eigen::Vector3d d(31.0, 23.0, 11.5);
+  const Eigen::Matrix3d R_il = Options("viral/clio.yaml").lidars[0].T_imu_lidar.linear();
+  return [&sim, &o, shift_from, d, R_il](Message m, std::vector<Message>* out) {
+    if (auto* scan = std::get_if<LidarScan>(&m); scan && scan->start_ns >= shift_from) {
+      for (LidarPoint& p : scan->points) {
+        const Eigen::Matrix3d R_wl = sim.GroundTruth().PoseAt(p.t_ns - o.start_stamp_ns)->q_w_b * R_il;
+        p.p += (R_wl.transpose() * d).cast<float>();
+      }
+    }
+    out->push_back(std::move(m));
+  };
+}
+
+std::vector<spline::TimedPose> PosesBefore(const std::vector<spline::TimedPose>& poses, int64_t t_ns) {
+  std::vector<spline::TimedPose> before;
+  for (const auto& p : poses) {
+    if (p.t_ns < t_ns) before.push_back(p);
+  }
+  return before;
 }
 
 std::vector<spline::TimedPose> PosesAfter(const std::vector<spline::TimedPose>& poses, int64_t t_ns) {
@@ -495,19 +525,7 @@ TEST(Robustness, LostMapAlignmentIsDetectedAndTheRunReinitializedFromTheLastHeal
   ASSERT_TRUE(sim.Init(o, &error)) << error;
   Lines log;
   const int64_t shift_from = o.start_stamp_ns + SecToNs(7.0);
-  // A static world 40 m away (along no axis of the hall): each point seen from the true pose in a
-  // world moved by d.
-  const Eigen::Vector3d d(31.0, 23.0, 11.5);
-  const Eigen::Matrix3d R_il = Options("viral/clio.yaml").lidars[0].T_imu_lidar.linear();
-  const SessionResult r = RunSession(sim, o, [&](Message m, std::vector<Message>* out) {
-    if (auto* scan = std::get_if<LidarScan>(&m); scan && scan->start_ns >= shift_from) {
-      for (LidarPoint& p : scan->points) {
-        const Eigen::Matrix3d R_wl = sim.GroundTruth().PoseAt(p.t_ns - o.start_stamp_ns)->q_w_b * R_il;
-        p.p += (R_wl.transpose() * d).cast<float>();
-      }
-    }
-    out->push_back(std::move(m));
-  }, &log, "diverge");
+  const SessionResult r = RunSession(sim, o, WorldMovedFrom(sim, o, shift_from), &log, "diverge");
   ASSERT_GE(r.resets.size(), 1u) << log.All();
   EXPECT_EQ(r.resets[0].cause, "association") << log.All();
   EXPECT_TRUE(r.resets[0].seeded);
@@ -524,6 +542,63 @@ TEST(Robustness, LostMapAlignmentIsDetectedAndTheRunReinitializedFromTheLastHeal
   const double ape_after = test::Ape(after, sim.GroundTruth(), o.start_stamp_ns);
   RecordProperty("ape_after_reset_m", ::testing::PrintToString(ape_after));
   EXPECT_LT(ape_after, 0.01);  // measured 3.2 mm
+}
+
+TEST(Robustness, ASparseLidarThatAlwaysFindsFewPlanesIsNoLostAlignment) {
+  // A VLP-16 standing, then walked, on an open field with structure from 45 m on: its standing
+  // scans' rings find few planes (8.7 % of the points), and a new map from one scan the same.
+  // That is the usual for this sensor here, not a lost alignment: before health.association_drop
+  // bench_clic's 60 s sequence started over 9 times in its first 8.5 s (CLIO 0.0166 m).
+  sim::SimulatorOptions o;
+  o.layout = "lvi";
+  o.scene = sim::ScenePreset::kOpenField;
+  o.open_field_clearance = 45.0;
+  o.motion.kind = sim::MotionKind::kHandheld;
+  o.motion.duration_s = 12.0;
+  o.camera = false;
+  o.seed = 1;
+  sim::Simulator sim;
+  std::string error;
+  ASSERT_TRUE(sim.Init(o, &error)) << error;
+  Lines log;
+  const SessionResult r = RunSession(sim, o, nullptr, &log, "sparse", Options("lvi/clio.yaml"));
+  EXPECT_TRUE(r.resets.empty()) << log.All();  // before: 7 resets on these 12 s
+  ASSERT_GT(r.trajectory.poses.size(), 1000u);
+  const double ape = test::Ape(r.trajectory.poses, sim.GroundTruth(), o.start_stamp_ns);
+  RecordProperty("ape_m", ::testing::PrintToString(ape));
+  EXPECT_LT(ape, 0.01);  // measured 2.8 mm (before: 24.8 mm)
+}
+
+TEST(Robustness, AResetWithNoHealthyStateToSeedFromStartsANewSegment) {
+  // The same loss of the map alignment, with health.seed_max_age_s = 0: the new estimator waits
+  // for a static initialization, a new world frame, so its poses and map must not follow the old
+  // frame's in trajectory.tum and map.pcd.
+  const sim::SimulatorOptions o = Sequence(10.0);
+  sim::Simulator sim;
+  std::string error;
+  ASSERT_TRUE(sim.Init(o, &error)) << error;
+  Lines log;
+  estimator::EstimatorOptions options = Options("viral/clio.yaml");
+  options.health.seed_max_age_s = 0.0;
+  const int64_t shift_from = o.start_stamp_ns + SecToNs(6.0);
+  const SessionResult r = RunSession(sim, o, WorldMovedFrom(sim, o, shift_from), &log, "unseeded", options);
+  ASSERT_EQ(r.resets.size(), 1u) << log.All();
+  EXPECT_EQ(r.resets[0].cause, "association");
+  EXPECT_FALSE(r.resets[0].seeded);
+  const test::TumFile& f = r.trajectory;
+  ASSERT_EQ(f.comments.size(), 2u);  // the header and the reset
+  EXPECT_NE(f.comments[1].find("a static initialization, in a new world frame: trajectory_2.tum"), std::string::npos)
+      << f.comments[1];
+  ASSERT_FALSE(f.poses.empty());
+  EXPECT_LE(f.poses.back().t_ns, r.resets[0].t_ns);  // nothing of the new frame in the old file
+  EXPECT_LT(test::Ape(PosesBefore(f.poses, shift_from), sim.GroundTruth(), o.start_stamp_ns), 0.004);
+  ASSERT_TRUE(r.trajectory_2.has_value()) << log.All();
+  for (const auto& p : r.trajectory_2->poses) EXPECT_GT(p.t_ns, r.resets[0].t_ns);
+  EXPECT_TRUE(r.map_2);
+  // The drone flies on, so the new estimator waits for a static period: its windows of a steady
+  // yaw are refused (init.max_gyro_mean), though a slower, smooth stretch may still pass for one.
+  EXPECT_GE(log.Count("mean rate", LogLevel::kWarn), 1) << log.All();
+  RecordProperty("poses_in_trajectory_2", static_cast<int>(r.trajectory_2->poses.size()));
 }
 
 TEST(Robustness, TheImuAloneForTooLongIsDivergenceAndTheRunGoesOnWhenTheLidarReturns) {

@@ -148,8 +148,14 @@ class Estimator {
   /// Starts the trajectory from this state instead of a static initialization (a re-initialization
   /// after a divergence); call before any measurement.
   void Seed(const InitialState& state);
-  /// World points of the keyscans that entered the local map since the last call.
-  std::vector<std::vector<Eigen::Vector3d>> TakeNewKeyscans();
+  /// A keyscan that entered the local map: its end time, the IMU pose then, its world points.
+  struct NewKeyscan {
+    int64_t t_ns = 0;
+    Eigen::Isometry3d T_w_i = Eigen::Isometry3d::Identity();
+    std::vector<Eigen::Vector3d> points_w;
+  };
+  /// The keyscans that entered the local map since the last call.
+  std::vector<NewKeyscan> TakeNewKeyscans();
   /// The most recent scan with final poses, deskewed into the world frame (each point with the
   /// pose at its own time), and its end time.
   const std::vector<Eigen::Vector3d>& LastScanWorld() const { return last_scan_w_; }
@@ -180,6 +186,8 @@ class Estimator {
   bool TimeOffsetsSettled() const;
   /// Every pose emitted so far, again from the current trajectory (after loop corrections).
   std::vector<spline::TimedPose> CorrectedPoses() const;
+  /// loop.enable: every keyscan's time and IMU pose, as corrected by the loops so far (oldest first).
+  std::vector<std::pair<int64_t, Eigen::Isometry3d>> KeyscanPoses() const;
   /// loop.enable: waits for a loop correction in progress and applies it.
   void FinishLoops();
   /// Whether the gravity's tilt is a state (estimator.gravity_tilt_sigma > 0) or held at zero.
@@ -331,10 +339,11 @@ class Estimator {
   bool have_extero_ = false;        ///< a LiDAR scan or an image has been accepted
   int64_t last_extero_ns_ = 0;      ///< end of the last window with LiDAR points or visual factors
   double bad_association_s_ = 0.0;  ///< windows in a row with too few associations (s)
+  double usual_association_ = -1.0;  ///< the associated fraction of the windows before (~1 s average; < 0: none yet)
   int failed_solves_ = 0;           ///< windows in a row whose solve failed
   std::vector<int64_t> lidar_silent_since_;  ///< per LiDAR: start of its silence (-1: delivering)
   int64_t camera_silent_since_ = -1;
-  std::vector<std::vector<Eigen::Vector3d>> new_keyscans_;
+  std::vector<NewKeyscan> new_keyscans_;
   std::vector<Eigen::Vector3d> last_scan_w_;
   int64_t last_scan_end_ns_ = 0;
   // camera

@@ -120,8 +120,12 @@ struct HealthOptions {
   double max_gyro_bias = 0.5;
   double max_accel_bias = 3.0;
   /// Lost map alignment: windows with at least min_points LiDAR points of which fewer than this
-  /// fraction found a plane in the local map, max_bad_association_s in a row.
+  /// fraction found a plane in the local map, and fewer than association_drop times the usual
+  /// fraction (that of the windows before, averaged over about a second), max_bad_association_s in
+  /// a row. The second condition keeps a sparse LiDAR whose scans always find few planes (a
+  /// VLP-16 standing on an open field: 8.7 %) from being taken for a lost one.
   double min_association_ratio = 0.1;
+  double association_drop = 0.5;
   int min_points = 100;
   double max_bad_association_s = 0.5;
   /// Windows go on with the IMU alone (a LiDAR dropout without a camera) for at most this long
@@ -136,7 +140,8 @@ struct HealthOptions {
   /// run starts over (Session). Smaller steps back are out-of-order messages, dropped.
   double time_jump_back_s = 1.0;
   /// On divergence the Session starts a new estimator, from the last healthy state if it is at
-  /// most seed_max_age_s old (propagated with the IMU), else from a static initialization.
+  /// most seed_max_age_s old (propagated with the IMU), else from a static initialization in a new
+  /// segment (trajectory_<n>.tum, map_<n>.pcd: a new world frame). 0: never seeded.
   double seed_max_age_s = 2.0;
 };
 

@@ -10,8 +10,9 @@
 /// and replaces it, trajectory.tum and the global map included, once it has every message.
 ///
 /// Resets (health.*): when the estimator diverges, the run starts over with a new estimator, from
-/// the last healthy state propagated with the IMU (or a static initialization if it is too old);
-/// trajectory.tum gets a "# reset ..." line and goes on. When a sensor's time goes back by more
+/// the last healthy state propagated with the IMU; trajectory.tum gets a "# reset ..." line and
+/// goes on. If that state is too old, from a static initialization: a new world frame, so a new
+/// segment as below. When a sensor's time goes back by more
 /// than health.time_jump_back_s (a looping bag), the run starts over from a static
 /// initialization in a new segment: trajectory_2.tum and map_2.pcd (then _3, ...); the other
 /// sensors' messages from before the jump are dropped until their time goes back too.
@@ -77,8 +78,9 @@ class Session {
   /// the second run's so far).
   const std::vector<spline::TimedPose>& LastFinalPoses() const { return last_final_; }
 
-  /// Writes the global map (PCD); returns false if the file cannot be written.
-  bool SaveMap(const std::string& path) const;
+  /// Writes the global map (PCD; after loop corrections, rebuilt at the corrected keyscan poses
+  /// first); returns false if the file cannot be written.
+  bool SaveMap(const std::string& path);
   /// Lets a second run catch up, flushes the last poses and writes timing.json (total =
   /// processing_s), config_used.yaml and map.pcd. Idempotent.
   void Finish(double processing_s);
@@ -90,6 +92,7 @@ class Session {
     std::unique_ptr<Estimator> estimator;
     std::unique_ptr<TrajectoryWriter> writer;
     lidar::GlobalMap map;
+    size_t map_loops = 0;  ///< the estimator's loops the map has been corrected for
   };
   /// The second run, catching up with the messages.
   struct Rerun {
@@ -104,6 +107,12 @@ class Session {
   /// Solves the ready windows of a run, writes its final poses and adds its keyscans to its map.
   int Solve(Run* run, std::vector<spline::TimedPose>* final_poses);
   void Repredict();
+  /// A global map (keeping its keyscans for CorrectMap with loop.enable).
+  lidar::GlobalMap NewMap() const;
+  /// Takes the run's new keyscans into its global map.
+  void AddKeyscans(Run* run);
+  /// After new loop corrections: moves the map's keyscans to their corrected poses.
+  void CorrectMap(Run* run);
   /// estimator.time_offset_rerun: after each message, keeps it (or stops keeping past the limit).
   void Keep(const Message& m);
   /// Once the offsets have settled: starts the second run (or stops keeping if they hardly moved).
@@ -120,8 +129,9 @@ class Session {
   /// starts the run over (StartOver); a sensor's messages from before another's jump are dropped.
   bool CheckTime(const std::string& sensor, int64_t t_ns);
   /// The run starts over: a new estimator (seeded from the last healthy state after a
-  /// divergence), a "# reset" line; new_segment: new trajectory/map files.
-  void StartOver(const std::string& cause, const std::string& what, int64_t t_ns, bool new_segment);
+  /// divergence), a "# reset" line; new trajectory/map files when time went back (time_jump) or
+  /// the new estimator is not seeded (a static initialization is a new world frame).
+  void StartOver(const std::string& cause, const std::string& what, int64_t t_ns, bool time_jump);
   /// The output file of the current segment: name, or name_<n>.ext.
   std::string SegmentPath(const std::string& name) const;
 

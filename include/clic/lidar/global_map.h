@@ -1,9 +1,13 @@
 #pragma once
 /// The global map saved at the end of a run (and on request): every keyscan's world points in a
-/// voxel grid (one point per voxel) with a size cap, written as a binary PCD file.
-#include <Eigen/Core>
+/// voxel grid (one point per voxel) with a size cap, written as a binary PCD file. With loop
+/// closure it also keeps each keyscan in its own frame, so that it can be rebuilt at the
+/// keyscans' corrected poses.
+#include <Eigen/Geometry>
+#include <cstdint>
 #include <string>
 #include <unordered_map>
+#include <utility>
 #include <vector>
 
 namespace clic::lidar {
@@ -11,10 +15,18 @@ namespace clic::lidar {
 class GlobalMap {
  public:
   /// voxel: grid edge (m); max_points: the map stops growing there (the cap is reported once).
-  GlobalMap(double voxel, size_t max_points);
+  /// keep_keyscans: AddKeyscan keeps each keyscan (downsampled to the voxel in its IMU frame) for
+  /// Correct.
+  GlobalMap(double voxel, size_t max_points, bool keep_keyscans = false);
   /// Adds world points; returns false once the cap is reached (points beyond it are dropped).
   bool Add(const std::vector<Eigen::Vector3d>& points_w);
+  /// Adds a keyscan's world points, seen from the IMU pose T_w_i at t_ns (kept if keep_keyscans).
+  bool AddKeyscan(int64_t t_ns, const Eigen::Isometry3d& T_w_i, const std::vector<Eigen::Vector3d>& points_w);
+  /// Moves the kept keyscans to these poses (time, T_w_i; sorted by time; a keyscan whose time is
+  /// not there keeps its pose) and rebuilds the grid from them. Returns how many moved.
+  size_t Correct(const std::vector<std::pair<int64_t, Eigen::Isometry3d>>& poses);
   size_t Size() const { return points_.size(); }
+  size_t KeptKeyscans() const { return keyscans_.size(); }
   bool Full() const { return full_; }
   const std::vector<Eigen::Vector3f>& Points() const { return points_; }
 
@@ -24,6 +36,14 @@ class GlobalMap {
   bool full_ = false;
   std::unordered_map<int64_t, uint32_t> index_;
   std::vector<Eigen::Vector3f> points_;
+  struct Kept {
+    int64_t t_ns;
+    Eigen::Isometry3d T_w_i;
+    std::vector<Eigen::Vector3f> points_i;  ///< one per voxel of the IMU frame
+  };
+  bool keep_;
+  std::vector<Kept> keyscans_;
+  int64_t VoxelKey(const Eigen::Vector3d& p) const;
 };
 
 /// Writes x y z float32 points as a binary PCD (v0.7); returns false if the file cannot be written.

@@ -248,15 +248,15 @@ void Estimator::UpdateMap(int64_t final_ns) {
         map_->AddKeyscan(scan.end_ns, T_w_i, last_scan_w_, scan.lidar);
         if (o_.loop.enable) AddLoopKeyscan(scan.end_ns, T_w_i, last_scan_w_);
         map_->Prune(T_w_i.translation());
-        if (new_keyscans_.size() < 64) new_keyscans_.push_back(last_scan_w_);  // bounded if nobody takes them
+        if (new_keyscans_.size() < 64) new_keyscans_.push_back({scan.end_ns, T_w_i, last_scan_w_});  // bounded if nobody takes them
       }
     }
     pending_.pop_front();
   }
 }
 
-std::vector<std::vector<Eigen::Vector3d>> Estimator::TakeNewKeyscans() {
-  std::vector<std::vector<Eigen::Vector3d>> out;
+std::vector<Estimator::NewKeyscan> Estimator::TakeNewKeyscans() {
+  std::vector<NewKeyscan> out;
   out.swap(new_keyscans_);
   return out;
 }

@@ -134,6 +134,13 @@ void Estimator::ApplyLoop(const loop::LoopCorrection& c, int64_t now_ns) {
   }
 }
 
+std::vector<std::pair<int64_t, Eigen::Isometry3d>> Estimator::KeyscanPoses() const {
+  std::vector<std::pair<int64_t, Eigen::Isometry3d>> out;
+  out.reserve(keyscans_.size());
+  for (const loop::Keyscan& k : keyscans_) out.emplace_back(k.t_ns, k.T_w_i);
+  return out;
+}
+
 void Estimator::FinishLoops() {
   if (!loop_job_ || !trajectory_) return;
   loop_job_->result.wait();

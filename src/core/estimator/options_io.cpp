@@ -205,6 +205,7 @@ void LoadHealth(const Config& c, HealthOptions* o) {
   o->max_gyro_bias = c.Get("health.max_gyro_bias", o->max_gyro_bias);
   o->max_accel_bias = c.Get("health.max_accel_bias", o->max_accel_bias);
   o->min_association_ratio = c.Get("health.min_association_ratio", o->min_association_ratio);
+  o->association_drop = c.Get("health.association_drop", o->association_drop);
   o->min_points = c.Get("health.min_points", o->min_points);
   o->max_bad_association_s = c.Get("health.max_bad_association_s", o->max_bad_association_s);
   o->max_imu_only_s = c.Get("health.max_imu_only_s", o->max_imu_only_s);
@@ -214,10 +215,11 @@ void LoadHealth(const Config& c, HealthOptions* o) {
   o->seed_max_age_s = c.Get("health.seed_max_age_s", o->seed_max_age_s);
   if (!(o->max_velocity > 0.0) || !(o->max_gyro_bias > 0.0) || !(o->max_accel_bias > 0.0) ||
       !(o->min_association_ratio >= 0.0 && o->min_association_ratio <= 1.0) || o->min_points < 1 ||
+      !(o->association_drop >= 0.0 && o->association_drop <= 1.0) ||
       !(o->max_bad_association_s > 0.0) || !(o->max_imu_only_s > 0.0) || !(o->max_clock_skew_s > 0.0) ||
       !(o->max_imu_gap_s > 0.0) || !(o->time_jump_back_s > 0.0) || !(o->seed_max_age_s >= 0.0)) {
     throw ConfigError("config " + c.Source() +
-                      ": health.min_association_ratio must be in [0, 1], min_points >= 1, seed_max_age_s >= 0 and the "
+                      ": health.min_association_ratio and association_drop must be in [0, 1], min_points >= 1, seed_max_age_s >= 0 and the "
                       "other health.* values > 0");
   }
 }

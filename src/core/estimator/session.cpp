@@ -39,7 +39,7 @@ Session::Session(const EstimatorOptions& options, const SessionOptions& session,
       options_(options),
       run_{std::make_unique<Estimator>(options, log_),
            std::make_unique<TrajectoryWriter>(PathIn(MakeOutDir(session.out_dir), "trajectory.tum")),
-           lidar::GlobalMap(session.map_voxel, static_cast<size_t>(session.max_map_points))},
+           lidar::GlobalMap(session.map_voxel, static_cast<size_t>(session.max_map_points), options.loop.enable)},
       keeping_(options.opt_time_offset && options.time_offset_rerun) {
   if (!run_.writer->Ok()) throw std::runtime_error("cannot write " + PathIn(o_.out_dir, "trajectory.tum"));
   std::ofstream(PathIn(o_.out_dir, "config_used.yaml")) << config_yaml_;
@@ -135,13 +135,14 @@ std::string Session::SegmentPath(const std::string& name) const {
   return PathIn(o_.out_dir, (p.stem().string() + "_" + std::to_string(segment_) + p.extension().string()).c_str());
 }
 
-void Session::StartOver(const std::string& cause, const std::string& what, int64_t t_ns, bool new_segment) {
+void Session::StartOver(const std::string& cause, const std::string& what, int64_t t_ns, bool time_jump) {
   Estimator& est = *run_.estimator;
   est.FinishLoops();
   // The poses final before the divergence (or every pose, when time went back) are kept.
   run_.writer->Write(est.TakeFinalPoses());
-  if (new_segment) run_.writer->Write(est.TakeRemainingPoses());
-  for (const auto& keyscan : est.TakeNewKeyscans()) run_.map.Add(keyscan);
+  if (time_jump) run_.writer->Write(est.TakeRemainingPoses());
+  AddKeyscans(&run_);
+  CorrectMap(&run_);  // (the next estimator's corrections are its own keyscans')
   Timing::Reset reset{t_ns, cause, what, false};
   EstimatorOptions options = options_;
   options.imu.time_offset = est.ImuTimeOffset();  // calibrations found so far carry over
@@ -149,7 +150,7 @@ void Session::StartOver(const std::string& cause, const std::string& what, int64
   auto next = std::make_unique<Estimator>(options, log_);
   std::string how = "a static initialization";
   const auto& healthy = est.LastHealthyState();
-  if (!new_segment && healthy && !imu_history_.empty() &&
+  if (!time_jump && healthy && !imu_history_.empty() && options_.health.seed_max_age_s > 0.0 &&
       imu_history_.back().t_ns - healthy->t_ns <= SecToNs(options_.health.seed_max_age_s)) {
     // From the last healthy state, propagated with the IMU to the newest sample.
     Estimator::State x = *healthy;
@@ -169,9 +170,14 @@ void Session::StartOver(const std::string& cause, const std::string& what, int64
     how = "the healthy state at " + std::to_string(NsToSec(healthy->t_ns)) + " s, propagated with the IMU to " +
           std::to_string(NsToSec(x.t_ns)) + " s";
   }
+  // A static initialization starts a new world frame (at the origin, its own yaw): its poses and
+  // map go to new files, not after the old frame's in the same ones.
+  const bool new_segment = time_jump || !reset.seeded;
+  const std::string next_files = "trajectory_" + std::to_string(segment_ + 1) + ".tum";
   const std::string line = "reset at " + std::to_string(NsToSec(t_ns)) + " s (" + cause + "): " + what +
-                           (new_segment ? "; the run starts over in trajectory_" + std::to_string(segment_ + 1) + ".tum"
-                                        : "; re-initialized from " + how);
+                           (time_jump ? "; the run starts over in " + next_files
+                                      : "; re-initialized from " + how +
+                                            (new_segment ? ", in a new world frame: " + next_files : std::string()));
   run_.writer->Comment(line);
   log_.LogOnce(LogLevel::kWarn, "reset-" + cause, line + " (reported once per cause; timing.json lists every reset)");
   ended_.push_back(RunTimings());
@@ -185,15 +191,18 @@ void Session::StartOver(const std::string& cause, const std::string& what, int64
   recent_imu_.clear();
   last_final_.clear();
   run_.estimator = std::move(next);
+  run_.map_loops = 0;
   if (new_segment) {
     if (!SaveMap(SegmentPath("map.pcd"))) log_.Error("cannot write ", SegmentPath("map.pcd"));
-    data_s_before_ += NsToSec(last_ns_ - first_ns_);
-    first_ns_ = last_ns_ = -1;
-    imu_history_.clear();
+    if (time_jump) {
+      data_s_before_ += NsToSec(last_ns_ - first_ns_);
+      first_ns_ = last_ns_ = -1;
+      imu_history_.clear();
+    }
     ++segment_;
     run_.writer = std::make_unique<TrajectoryWriter>(SegmentPath("trajectory.tum"));
     if (!run_.writer->Ok()) throw std::runtime_error("cannot write " + SegmentPath("trajectory.tum"));
-    run_.map = lidar::GlobalMap(o_.map_voxel, static_cast<size_t>(o_.max_map_points));
+    run_.map = NewMap();
   }
 }
 
@@ -219,13 +228,29 @@ int Session::Solve(Run* run, std::vector<spline::TimedPose>* final_poses) {
   if (solved == 0) return 0;
   *final_poses = run->estimator->TakeFinalPoses();
   run->writer->Write(*final_poses);
-  for (const auto& keyscan : run->estimator->TakeNewKeyscans()) {
-    if (!run->map.Add(keyscan) && run->map.Full()) {
+  AddKeyscans(run);
+  return solved;
+}
+
+lidar::GlobalMap Session::NewMap() const {
+  return lidar::GlobalMap(o_.map_voxel, static_cast<size_t>(o_.max_map_points), options_.loop.enable);
+}
+
+void Session::AddKeyscans(Run* run) {
+  for (const Estimator::NewKeyscan& k : run->estimator->TakeNewKeyscans()) {
+    if (!run->map.AddKeyscan(k.t_ns, k.T_w_i, k.points_w) && run->map.Full()) {
       log_.LogOnce(LogLevel::kWarn, "global-map-full", "the global map reached its cap of " +
                    std::to_string(o_.max_map_points) + " points; later keyscans are not saved in map.pcd");
     }
   }
-  return solved;
+}
+
+void Session::CorrectMap(Run* run) {
+  const size_t loops = run->estimator->Timings().loops.size();
+  if (loops == run->map_loops) return;
+  run->map_loops = loops;
+  const size_t moved = run->map.Correct(run->estimator->KeyscanPoses());
+  log_.Debug("global map rebuilt at the loop-corrected poses of ", moved, " keyscans (", loops, " loops)");
 }
 
 void Session::MaybeStartRerun() {
@@ -254,7 +279,7 @@ void Session::MaybeStartRerun() {
             "(estimator.time_offset_rerun)");
   const std::string part = PathIn(o_.out_dir, "trajectory.tum.rerun");
   rerun_.emplace(Rerun{Run{std::make_unique<Estimator>(options, log_), std::make_unique<TrajectoryWriter>(part),
-                           lidar::GlobalMap(o_.map_voxel, static_cast<size_t>(o_.max_map_points))},
+                           NewMap()},
                        std::deque<Message>(std::make_move_iterator(kept_.begin()), std::make_move_iterator(kept_.end())),
                        {}, std::chrono::steady_clock::now(), 0.0});
   std::vector<Message>().swap(kept_);
@@ -341,7 +366,10 @@ double Session::DataSeconds() const {
   return data_s_before_ + (first_ns_ < 0 ? 0.0 : NsToSec(last_ns_ - first_ns_));
 }
 
-bool Session::SaveMap(const std::string& path) const { return lidar::WritePcd(path, run_.map.Points()); }
+bool Session::SaveMap(const std::string& path) {
+  CorrectMap(&run_);
+  return lidar::WritePcd(path, run_.map.Points());
+}
 
 void Session::Finish(double processing_s) {
   if (finished_) return;
@@ -359,7 +387,7 @@ void Session::Finish(double processing_s) {
     if (!corrected.Ok()) log_.Error("cannot write ", PathIn(o_.out_dir, "trajectory_loop.tum"));
     if (!WriteLoops(PathIn(o_.out_dir, "loops.csv"), est.Timings())) log_.Error("cannot write ", PathIn(o_.out_dir, "loops.csv"));
   }
-  for (const auto& keyscan : est.TakeNewKeyscans()) run_.map.Add(keyscan);
+  AddKeyscans(&run_);
   const Timing timing = MergedTimings();
   WriteTiming(PathIn(o_.out_dir, "timing.json"), timing, processing_s, DataSeconds());
   if (!timing.time_offsets.empty() && !WriteTimeOffsets(PathIn(o_.out_dir, "time_offsets.csv"), timing)) {

@@ -210,8 +210,12 @@ void Estimator::CheckHealth(const Window& win) {
                  std::to_string(kMaxFailedSolves) + " in a row are a divergence (reported once)");
   }
   if (!map_->Empty() && static_cast<int>(win.points.size()) >= h.min_points) {
-    bad_association = static_cast<double>(win.num_associated) < h.min_association_ratio * static_cast<double>(win.points.size());
+    const double ratio = static_cast<double>(win.num_associated) / static_cast<double>(win.points.size());
+    if (usual_association_ < 0.0) usual_association_ = ratio;
+    bad_association = ratio < h.min_association_ratio && ratio < h.association_drop * usual_association_;
     bad_association_s_ = bad_association ? bad_association_s_ + NsToSec(window_ns_) : 0.0;
+    // The usual fraction follows the windows that are not bad (an average over about a second).
+    if (!bad_association) usual_association_ += std::min(1.0, NsToSec(window_ns_)) * (ratio - usual_association_);
   }
   if (!pose || !v || !pose->p_w_b.allFinite() || !pose->q_w_b.coeffs().allFinite() || !v->allFinite() ||
       !b.gyro.allFinite() || !b.accel.allFinite()) {
@@ -231,7 +235,7 @@ void Estimator::CheckHealth(const Window& win) {
     cause = "association";
     what << "for " << bad_association_s_ << " s fewer than health.min_association_ratio = " << h.min_association_ratio
          << " of the LiDAR points found a plane in the local map (" << win.num_associated << " of " << win.points.size()
-         << " in the last window): the map alignment is lost";
+         << " in the last window, against " << usual_association_ * 100.0 << " % before): the map alignment is lost";
   } else if (win.end_ns - last_extero_ns_ > SecToNs(h.max_imu_only_s)) {
     cause = "imu-only";
     what << "no LiDAR point or image for " << NsToSec(win.end_ns - last_extero_ns_)
