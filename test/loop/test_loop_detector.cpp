@@ -5,6 +5,7 @@
 #include <cmath>
 #include <random>
 
+#include "clic/lidar/voxel.h"
 #include "clic/loop/loop_detector.h"
 
 namespace clic::loop {
@@ -53,7 +54,7 @@ std::vector<Keyscan> Drive(const Eigen::Isometry3d& current_true, const Eigen::I
     s.t_ns = k * 1000000000LL;
     s.T_w_i = PoseAt(-30.0 + k, 0.0);
     s.points_i = std::make_shared<const std::vector<Eigen::Vector3f>>(
-        KeyscanPoints(ScenePoints(s.T_w_i.translation(), 0, 25.0, &rng), s.T_w_i, o.keyscan_voxel));
+        lidar::PointsInFrame(ScenePoints(s.T_w_i.translation(), 0, 25.0, &rng), s.T_w_i, o.keyscan_voxel));
     s.path_m = k;
     ks.push_back(s);
   }
@@ -62,7 +63,7 @@ std::vector<Keyscan> Drive(const Eigen::Isometry3d& current_true, const Eigen::I
   cur.T_w_i = current_estimated;
   // Seen from the true pose, stored as if taken at the estimated one.
   cur.points_i = std::make_shared<const std::vector<Eigen::Vector3f>>(
-      KeyscanPoints(ScenePoints(current_true.translation(), variant, 25.0, &rng), current_true, o.keyscan_voxel));
+      lidar::PointsInFrame(ScenePoints(current_true.translation(), variant, 25.0, &rng), current_true, o.keyscan_voxel));
   cur.path_m = 300.0;
   ks.push_back(cur);
   return ks;

@@ -43,7 +43,6 @@ class GlobalMap {
   };
   bool keep_;
   std::vector<Kept> keyscans_;
-  int64_t VoxelKey(const Eigen::Vector3d& p) const;
 };
 
 /// Writes x y z float32 points as a binary PCD (v0.7); returns false if the file cannot be written.

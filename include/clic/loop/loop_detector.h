@@ -73,10 +73,6 @@ struct Keyscan {
   double path_m = 0.0;
 };
 
-/// Downsamples world points of a keyscan into its IMU frame (one point per voxel).
-std::vector<Eigen::Vector3f> KeyscanPoints(const std::vector<Eigen::Vector3d>& points_w, const Eigen::Isometry3d& T_w_i,
-                                           double voxel);
-
 /// A keyscan's points in the world frame, at its pose.
 std::vector<Eigen::Vector3d> WorldPoints(const Keyscan& keyscan);
 

@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <chrono>
 
+#include "clic/lidar/voxel.h"
 #include "loop_job.h"
 
 namespace clic::estimator {
@@ -27,7 +28,7 @@ void Estimator::AddLoopKeyscan(int64_t t_ns, const Eigen::Isometry3d& T_w_i, con
   loop::Keyscan k;
   k.t_ns = t_ns;
   k.T_w_i = T_w_i;
-  k.points_i = std::make_shared<const std::vector<Eigen::Vector3f>>(loop::KeyscanPoints(points_w, T_w_i, o_.loop.keyscan_voxel));
+  k.points_i = std::make_shared<const std::vector<Eigen::Vector3f>>(lidar::PointsInFrame(points_w, T_w_i, o_.loop.keyscan_voxel));
   k.path_m = path_m_;
   keyscans_.push_back(std::move(k));
 }

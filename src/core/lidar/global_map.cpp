@@ -1,5 +1,7 @@
 #include "clic/lidar/global_map.h"
 
+#include "clic/lidar/voxel.h"
+
 #include <algorithm>
 #include <cmath>
 #include <cstring>
@@ -11,36 +13,21 @@ namespace clic::lidar {
 GlobalMap::GlobalMap(double voxel, size_t max_points, bool keep_keyscans)
     : inv_voxel_(1.0 / voxel), max_points_(max_points), keep_(keep_keyscans) {}
 
-int64_t GlobalMap::VoxelKey(const Eigen::Vector3d& p) const {
-  constexpr int64_t kBias = int64_t{1} << 20;
-  const int64_t x = static_cast<int64_t>(std::floor(p.x() * inv_voxel_)) + kBias;
-  const int64_t y = static_cast<int64_t>(std::floor(p.y() * inv_voxel_)) + kBias;
-  const int64_t z = static_cast<int64_t>(std::floor(p.z() * inv_voxel_)) + kBias;
-  return (x << 42) | (y << 21) | z;
-}
-
 bool GlobalMap::Add(const std::vector<Eigen::Vector3d>& points_w) {
   for (const Eigen::Vector3d& p : points_w) {
     if (points_.size() >= max_points_) {
       full_ = true;
       return false;
     }
-    if (index_.emplace(VoxelKey(p), static_cast<uint32_t>(points_.size())).second) points_.push_back(p.cast<float>());
+    if (index_.emplace(VoxelKey(p, inv_voxel_), static_cast<uint32_t>(points_.size())).second) {
+      points_.push_back(p.cast<float>());
+    }
   }
   return true;
 }
 
 bool GlobalMap::AddKeyscan(int64_t t_ns, const Eigen::Isometry3d& T_w_i, const std::vector<Eigen::Vector3d>& points_w) {
-  if (keep_ && !full_) {
-    Kept k{t_ns, T_w_i, {}};
-    const Eigen::Isometry3d T_i_w = T_w_i.inverse();
-    std::unordered_map<int64_t, bool> seen;
-    for (const Eigen::Vector3d& p_w : points_w) {
-      const Eigen::Vector3d p_i = T_i_w * p_w;
-      if (seen.emplace(VoxelKey(p_i), true).second) k.points_i.push_back(p_i.cast<float>());
-    }
-    keyscans_.push_back(std::move(k));
-  }
+  if (keep_ && !full_) keyscans_.push_back({t_ns, T_w_i, PointsInFrame(points_w, T_w_i, 1.0 / inv_voxel_)});
   return Add(points_w);
 }
 

@@ -5,29 +5,12 @@
 
 #include <algorithm>
 #include <cmath>
-#include <unordered_set>
 
 #include "clic/lidar/local_map.h"
 #include "clic/common/time.h"
 #include "clic/lie/so3.h"
 
 namespace clic::loop {
-
-std::vector<Eigen::Vector3f> KeyscanPoints(const std::vector<Eigen::Vector3d>& points_w, const Eigen::Isometry3d& T_w_i,
-                                           double voxel) {
-  const Eigen::Isometry3d T_i_w = T_w_i.inverse();
-  const double inv = 1.0 / voxel;
-  std::unordered_set<int64_t> taken;
-  std::vector<Eigen::Vector3f> out;
-  for (const Eigen::Vector3d& p_w : points_w) {
-    const Eigen::Vector3d p = T_i_w * p_w;
-    // 21 bits per axis: +-1e6 voxels, far beyond any LiDAR range.
-    const auto cell = [inv](double x) { return (static_cast<int64_t>(std::floor(x * inv)) + (1 << 20)) & 0x1fffff; };
-    const int64_t key = (cell(p.x()) << 42) | (cell(p.y()) << 21) | cell(p.z());
-    if (taken.insert(key).second) out.push_back(p.cast<float>());
-  }
-  return out;
-}
 
 std::vector<Eigen::Vector3d> WorldPoints(const Keyscan& keyscan) {
   std::vector<Eigen::Vector3d> world;
