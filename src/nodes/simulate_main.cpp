@@ -36,11 +36,15 @@ ArgParser MakeParser() {
   p.Repeated("dropout", "SENSOR:START:DURATION, sensor imu, camera, lidar, lidar0 or lidar1");
   p.Option("speed", "cruise speed in m/s (0: the motion's default)", std::string("0"));
   p.Option("shake", "handheld shaking scale (1: up to ~3 rad/s)", std::string("1"));
+  p.Option("jitter", "high-frequency jitter on any motion (0: none; 1: six 4-16 Hz terms of up to 0.25 rad/s per axis, "
+           "six 6-20 Hz terms of up to 1.5 m/s^2)", std::string("0"));
   p.Option("laps", "vehicle and handheld: drive the closed loop this many times (a loop of 1/laps the length)",
            std::string("1"));
   p.Option("still", "seconds standing still at the start", std::string("2"));
   p.Option("lidar-beam-error", "LiDAR intrinsic miscalibration: each laser's elevation off by N(0, this) degrees, "
            "its points reported along the nominal one (0: exact)", std::string("0"));
+  p.Option("lidar-lever-arm", "X,Y,Z: the translation of every LiDAR's T_imu_lidar (m, IMU frame) instead of the "
+           "layout's (its rotation stays)", std::string(""));
   p.Option("clearance", "open_field: only ground within this distance of the path (m; 0: LiDAR range + 10)",
            std::string("0"));
   p.Option("threads", "worker threads for ray casting", std::string("2"));
@@ -78,7 +82,7 @@ bool ToOptions(const ArgParser& p, SimulatorOptions* o, std::string* error) {
       !p.GetDouble("imu-offset", &o->imu_time_offset, error) ||
       !p.GetDouble("camera-offset", &o->camera_time_offset, error) ||
       !p.GetDouble("lidar-offset", &o->lidar_time_offset, error) || !p.GetDouble("speed", &o->motion.speed, error) ||
-      !p.GetDouble("shake", &o->motion.shake, error) || !p.GetInt("laps", &laps, error) ||
+      !p.GetDouble("shake", &o->motion.shake, error) || !p.GetDouble("jitter", &o->motion.jitter, error) || !p.GetInt("laps", &laps, error) ||
       !p.GetDouble("still", &o->motion.still_s, error) ||
       !p.GetDouble("clearance", &o->open_field_clearance, error) ||
       !p.GetDouble("lidar-beam-error", &o->lidar_beam_error_deg, error) ||
@@ -89,9 +93,23 @@ bool ToOptions(const ArgParser& p, SimulatorOptions* o, std::string* error) {
     *error = "--lidar-beam-error: " + std::to_string(o->lidar_beam_error_deg) + " is not between 0 and 5 degrees";
     return false;
   }
+  if (!(o->motion.jitter >= 0.0 && o->motion.jitter <= 10.0)) {
+    *error = "--jitter: " + std::to_string(o->motion.jitter) + " is not between 0 and 10";
+    return false;
+  }
   if (laps < 1 || laps > 1000) {
     *error = "--laps: " + std::to_string(laps) + " is not between 1 and 1000";
     return false;
+  }
+  if (!p.Get("lidar-lever-arm").empty()) {
+    Eigen::Vector3d t;
+    char c1 = 0, c2 = 0, rest = 0;
+    if (std::sscanf(p.Get("lidar-lever-arm").c_str(), "%lf%c%lf%c%lf %c", &t.x(), &c1, &t.y(), &c2, &t.z(), &rest) != 5 ||
+        c1 != ',' || c2 != ',' || !t.allFinite() || t.norm() > 10.0) {
+      *error = "--lidar-lever-arm: '" + p.Get("lidar-lever-arm") + "' is not X,Y,Z in metres (at most 10 m)";
+      return false;
+    }
+    o->lidar_lever_arm = t;
   }
   o->motion.laps = static_cast<int>(laps);
   o->seed = static_cast<uint32_t>(seed);
@@ -187,7 +205,8 @@ void WriteSummary(const clic::sim::Simulator& sim, const ArgParser& args, const 
   YAML::Emitter y;
   y << YAML::BeginMap << YAML::Key << "command" << YAML::Value << YAML::BeginMap;
   for (const char* k : {"layout", "scene", "motion", "duration", "seed", "lidars", "bias-scale", "imu-offset",
-                        "camera-offset", "lidar-offset", "speed", "shake", "laps", "still", "clearance", "lidar-beam-error",
+                        "camera-offset", "lidar-offset", "speed", "shake", "jitter", "laps", "still", "clearance", "lidar-beam-error",
+                        "lidar-lever-arm",
                         "start-stamp"}) {
     y << YAML::Key << k << YAML::Value << args.Get(k);
   }

@@ -4,6 +4,7 @@
 #include <fstream>
 #include <functional>
 #include <memory>
+#include <optional>
 #include <random>
 #include <sstream>
 
@@ -128,6 +129,43 @@ Shake RandomShake(std::mt19937& rng, double scale, double base_amp, const double
 }
 
 double MovingTime(const MotionOptions& o) { return WarpTime(o.duration_s, o.still_s, o.ramp_s); }
+
+/// MotionOptions::jitter: sums of sinusoids on the rotation (rad, about the body axes) and the
+/// position (m, world), drawn from their own generator (the motion's draws stay as they were).
+struct Jitter {
+  static constexpr int kTerms = 6;
+  double rot_amp[3][kTerms], rot_freq[3][kTerms], rot_phase[3][kTerms];
+  double pos_amp[3][kTerms], pos_freq[3][kTerms], pos_phase[3][kTerms];
+  static Jitter Random(uint32_t seed, double scale) {
+    std::mt19937 rng(seed * 2654435761U + 97U);
+    std::uniform_real_distribution<double> u(0.0, 1.0);
+    Jitter j;
+    for (int axis = 0; axis < 3; ++axis) {
+      for (int k = 0; k < kTerms; ++k) {
+        j.rot_freq[axis][k] = 4.0 + 12.0 * u(rng);
+        j.rot_amp[axis][k] = scale * 0.25 * u(rng) / (2 * M_PI * j.rot_freq[axis][k]);  // rate amplitude <= 0.25 scale
+        j.rot_phase[axis][k] = 2 * M_PI * u(rng);
+        j.pos_freq[axis][k] = 6.0 + 14.0 * u(rng);
+        const double w = 2 * M_PI * j.pos_freq[axis][k];
+        j.pos_amp[axis][k] = scale * (axis == 2 ? 1.5 : 0.75) * u(rng) / (w * w);  // acceleration amplitude
+        j.pos_phase[axis][k] = 2 * M_PI * u(rng);
+      }
+    }
+    return j;
+  }
+  static Eigen::Vector3d Sum(const double (&amp)[3][kTerms], const double (&freq)[3][kTerms],
+                             const double (&phase)[3][kTerms], double t) {
+    Eigen::Vector3d out = Eigen::Vector3d::Zero();
+    for (int axis = 0; axis < 3; ++axis) {
+      for (int k = 0; k < kTerms; ++k) out[axis] += amp[axis][k] * std::sin(2 * M_PI * freq[axis][k] * t + phase[axis][k]);
+    }
+    return out;
+  }
+  void Apply(double t, double fade, TimedPose* p) const {
+    p->p_w_b += fade * Sum(pos_amp, pos_freq, pos_phase, t);
+    p->q_w_b = (p->q_w_b * so3::Exp((fade * Sum(rot_amp, rot_freq, rot_phase, t)).eval())).normalized();
+  }
+};
 
 /// The period of a speed modulation over `laps` laps of m_max / laps each. With several laps a
 /// whole number of periods fits in a lap, so every lap covers the loop length and ends where it
@@ -428,6 +466,7 @@ std::vector<TimedPose> GeneratePlatformMotion(const MotionOptions& o, double rat
     case MotionKind::kReplay: f = ReplayMotion(o, error); break;
   }
   if (!f) return {};
+  const std::optional<Jitter> jitter = o.jitter > 0.0 ? std::optional<Jitter>(Jitter::Random(o.seed, o.jitter)) : std::nullopt;
   std::vector<TimedPose> out;
   const int64_t n = static_cast<int64_t>(std::floor(o.duration_s * rate_hz + 1e-9));
   out.reserve(n + 1);
@@ -435,6 +474,7 @@ std::vector<TimedPose> GeneratePlatformMotion(const MotionOptions& o, double rat
     const double t = static_cast<double>(k) / rate_hz;
     const Warp w = WarpDerivatives(t, o.still_s, o.ramp_s);
     TimedPose p = f(w.w, w);
+    if (jitter) jitter->Apply(t, w.dw, &p);  // the fade is C1: the jitter starts with zero rate
     p.t_ns = SecToNs(t);
     out.push_back(p);
   }

@@ -53,6 +53,9 @@ bool Simulator::Init(const SimulatorOptions& options, std::string* error) {
     return false;
   }
   if (o_.num_lidars > 0) layout_.lidars.resize(o_.num_lidars);
+  if (o_.lidar_lever_arm) {
+    for (LidarSpec& l : layout_.lidars) l.T_imu_lidar.translation() = *o_.lidar_lever_arm;
+  }
   MotionOptions motion = o_.motion;
   motion.seed = o_.seed;
   const auto platform = GeneratePlatformMotion(motion, kPlatformRateHz, error);

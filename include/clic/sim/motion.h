@@ -33,6 +33,12 @@ struct MotionOptions {
   /// length over laps. With more than one lap every lap ends exactly where it began (given a path
   /// longer than the shortest loop: vehicle 60 m, handheld 30 m).
   int laps = 1;
+  /// High-frequency jitter on top of every motion (0: none), as hands, footsteps and a frame's
+  /// vibration add to a real platform: per axis six sinusoids at 4-16 Hz, each turning at up to
+  /// 0.25 * jitter rad/s, and six at 6-20 Hz shaking the position with up to 1.5 * jitter m/s^2
+  /// (half of it sideways), with random phases, faded in with the motion. Beyond what the
+  /// estimator's 0.03 s spline can follow: a real motion is never exactly a spline.
+  double jitter = 0.0;
   /// Replay: TUM file (t x y z qx qy qz qw) of a body pose with z along gravity.
   std::string replay_file;
 };

@@ -44,6 +44,9 @@ struct SimulatorOptions {
   /// once per laser from the seed), its points reported along the nominal one -- the kind of
   /// systematic error that makes real LiDAR odometry drift. 0: exact beams.
   double lidar_beam_error_deg = 0.0;
+  /// The translation of every LiDAR's extrinsic T_imu_lidar (m, IMU frame) instead of the
+  /// layout's: a lever arm between the IMU and the LiDAR (the rotation stays the layout's).
+  std::optional<Eigen::Vector3d> lidar_lever_arm;
   /// Header stamp of true time 0 (ns); Unix-like by default.
   int64_t start_stamp_ns = 1600000000LL * 1000000000LL;
   /// Knot spacing of the ground-truth spline (s) and rate of ground_truth.tum (Hz).
