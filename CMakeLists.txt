@@ -69,6 +69,7 @@ add_library(clic_core
   src/core/factor/pose_factors.cpp
   src/core/factor/visual_factor.cpp
   src/core/estimator/imu_initializer.cpp
+  src/core/estimator/imu_residual_noise.cpp
   src/core/estimator/estimator.cpp
   src/core/estimator/visual_update.cpp
   src/core/estimator/window.cpp

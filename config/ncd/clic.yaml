@@ -13,6 +13,9 @@ imu:
   time_offset: 0.0           # t_I (s): a sample stamped t was measured at t + t_I on the LiDAR clock
   max_gyro: 34.9             # full scale (rad/s; 2000 deg/s): samples at or beyond it are saturated, dropped
   max_accel: 156.9           # ... (m/s^2; 16 g)
+  adaptive_noise: true       # the IMU factors' noise from their residuals: what the spline cannot follow
+  adaptive_noise_memory_s: 1.0  # ... averaged over this much data (s)
+  max_noise_scale: 50.0      # ... at most this times the white noise above
 
 # --- LiDARs ------------------------------------------------------------------------------------
 lidars:
@@ -56,9 +59,10 @@ estimator:
   lidar_wait_s: 0.5          # a window waits at most this long for a late or silent LiDAR (s)
   # online temporal calibration (paper Sec. V-C2; README "Online temporal calibration")
   opt_time_offset: false     # estimate t_I and t_C against the LiDAR (the time base)
-  time_offset_delay_s: 5.0   # ... from this long after the initialization on (s)
+  time_offset_delay_s: 1.0   # ... from this long after the first motion on (s; held in windows without motion enough to tell them)
   time_offset_max_step_s: 0.003  # an offset moves at most this far in one window (s)
-  imu_time_offset_walk: 1.0e-3     # random walk of t_I (s/sqrt(s)): how fast the prior forgets it
+  imu_time_offset_walk: 1.0e-3     # random walk of t_I (s/sqrt(s)): how fast the prior forgets it ...
+  imu_time_offset_settled_walk: 1.0e-4  # ... once settled, and in the second run
   camera_time_offset_walk: 1.0e-4  # ... of t_C
   time_offset_rerun: true      # once they settle, start again from the first message with them
   time_offset_rerun_max_s: 30.0         # ... if within this much data (s; the messages are kept until then)

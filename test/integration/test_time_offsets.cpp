@@ -110,8 +110,8 @@ TEST(TimeOffsetCalibration, RecoversKnownImuAndCameraOffsetsAndStartsAgainWithTh
     std::printf("%s: t_I %.3f ms (truth %.1f), t_C %.3f ms (truth %.1f), APE %.4f m, %zu poses\n",
                 r == &once ? "without restart" : "restarted", last.imu * 1e3, -imu_offset * 1e3, last.camera * 1e3,
                 -camera_offset * 1e3, r->ape, r->poses.size());
-    // Measured: without the restart t_I 15.061 ms, t_C -11.821 ms after 9 s of estimation (errors
-    // 0.06 and 0.18 ms); the bounds allow 1 ms. (scripts/bench_time_offsets runs the sweep of the
+    // Measured: without the restart t_I 15.133 ms, t_C -12.031 ms at the end (errors 0.13 and
+    // 0.03 ms); with it 15.026 and -12.232 ms; the bounds allow 1 ms. (scripts/bench_time_offsets runs the sweep of the
     // paper's Fig. 11 over 60 s.)
     EXPECT_NEAR(last.imu, -imu_offset, 1e-3);
     EXPECT_NEAR(last.camera, -camera_offset, 1e-3);
@@ -131,10 +131,51 @@ TEST(TimeOffsetCalibration, RecoversKnownImuAndCameraOffsetsAndStartsAgainWithTh
   ASSERT_FALSE(rerun.poses.empty());
   EXPECT_EQ(rerun.poses.front().t_ns, once.poses.front().t_ns);
   EXPECT_NEAR(static_cast<double>(rerun.poses.size()), static_cast<double>(once.poses.size()), 2.0);
-  // Its first seconds no longer carry the offsets' error. Measured: APE 0.0149 m without the
-  // restart, 0.0019 m with it (t_I 15.119, t_C -12.352 ms at the end).
-  EXPECT_LT(rerun.ape, 0.5 * once.ape);
+  // Its first seconds no longer carry the offsets' error. Measured: APE 0.0032 m without the
+  // restart, 0.0020 m with it (t_I 15.026, t_C -12.232 ms at the end). (Before the offsets were
+  // estimated from the first motion on, 5 s after the initialization: 0.0149 against 0.0019 m.)
+  EXPECT_LT(rerun.ape, 0.8 * once.ape);
   EXPECT_LT(once.ape, 0.05);
+}
+
+TEST(TimeOffsetCalibration, StandingStillTheOffsetsAreHeldAndTheyAreEstimatedFromTheFirstMotionOn) {
+  // 6 s standing still, then a hand-held walk; the IMU 10 ms late (t_I = +10 ms), CLIO.
+  sim::SimulatorOptions o;
+  o.layout = "ncd";
+  o.scene = sim::ScenePreset::kHall;
+  o.motion.kind = sim::MotionKind::kHandheld;
+  o.motion.duration_s = 12.0;
+  o.motion.still_s = 6.0;
+  o.seed = 3;
+  o.camera = false;
+  o.imu_time_offset = -0.010;
+  sim::Simulator sim;
+  std::string error;
+  ASSERT_TRUE(sim.Init(o, &error)) << error;
+  Config cfg = Config::FromFile(std::string(CLIC_SOURCE_DIR) + "/config/ncd/clio.yaml");
+  cfg.ApplyOverrides({"estimator.opt_time_offset=true", "estimator.time_offset_delay_s=0"});
+  estimator::Estimator est(estimator::LoadEstimatorOptions(cfg), Logger(nullptr, LogLevel::kWarn));
+  test::Feeder feeder(&est, o.start_stamp_ns);
+  sim.Run(&feeder);
+  const auto& rows = est.Timings().time_offsets;
+  ASSERT_FALSE(rows.empty());
+  int still = 0, estimated = 0;
+  for (const auto& row : rows) {
+    const double t = NsToSec(row.t_ns - o.start_stamp_ns);
+    if (t < o.motion.still_s) {  // not observable: held at the start value, even with no delay
+      ++still;
+      EXPECT_FALSE(row.estimated) << "at " << t << " s";
+      EXPECT_EQ(row.imu, 0.0) << "at " << t << " s";
+    }
+    estimated += row.estimated;
+  }
+  EXPECT_GT(still, 30);
+  EXPECT_GT(estimated, 30);
+  // Measured: 10.07 ms at the end (before the offsets were held standing still, with no delay
+  // they wandered by up to 39 ms in the still seconds of such a sequence).
+  std::printf("still 6 s, then walking: t_I %.3f ms (truth 10), %d of %zu windows estimated it\n", rows.back().imu * 1e3,
+              estimated, rows.size());
+  EXPECT_NEAR(rows.back().imu, 0.010, 1e-3);
 }
 
 }  // namespace

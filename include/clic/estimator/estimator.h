@@ -24,6 +24,7 @@
 #include <memory>
 #include <mutex>
 #include <optional>
+#include <set>
 #include <string>
 #include <thread>
 #include <vector>
@@ -33,6 +34,7 @@
 
 #include "clic/common/log.h"
 #include "clic/common/types.h"
+#include "clic/estimator/imu_residual_noise.h"
 #include "clic/estimator/options.h"
 #include "clic/factor/marginalization.h"
 #include "clic/loop/loop_closure.h"
@@ -40,6 +42,10 @@
 #include "clic/visual/feature_tracker.h"
 #include "clic/visual/keyframe_window.h"
 #include "clic/visual/time_alignment.h"
+
+namespace ceres {
+class Problem;
+}
 
 namespace clic::estimator {
 
@@ -50,9 +56,16 @@ struct Timing {
   int64_t lidar_factors = 0;
   int64_t imu_factors = 0;
   int64_t solves = 0, solver_iterations = 0, unconverged = 0;
+  int64_t failed_solves = 0;  ///< solves that ended in FAILURE or with an unusable solution
   int64_t still_windows = 0;  ///< windows held still after the static initialization
   int64_t images = 0, visual_factors = 0, visual_outliers = 0, landmarks_triangulated = 0;
+  /// Of the outliers: observations whose landmark could not be projected into their frame at the
+  /// start of a solve (behind or beside a fisheye's projectable region; see DropUnprojectable).
+  int64_t visual_unprojectable = 0;
   int64_t landmarks_lidar_depth = 0;  ///< of those, with a depth prior from the LiDAR map
+  /// imu.adaptive_noise: the IMU factors' sigmas over the white noise, summed over the windows
+  /// (mean = sum / windows) and their largest.
+  double imu_gyro_scale_sum = 0.0, imu_accel_scale_sum = 0.0, imu_gyro_scale_max = 1.0, imu_accel_scale_max = 1.0;
   int64_t landmarks_persistent = 0;   ///< far landmarks kept past their anchor (visual.persistent_min_depth)
   int64_t persistent_observations = 0;
   /// The visual front end ran on its own thread: its time overlaps the others' (not in the wall time).
@@ -109,11 +122,24 @@ class Estimator {
   /// Measurements, in time order per sensor (older or duplicated ones are dropped and counted).
   void AddImu(const ImuSample& s);
   void AddScan(const LidarScan& scan);
+  /// A scan's planar points (lidar::ExtractPlanarScan with options.features), in place of AddScan.
+  void AddPlanarScan(lidar::PlanarScan scan);
   /// CLIC: an image (its stamp on the camera clock); ignored without a camera in the options.
   void AddImage(const Image& image);
   /// CLIC with an external front end: the features of an image (stamp on the camera clock, pixels
   /// as measured), in place of AddImage.
   void AddTrackedFrame(const visual::TrackedFrame& frame);
+  /// estimator.time_offset_rerun (Session): the tracked frames it takes are kept for
+  /// TakeTrackedFrames (off: none are, and those kept are dropped).
+  void RecordTrackedFrames(bool on);
+  /// The tracked frames taken since the last call (with RecordTrackedFrames), oldest first.
+  std::vector<visual::TrackedFrame> TakeTrackedFrames();
+  /// Waits until the front end's thread has tracked every image it was given (they are taken).
+  void FinishTracking() { AwaitFrames(std::numeric_limits<int64_t>::max()); }
+  /// Hands the image tracker over (with its last image and its feature ids) to an estimator that
+  /// goes on from here (AdoptTracker): after FinishTracking, its thread stops; no image after.
+  std::unique_ptr<visual::FeatureTracker> ReleaseTracker();
+  void AdoptTracker(std::unique_ptr<visual::FeatureTracker> tracker) { tracker_ = std::move(tracker); }
   /// Solves every window whose data is complete; returns how many were solved.
   int Process();
 
@@ -215,6 +241,8 @@ class Estimator {
   bool Ready(int64_t w) const;
   /// The trajectory starts at this initial state (static initialization or Seed).
   void StartAt(const InitialState& init);
+  /// After a solve: the IMU factors' residuals update the noise of the next window's.
+  void UpdateImuNoise(const Window& win);
   /// After a solve: the health checks (health.*), the silent sensors' reports, the last healthy state.
   void CheckHealth(const Window& win);
   void Diverge(int64_t t_ns, const std::string& cause, const std::string& what);
@@ -224,6 +252,8 @@ class Estimator {
   /// Whether the sensor still stands as in its static initialization (latched off at the first motion).
   bool StillStanding(const Window& win);
   void Optimize(Window* win, int max_iterations);
+  /// The window's factors in a Ceres problem, with the time offsets in `held` held constant.
+  void BuildProblem(const Window& win, const std::set<const double*>& held, ceres::Problem* problem);
   void Marginalize(Window* win);
   /// The backward pass of the fixed-lag smoother over the conditionals in smoothing_.
   void Smooth();
@@ -277,6 +307,10 @@ class Estimator {
   VisualResidual MakeVisualResidual(visual::Landmark& l, size_t k, const std::vector<factor::SplineTime>& times,
                                     int64_t first_knot);
   void RemoveVisualOutliers(Window* win);
+  /// Drops the reprojection factors that do not evaluate at the current state (the landmark
+  /// outside its frame's projectable region: an outlier track), and their observations; before
+  /// every solve, whose initial state must evaluate.
+  void DropUnprojectable(Window* win);
   void SlideVisualWindow(Window* win);
   std::optional<Eigen::Isometry3d> CameraPose(int64_t stamp_ns) const;
   std::optional<double> TransferAnchor(const visual::Landmark& l) const;
@@ -295,6 +329,10 @@ class Estimator {
   int64_t ImuTime(int64_t stamp_ns) const { return stamp_ns + SecToNs(imu_time_offset_); }
   /// Whether t_I is a state in window w (estimator.opt_time_offset, after its delay).
   bool EstimatesTimeOffset(int64_t w) const;
+  /// The information the window's IMU factors hold on t_I at its initial state (s^-2: sum of the
+  /// whitened residuals' squared derivatives). Standing still, or turning at a constant rate, it
+  /// is ~0: the offsets are held in such a window instead of wandering with the prior's walk.
+  double TimeOffsetInformation(const Window& win) const;
   /// The pixel noise of an observation made this long after its anchor's (visual.track_drift_px).
   double ObsSigma(int64_t anchor_ns, int64_t frame_ns) const;
   Bias& BiasOf(int64_t w) { return biases_[static_cast<size_t>(w - bias_base_)]; }
@@ -302,8 +340,12 @@ class Estimator {
   EstimatorOptions o_;
   Logger log_;
   ImuInitializer initializer_;
+  ImuResidualNoise imu_noise_;  ///< the IMU factors' noise (imu.adaptive_noise)
   std::optional<InitialState> init_;
   bool still_ = true;  ///< no motion since the static initialization (init.motion_sigmas)
+  /// Start of the window the first motion was seen in (a seeded start: its start); the time
+  /// offsets are estimated from estimator.time_offset_delay_s after it.
+  std::optional<int64_t> first_motion_ns_;
   std::optional<spline::CubicTrajectory> trajectory_;
   int64_t t0_ = 0, dt_ns_, window_ns_;
   int64_t next_window_ = 0;
@@ -379,6 +421,8 @@ class Estimator {
   std::deque<double> recent_camera_offsets_;  ///< t_C likewise, since it stopped following t_I
   int64_t camera_time_align_tried_ns_ = std::numeric_limits<int64_t>::min();
   int64_t dropped_images_ = 0;
+  bool record_frames_ = false;                     ///< RecordTrackedFrames
+  std::vector<visual::TrackedFrame> recorded_frames_;
   // Loop closure (loop.enable; loop_update.cpp).
   struct LoopJob;
   std::vector<loop::Keyscan> keyscans_;

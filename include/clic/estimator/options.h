@@ -34,6 +34,12 @@ struct ImuOptions {
   /// saturated (clipped by the sensor) and dropped. Defaults: 2000 deg/s and 16 g.
   double max_gyro = 34.9;
   double max_accel = 156.9;
+  /// The IMU factors' noise from their residuals (estimator::ImuResidualNoise): the white noise
+  /// above, or more where the residuals show more (what the spline cannot follow), averaged over
+  /// about adaptive_noise_memory_s and at most max_noise_scale times the white noise.
+  bool adaptive_noise = true;
+  double adaptive_noise_memory_s = 1.0;
+  double max_noise_scale = 50.0;
 };
 
 struct LidarSensorOptions {
@@ -170,19 +176,27 @@ struct EstimatorOptions {
   double lidar_wait_s = 0.5;
   /// Online temporal calibration (paper Sec. V-C2): the time offsets of the IMU (t_I) and the
   /// camera (t_C) against the LiDAR (the time base) become states of the smoother once this long
-  /// (s) has passed since the initialization, and move at most max_step (s) per window (a window
+  /// (s) has passed since the first motion after the initialization (standing still they are not
+  /// observable: held, they do not wander), and move at most max_step (s) per window (a window
   /// whose estimate moved farther is solved again with it held at that step). They are in the
   /// prior from the start (held in the solves until then), so that the prior knows how the
   /// control points move with them. With the camera, t_C is first aligned by rotation (see
   /// camera.time_offset_search_s).
   bool opt_time_offset = false;
-  double time_offset_delay_s = 5.0;
+  double time_offset_delay_s = 1.0;
   double time_offset_max_step_s = 0.003;
   /// Random walks of t_I and t_C (s/sqrt(s)): the prior forgets what it knew of them at this rate
   /// (what older windows said, linearized where the estimate was then, fades instead of holding
   /// the estimate there). Larger: faster from a far start, noisier once there.
   double imu_time_offset_walk = 1e-3;
   double camera_time_offset_walk = 1e-4;
+  /// t_I's walk once the offsets have settled, and in the second run that starts from them: near
+  /// the truth there is no stale linearization to forget, and the larger walk only lets the
+  /// estimate follow each window's noise.
+  double imu_time_offset_settled_walk = 1e-4;
+  /// A prior on t_I and t_C at their start values (s; 0: none): the second run's, from offsets the
+  /// first has settled (Session), so that its first windows of weak motion do not move them.
+  double time_offset_prior_sigma_s = 0.0;
   /// Once the offsets have settled (TimeOffsetsSettled), the run starts again from its first
   /// message with them as the configured offsets (Session), so that the trajectory and the map
   /// of the first seconds, estimated with the wrong ones, are not kept: only if an offset moved by

@@ -4,10 +4,13 @@
 /// accumulates the global map, predicts the IMU pose past the last solved window at the IMU rate,
 /// and writes timing.json, config_used.yaml and map.pcd at the end.
 ///
-/// With the online temporal calibration (estimator.time_offset_rerun) it keeps the messages until
-/// the offsets settle, then starts a second run from the first message with them; it catches up
-/// beside the first (all at once, or a slice of wall time per Process() while the first goes on)
-/// and replaces it, trajectory.tum and the global map included, once it has every message.
+/// With the online temporal calibration (estimator.time_offset_rerun) it keeps what the estimator
+/// took until the offsets settle, then starts a second run from the first message with them; it
+/// catches up beside the first (all at once, or a slice of wall time per Process() while the first
+/// goes on) and replaces it, trajectory.tum and the global map included, once it has every
+/// message. What is kept does not depend on the offsets: the IMU samples, the scans' planar points
+/// (not the scans) and the images' tracked features (not the images; the tracker goes without the
+/// gyro's prediction until the offsets are aligned, and is handed over to the second run).
 ///
 /// Resets (health.*): when the estimator diverges, the run starts over with a new estimator, from
 /// the last healthy state propagated with the IMU; trajectory.tum gets a "# reset ..." line and
@@ -86,7 +89,15 @@ class Session {
   void Finish(double processing_s);
 
  private:
-  using Message = std::variant<ImuSample, LidarScan, Image>;
+  /// An image kept for the second run: until the first run's tracker has tracked it (or dropped
+  /// it), the image; then its features alone.
+  struct CameraSlot {
+    int64_t t_ns = 0;
+    std::optional<Image> image;
+    std::optional<visual::TrackedFrame> frame;
+    bool dropped = false;
+  };
+  using Message = std::variant<ImuSample, lidar::PlanarScan, Image, std::shared_ptr<CameraSlot>>;
   /// An estimator with its trajectory file and global map.
   struct Run {
     std::unique_ptr<Estimator> estimator;
@@ -104,6 +115,8 @@ class Session {
   };
 
   void Feed(Estimator* estimator, const Message& m);
+  /// Fills the kept images' slots with the frames the first run's tracker has made since.
+  void CollectFrames();
   /// Solves the ready windows of a run, writes its final poses and adds its keyscans to its map.
   int Solve(Run* run, std::vector<spline::TimedPose>* final_poses);
   void Repredict();
@@ -115,6 +128,8 @@ class Session {
   void CorrectMap(Run* run);
   /// estimator.time_offset_rerun: after each message, keeps it (or stops keeping past the limit).
   void Keep(const Message& m);
+  /// Drops what was kept, and the first run records no more frames.
+  void StopKeeping();
   /// Once the offsets have settled: starts the second run (or stops keeping if they hardly moved).
   void MaybeStartRerun();
   /// Feeds the second run for up to budget_s of wall time (< 0: until it has every message);
@@ -147,6 +162,7 @@ class Session {
   bool finished_ = false;
   bool keeping_ = false;  ///< the messages are kept for a second run
   std::vector<Message> kept_;
+  std::deque<std::shared_ptr<CameraSlot>> pending_slots_;  ///< kept images not tracked yet, oldest first
   std::optional<Rerun> rerun_;
   int restarts_ = 0;
   std::optional<Timing> first_run_;  ///< the first run's timing, up to the switch

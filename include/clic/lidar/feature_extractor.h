@@ -87,6 +87,17 @@ struct FeatureStats {
 std::vector<LidarPoint> ExtractPlanarPoints(const LidarScan& scan, const FeatureOptions& options,
                                             FeatureStats* stats = nullptr);
 
+/// The planar points of one scan, as the estimator takes them (a scan's features do not depend on
+/// the estimate: a second run may take the same ones).
+struct PlanarScan {
+  int lidar = 0;
+  int64_t start_ns = 0, end_ns = 0;
+  std::vector<LidarPoint> points;
+};
+inline PlanarScan ExtractPlanarScan(const LidarScan& scan, const FeatureOptions& options) {
+  return {scan.lidar, scan.start_ns, scan.end_ns, ExtractPlanarPoints(scan, options)};
+}
+
 /// Voxel grid downsampling: the points are binned into cubes of edge `voxel` (m) anchored at the
 /// origin (index floor(x / voxel) per axis, within +-2^20 voxels); per voxel the input point
 /// nearest to the centroid of the voxel's points is kept, bit-identical (ties: the first one).

@@ -20,6 +20,8 @@ Estimator::Estimator(const EstimatorOptions& options, Logger logger)
     : o_(options),
       log_(std::move(logger)),
       initializer_(options.init, log_),
+      imu_noise_(factor::ImuNoise::FromDensities(options.imu.gyro_noise, options.imu.accel_noise, options.imu.rate_hz),
+                 options.imu.adaptive_noise, options.imu.adaptive_noise_memory_s, options.imu.max_noise_scale),
       dt_ns_(SecToNs(options.knot_dt)),
       window_ns_(SecToNs(options.knot_dt) * options.eta),
       features_(options.lidars.size()),
@@ -55,6 +57,30 @@ Estimator::~Estimator() {
   }
   track_cv_.notify_all();
   tracker_thread_.join();
+}
+
+std::unique_ptr<visual::FeatureTracker> Estimator::ReleaseTracker() {
+  FinishTracking();
+  if (tracker_thread_.joinable()) {
+    {
+      std::lock_guard<std::mutex> lock(track_mu_);
+      track_stop_ = true;
+    }
+    track_cv_.notify_all();
+    tracker_thread_.join();
+  }
+  return std::move(tracker_);
+}
+
+void Estimator::RecordTrackedFrames(bool on) {
+  record_frames_ = on;
+  if (!on) std::vector<visual::TrackedFrame>().swap(recorded_frames_);
+}
+
+std::vector<visual::TrackedFrame> Estimator::TakeTrackedFrames() {
+  std::vector<visual::TrackedFrame> out;
+  out.swap(recorded_frames_);
+  return out;
 }
 
 const lidar::LocalMap& Estimator::Map() const { return *map_; }
@@ -145,6 +171,8 @@ void Estimator::StartAt(const InitialState& init) {
   bias_base_ = 0;
   gravity_tilt_ = init.gravity_tilt;
   still_ = !init.seeded;
+  // Without a stillness test (init.motion_sigmas 0) the motion is taken to start at once.
+  if (init.seeded || !(o_.init.motion_sigmas > 0.0)) first_motion_ns_ = t0_;
   next_output_ns_ = t0_;
   final_ns_ = t0_;
   last_extero_ns_ = t0_;
@@ -159,6 +187,13 @@ void Estimator::Seed(const InitialState& state) {
 }
 
 void Estimator::AddScan(const LidarScan& scan) {
+  const auto t_start = std::chrono::steady_clock::now();
+  lidar::PlanarScan planar = lidar::ExtractPlanarScan(scan, o_.features);
+  timing_.stage_s["others"] += std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
+  AddPlanarScan(std::move(planar));
+}
+
+void Estimator::AddPlanarScan(lidar::PlanarScan scan) {
   const auto t_start = std::chrono::steady_clock::now();
   if (scan.lidar < 0 || scan.lidar >= static_cast<int>(o_.lidars.size())) {
     ++dropped_scans_;
@@ -183,7 +218,7 @@ void Estimator::AddScan(const LidarScan& scan) {
   }
   lidar_end_ns_[scan.lidar] = scan.end_ns;
   have_extero_ = true;
-  std::vector<LidarPoint> planar = lidar::ExtractPlanarPoints(scan, o_.features);
+  std::vector<LidarPoint> planar = std::move(scan.points);
   if (init_ && init_->seeded && scan.start_ns < t0_) {
     // A re-initialization in motion knows nothing of the time before its start (a static one
     // holds the pose there): those points would be deskewed as if standing still.
@@ -196,7 +231,7 @@ void Estimator::AddScan(const LidarScan& scan) {
 }
 
 bool Estimator::EstimatesTimeOffset(int64_t w) const {
-  return o_.opt_time_offset && WindowStart(w) - t0_ >= SecToNs(o_.time_offset_delay_s);
+  return o_.opt_time_offset && first_motion_ns_ && WindowStart(w) - *first_motion_ns_ >= SecToNs(o_.time_offset_delay_s);
 }
 
 bool Estimator::Ready(int64_t w) const {

@@ -23,6 +23,12 @@ void LoadImu(const Config& c, ImuOptions* o) {
   o->time_offset = c.Get("imu.time_offset", o->time_offset);
   o->max_gyro = c.Get("imu.max_gyro", o->max_gyro);
   o->max_accel = c.Get("imu.max_accel", o->max_accel);
+  o->adaptive_noise = c.Get("imu.adaptive_noise", o->adaptive_noise);
+  o->adaptive_noise_memory_s = c.Get("imu.adaptive_noise_memory_s", o->adaptive_noise_memory_s);
+  o->max_noise_scale = c.Get("imu.max_noise_scale", o->max_noise_scale);
+  if (!(o->adaptive_noise_memory_s > 0.0) || !(o->max_noise_scale >= 1.0)) {
+    throw ConfigError("config " + c.Source() + ": imu.adaptive_noise_memory_s must be > 0 and imu.max_noise_scale >= 1");
+  }
   if (!(o->max_gyro > 0.0) || !(o->max_accel > 0.0)) {
     throw ConfigError("config " + c.Source() + ": imu.max_gyro and imu.max_accel must be > 0");
   }
@@ -243,15 +249,16 @@ EstimatorOptions LoadEstimatorOptions(const Config& c) {
   o.time_offset_max_step_s = c.Get("estimator.time_offset_max_step_s", o.time_offset_max_step_s);
   o.imu_time_offset_walk = c.Get("estimator.imu_time_offset_walk", o.imu_time_offset_walk);
   o.camera_time_offset_walk = c.Get("estimator.camera_time_offset_walk", o.camera_time_offset_walk);
+  o.imu_time_offset_settled_walk = c.Get("estimator.imu_time_offset_settled_walk", o.imu_time_offset_settled_walk);
   o.time_offset_rerun = c.Get("estimator.time_offset_rerun", o.time_offset_rerun);
   o.time_offset_rerun_max_s = c.Get("estimator.time_offset_rerun_max_s", o.time_offset_rerun_max_s);
   o.time_offset_rerun_min_change_s = c.Get("estimator.time_offset_rerun_min_change_s", o.time_offset_rerun_min_change_s);
   if (!(o.time_offset_delay_s >= 0.0) || !(o.time_offset_max_step_s > 0.0) || !(o.imu_time_offset_walk >= 0.0) ||
-      !(o.camera_time_offset_walk >= 0.0) || !(o.time_offset_rerun_max_s >= 0.0) ||
+      !(o.camera_time_offset_walk >= 0.0) || !(o.imu_time_offset_settled_walk >= 0.0) || !(o.time_offset_rerun_max_s >= 0.0) ||
       !(o.time_offset_rerun_min_change_s >= 0.0)) {
     throw ConfigError("config " + c.Source() +
                       ": estimator.time_offset_delay_s >= 0, time_offset_max_step_s > 0 and "
-                      "imu/camera_time_offset_walk, time_offset_rerun_max_s, time_offset_rerun_min_change_s >= 0 are required");
+                      "imu/camera_time_offset_walk, imu_time_offset_settled_walk, time_offset_rerun_max_s, time_offset_rerun_min_change_s >= 0 are required");
   }
   if (!(o.knot_dt > 0.0) || o.eta < 1 || !(o.point_sigma > 0.0) || !(o.output_rate_hz > 0.0) ||
       !(o.smoothing_lag_s >= 0.0 && o.smoothing_lag_s <= 10.0) || !(o.gravity_tilt_sigma >= 0.0)) {

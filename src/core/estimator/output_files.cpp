@@ -65,6 +65,12 @@ bool WriteTiming(const std::string& path, const Timing& timing, double wall_s, d
   out << "  \"data_duration\": " << data_s << ",\n";
   out << "  \"real_time_factor\": " << (data_s > 0 ? wall_s / data_s : 0.0) << ",\n";
   out << "  \"windows\": " << timing.windows << ",\n";
+  out << "  \"failed_solves\": " << timing.failed_solves << ",\n";
+  // imu.adaptive_noise: the IMU factors' sigmas over the white noise (mean over the windows, largest)
+  const double windows = std::max(1, timing.windows);
+  out << "  \"imu_noise_scale\": {\"gyro_mean\": " << timing.imu_gyro_scale_sum / windows
+      << ", \"gyro_max\": " << timing.imu_gyro_scale_max << ", \"accel_mean\": " << timing.imu_accel_scale_sum / windows
+      << ", \"accel_max\": " << timing.imu_accel_scale_max << "},\n";
   out << "  \"lidar_factors\": " << timing.lidar_factors << ",\n";
   out << "  \"imu_factors\": " << timing.imu_factors << ",\n";
   out << "  \"still_windows\": " << timing.still_windows << ",\n";
@@ -88,6 +94,7 @@ bool WriteTiming(const std::string& path, const Timing& timing, double wall_s, d
     out << "  \"landmarks_persistent\": " << timing.landmarks_persistent << ",\n";
     out << "  \"persistent_observations\": " << timing.persistent_observations << ",\n";
     out << "  \"visual_outliers\": " << timing.visual_outliers << ",\n";
+    out << "  \"visual_unprojectable\": " << timing.visual_unprojectable << ",\n";  // of the outliers
   }
   // Faults met (README "Faults, divergence and resets") and every time the run started over.
   out << "  \"faults\": {\"imu_gaps\": " << timing.imu_gaps << ", \"lidar_silent_windows\": " << timing.lidar_silent_windows

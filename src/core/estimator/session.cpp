@@ -4,10 +4,16 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <iomanip>
+#include <sstream>
 #include <stdexcept>
 
 namespace clic::estimator {
 namespace {
+
+/// How well offsets that have settled are known (s): the second run's prior on them (measured:
+/// the first runs settle within 0.1-0.6 ms of the truth).
+constexpr double kSettledOffsetSigma = 5e-4;
 
 std::string PathIn(const std::string& dir, const char* name) { return (std::filesystem::path(dir) / name).string(); }
 
@@ -43,6 +49,7 @@ Session::Session(const EstimatorOptions& options, const SessionOptions& session,
       keeping_(options.opt_time_offset && options.time_offset_rerun) {
   if (!run_.writer->Ok()) throw std::runtime_error("cannot write " + PathIn(o_.out_dir, "trajectory.tum"));
   std::ofstream(PathIn(o_.out_dir, "config_used.yaml")) << config_yaml_;
+  if (keeping_) run_.estimator->RecordTrackedFrames(true);
 }
 
 Session::~Session() = default;
@@ -65,8 +72,10 @@ void Session::AddScan(const LidarScan& scan) {
   if (!CheckTime("lidar" + std::to_string(scan.lidar), scan.end_ns)) return;
   if (first_ns_ < 0) first_ns_ = scan.start_ns;
   last_ns_ = std::max(last_ns_, scan.end_ns);
-  Feed(run_.estimator.get(), scan);
-  Keep(scan);
+  // Once for both runs: the features do not depend on the estimate (and are all that is kept).
+  const Message planar = lidar::ExtractPlanarScan(scan, options_.features);
+  Feed(run_.estimator.get(), planar);
+  Keep(planar);
 }
 
 void Session::AddImage(const Image& image) {
@@ -74,16 +83,41 @@ void Session::AddImage(const Image& image) {
   if (first_ns_ < 0) first_ns_ = image.t_ns;
   last_ns_ = std::max(last_ns_, image.t_ns);
   Feed(run_.estimator.get(), image);
-  if (run_.estimator->HasCamera()) Keep(image);
+  if (!run_.estimator->HasCamera() || (!keeping_ && !rerun_)) return;
+  auto slot = std::make_shared<CameraSlot>();
+  slot->t_ns = image.t_ns;
+  slot->image = image;
+  pending_slots_.push_back(slot);
+  Keep(slot);
+  CollectFrames();  // tracked in line (camera.frontend_thread false): at once
 }
 
 void Session::Feed(Estimator* estimator, const Message& m) {
   if (const auto* s = std::get_if<ImuSample>(&m)) {
     estimator->AddImu(*s);
-  } else if (const auto* scan = std::get_if<LidarScan>(&m)) {
-    estimator->AddScan(*scan);
+  } else if (const auto* scan = std::get_if<lidar::PlanarScan>(&m)) {
+    estimator->AddPlanarScan(*scan);
+  } else if (const auto* image = std::get_if<Image>(&m)) {
+    estimator->AddImage(*image);
   } else {
-    estimator->AddImage(std::get<Image>(m));
+    const CameraSlot& slot = *std::get<std::shared_ptr<CameraSlot>>(m);
+    if (slot.frame) estimator->AddTrackedFrame(*slot.frame);
+    else if (slot.image) estimator->AddImage(*slot.image);  // not reached: CatchUp waits for the frame
+  }
+}
+
+void Session::CollectFrames() {
+  for (visual::TrackedFrame& f : run_.estimator->TakeTrackedFrames()) {
+    // Frames come in the images' order; an image without one was dropped by the tracker.
+    while (!pending_slots_.empty() && pending_slots_.front()->t_ns < f.t_ns) {
+      pending_slots_.front()->dropped = true;
+      pending_slots_.front()->image.reset();
+      pending_slots_.pop_front();
+    }
+    if (pending_slots_.empty() || pending_slots_.front()->t_ns != f.t_ns) continue;
+    pending_slots_.front()->frame = std::move(f);
+    pending_slots_.front()->image.reset();
+    pending_slots_.pop_front();
   }
 }
 
@@ -98,10 +132,16 @@ void Session::Keep(const Message& m) {
               " s of data; the run goes on without starting again (t_I ", run_.estimator->ImuTimeOffset() * 1e3,
               " ms, t_C ", run_.estimator->CameraTimeOffset() * 1e3, " ms)");
     keeping_ = false;
-    std::vector<Message>().swap(kept_);
+    StopKeeping();
     return;
   }
   kept_.push_back(m);
+}
+
+void Session::StopKeeping() {
+  std::vector<Message>().swap(kept_);
+  pending_slots_.clear();
+  run_.estimator->RecordTrackedFrames(false);
 }
 
 bool Session::CheckTime(const std::string& sensor, int64_t t_ns) {
@@ -184,7 +224,7 @@ void Session::StartOver(const std::string& cause, const std::string& what, int64
   resets_.push_back(reset);
   // A second run for the time offsets is given up: the messages it would need are of the old run.
   keeping_ = false;
-  std::vector<Message>().swap(kept_);
+  StopKeeping();
   rerun_.reset();
   first_run_.reset();
   predicted_.reset();
@@ -209,6 +249,7 @@ void Session::StartOver(const std::string& cause, const std::string& what, int64
 int Session::Process() {
   std::vector<spline::TimedPose> final_poses;
   const int solved = Solve(&run_, &final_poses);
+  if (!pending_slots_.empty()) CollectFrames();
   if (const auto& d = run_.estimator->Diverged()) {
     const auto divergence = *d;
     StartOver(divergence.cause, divergence.what, divergence.t_ns, false);
@@ -260,6 +301,9 @@ void Session::MaybeStartRerun() {
   EstimatorOptions options = options_;
   options.imu.time_offset = first.ImuTimeOffset();
   if (options.camera) options.camera->time_offset = first.CameraTimeOffset();
+  // The second run starts from offsets that have settled: with a prior on them and the settled walk.
+  options.imu_time_offset_walk = options.imu_time_offset_settled_walk;
+  options.time_offset_prior_sigma_s = kSettledOffsetSigma;
   const double d_imu = options.imu.time_offset - options_.imu.time_offset;
   const double d_cam = options.camera ? options.camera->time_offset - options_.camera->time_offset : 0.0;
   settled_data_s_ = DataSeconds();
@@ -267,14 +311,16 @@ void Session::MaybeStartRerun() {
     log_.Info("time offsets settled after ", settled_data_s_, " s of data within ",
               options_.time_offset_rerun_min_change_s * 1e3, " ms of the configured ones (t_I ", d_imu * 1e3,
               " ms, t_C ", d_cam * 1e3, " ms from them): no second run");
-    std::vector<Message>().swap(kept_);
+    StopKeeping();
     return;
   }
-  log_.Info("time offsets settled after ", settled_data_s_, " s of data (t_I ", options_.imu.time_offset * 1e3, " -> ",
-            options.imu.time_offset * 1e3, " ms",
-            options.camera ? ", t_C " + std::to_string(options_.camera->time_offset * 1e3) + " -> " +
-                                 std::to_string(options.camera->time_offset * 1e3) + " ms"
-                           : std::string(),
+  std::ostringstream change;
+  change << std::fixed << std::setprecision(3) << "t_I " << options_.imu.time_offset * 1e3 << " -> "
+         << options.imu.time_offset * 1e3 << " ms";
+  if (options.camera) {
+    change << ", t_C " << options_.camera->time_offset * 1e3 << " -> " << options.camera->time_offset * 1e3 << " ms";
+  }
+  log_.Info("time offsets settled after ", settled_data_s_, " s of data (", change.str(),
             "): a second run starts from the first message with them and replaces this one once it has caught up "
             "(estimator.time_offset_rerun)");
   const std::string part = PathIn(o_.out_dir, "trajectory.tum.rerun");
@@ -282,7 +328,7 @@ void Session::MaybeStartRerun() {
                            NewMap()},
                        std::deque<Message>(std::make_move_iterator(kept_.begin()), std::make_move_iterator(kept_.end())),
                        {}, std::chrono::steady_clock::now(), 0.0});
-  std::vector<Message>().swap(kept_);
+  std::vector<Message>().swap(kept_);  // the slots still pending are in the queue now
   if (!rerun_->run.writer->Ok()) throw std::runtime_error("cannot write " + part);
 }
 
@@ -291,6 +337,18 @@ bool Session::CatchUp(double budget_s) {
   const Clock::time_point t_start = Clock::now();
   Rerun& r = *rerun_;
   while (!r.queue.empty()) {
+    if (const auto* slot = std::get_if<std::shared_ptr<CameraSlot>>(&r.queue.front())) {
+      if ((*slot)->dropped) {  // as the first run did
+        r.queue.pop_front();
+        continue;
+      }
+      if (!(*slot)->frame) {  // the first run's tracker is a few images behind: wait for them
+        run_.estimator->FinishTracking();
+        CollectFrames();
+        if (!(*slot)->frame && !(*slot)->dropped) (*slot)->dropped = true;  // never taken by the tracker
+        continue;
+      }
+    }
     Feed(r.run.estimator.get(), r.queue.front());
     r.queue.pop_front();
     std::vector<spline::TimedPose> final_poses;
@@ -303,6 +361,9 @@ bool Session::CatchUp(double budget_s) {
   const std::string path = PathIn(o_.out_dir, "trajectory.tum");
   if (!r.run.writer->MoveTo(path)) throw std::runtime_error("cannot move the second run's trajectory to " + path);
   first_run_ = run_.estimator->Timings();
+  // The tracker goes on in the second run, from the image it tracked last (same feature ids).
+  if (run_.estimator->HasCamera()) r.run.estimator->AdoptTracker(run_.estimator->ReleaseTracker());
+  pending_slots_.clear();
   run_ = std::move(r.run);  // the first run's estimator (and its front end thread) ends here
   last_final_ = std::move(r.poses);
   log_.Info("time offsets: the second run has caught up after ",
@@ -324,9 +385,20 @@ Timing Session::MergedTimings() const {
     t.solves += e.solves;
     t.solver_iterations += e.solver_iterations;
     t.unconverged += e.unconverged;
+    t.failed_solves += e.failed_solves;
     t.still_windows += e.still_windows;
     t.images += e.images;
     t.visual_factors += e.visual_factors;
+    t.visual_outliers += e.visual_outliers;
+    t.imu_gyro_scale_sum += e.imu_gyro_scale_sum;
+    t.imu_accel_scale_sum += e.imu_accel_scale_sum;
+    t.imu_gyro_scale_max = std::max(t.imu_gyro_scale_max, e.imu_gyro_scale_max);
+    t.imu_accel_scale_max = std::max(t.imu_accel_scale_max, e.imu_accel_scale_max);
+    t.visual_unprojectable += e.visual_unprojectable;
+    t.landmarks_triangulated += e.landmarks_triangulated;
+    t.landmarks_lidar_depth += e.landmarks_lidar_depth;
+    t.landmarks_persistent += e.landmarks_persistent;
+    t.persistent_observations += e.persistent_observations;
     t.imu_gaps += e.imu_gaps;
     t.lidar_silent_windows += e.lidar_silent_windows;
     t.camera_silent_windows += e.camera_silent_windows;

@@ -112,8 +112,13 @@ void Estimator::AddImage(const Image& image) {
     const bool ok = decoded ? DecodeAndCheck(&*decoded, &key, &error) : SizeFits(image, &error);
     if (!ok) return DropImage(key, error);
   }
+  // The gyro predicts the features' motion between the images (the KLT's start, the RANSAC's
+  // rotation) through t_C - t_I: while estimator.opt_time_offset has not aligned them yet, the
+  // configured ones may be tens of ms off, and a wrong rotation makes the RANSAC refuse good
+  // tracks; the tracker then goes without (its tracks, independent of the offsets, serve a second
+  // run as they are).
   std::optional<Eigen::Quaterniond> R_prev_cur;
-  if (last_image_ns_ != std::numeric_limits<int64_t>::min()) {
+  if (last_image_ns_ != std::numeric_limits<int64_t>::min() && (!o_.opt_time_offset || camera_time_aligned_)) {
     const auto R_imu = GyroRotation(ImageTime(last_image_ns_), ImageTime(image.t_ns));
     if (R_imu) R_prev_cur = q_ic_.conjugate() * *R_imu * q_ic_;
   }
@@ -187,6 +192,7 @@ void Estimator::AddTrackedFrame(const visual::TrackedFrame& frame) {
 
 void Estimator::AddFrame(visual::TrackedFrame tracked) {
   last_image_ns_ = std::max(last_image_ns_, tracked.t_ns);  // a queued image may be newer
+  if (record_frames_) recorded_frames_.push_back(tracked);
   have_extero_ = true;
   last_tracked_ = std::move(tracked);
   ++timing_.images;
@@ -255,8 +261,12 @@ void Estimator::AlignCameraTimeOffset(Window* win) {
               " vs ", a.cost_ends, " at +-", options.range_s * 1e3, " ms); tried again in a second");
     return;
   }
-  log_.Info("camera time offset aligned by rotation over ", a.pairs, " image pairs: ", camera_time_offset_ * 1e3,
-            " -> ", a.t_c * 1e3, " ms (cost ", a.cost_min, " vs ", a.cost_ends, " at +-", options.range_s * 1e3, " ms)");
+  // What the rotations measure is the camera's offset against the gyro's clock: t_C - t_I.
+  log_.Info("camera time offset aligned by rotation over ", a.pairs, " image pairs: t_C - t_I = ",
+            (a.t_c - imu_time_offset_) * 1e3, " ms (was ", (camera_time_offset_ - imu_time_offset_) * 1e3,
+            "; cost ", a.cost_min, " vs ", a.cost_ends, " at +-", options.range_s * 1e3, " ms), so t_C ",
+            camera_time_offset_ * 1e3, " -> ", a.t_c * 1e3, " ms at t_I = ", imu_time_offset_ * 1e3,
+            " ms", ImuTimeOffsetSettled() ? "" : " (t_C follows t_I until that has settled)");
   camera_time_offset_ = a.t_c;
   win->camera_time_offset_start = a.t_c;
   // What the prior knew of t_C was linearized far from there: forgotten.
@@ -557,6 +567,8 @@ void Estimator::MarginalizeOldestKeyframe(Window* win) {
       if (!Unmixed(times[k], win->first_knot, win->last_knot)) continue;
       VisualResidual r = MakeVisualResidual(l, k, times, win->first_knot);
       std::replace(r.blocks.begin(), r.blocks.end(), &l.rho, rho);
+      double residual[2];  // one that does not evaluate would fail the whole marginalization
+      if (!r.cost->Evaluate(r.blocks.data(), residual, nullptr)) continue;
       for (int64_t knot : r.knots) {
         double* q = traj.RotationKnot(knot).coeffs().data();
         double* p = traj.PositionKnot(knot).data();
@@ -597,6 +609,46 @@ void Estimator::SlideVisualWindow(Window* win) {
     if (marginalize) MarginalizeOldestKeyframe(win);
     keyframes_->RemoveOldest(transfer);
   }
+}
+
+void Estimator::DropUnprojectable(Window* win) {
+  const auto evaluates = [](const Window::Residual& r) {
+    double residual[2];
+    return r.cost->Evaluate(r.blocks.data(), residual, nullptr);
+  };
+  size_t kept = 0, dropped = 0;
+  for (size_t i = 0; i < win->visual.size(); ++i) {
+    if (evaluates(win->visual[i])) {
+      win->visual[kept] = win->visual[i];
+      win->visual_obs[kept] = win->visual_obs[i];
+      ++kept;
+      continue;
+    }
+    keyframes_->RemoveObservation(win->visual_obs[i].id, win->visual_obs[i].frame_ns);
+    ++dropped;
+  }
+  win->visual.resize(kept);
+  win->visual_obs.resize(kept);
+  kept = 0;
+  for (size_t i = 0; i < win->persistent.size(); ++i) {
+    if (evaluates(win->persistent[i])) {
+      win->persistent[kept] = win->persistent[i];
+      win->persistent_factor_obs[kept] = win->persistent_factor_obs[i];
+      ++kept;
+      continue;
+    }
+    persistent_.at(win->persistent_factor_obs[i].id).lost = true;
+    ++dropped;
+  }
+  win->persistent.resize(kept);
+  win->persistent_factor_obs.resize(kept);
+  if (dropped == 0) return;
+  timing_.visual_outliers += static_cast<int64_t>(dropped);
+  timing_.visual_unprojectable += static_cast<int64_t>(dropped);
+  log_.LogOnce(LogLevel::kInfo, "visual-unprojectable",
+               "an observation whose landmark cannot be projected into its frame (behind the camera or beyond its "
+               "lens: a track that slid onto another surface) is dropped as an outlier before the solve; counted in "
+               "timing.json visual_unprojectable (reported once)");
 }
 
 void Estimator::RemoveVisualOutliers(Window* win) {

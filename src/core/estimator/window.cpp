@@ -30,6 +30,9 @@ constexpr double kGapVelocitySigma = 0.3;
 constexpr double kGapRateSigma = 0.3;
 /// Windows in a row whose solve failed: diverged.
 constexpr int kMaxFailedSolves = 3;
+/// A window estimates the time offsets only if its IMU factors tell t_I to 1 ms or better
+/// (information 1 / (1 ms)^2; a hand-held walk gives 1e7-1e8 per window, standing still ~0).
+constexpr double kMinTimeOffsetInformation = 1e6;
 
 
 ceres::LinearSolverType ParseSolver(const std::string& name) {
@@ -94,6 +97,7 @@ void Estimator::Solve(int64_t w) {
   }
   auto t = Clock::now();
   ExtendAndInitialize(w, &win);
+  win.estimates_offsets = EstimatesTimeOffset(w) && TimeOffsetInformation(win) >= kMinTimeOffsetInformation;
   timing_.stage_s["trajectory_update"] += SecondsSince(t);
   if (camera_) {
     t = Clock::now();
@@ -105,7 +109,7 @@ void Estimator::Solve(int64_t w) {
   // second round after the first solve (measured from 20 ms off: below 1 ms after 1.8 s instead of
   // 2.8 s), only until it has settled.
   int rounds = std::max(1, o_.solver.association_rounds);
-  if (EstimatesTimeOffset(w) && !ImuTimeOffsetSettled()) rounds = std::max(rounds, 2);
+  if (win.estimates_offsets && !ImuTimeOffsetSettled()) rounds = std::max(rounds, 2);
   for (int round = 0; round < rounds; ++round) {
     t = Clock::now();
     Associate(&win);
@@ -118,6 +122,7 @@ void Estimator::Solve(int64_t w) {
   // map, no poses (the Session starts over).
   CheckHealth(win);
   if (divergence_) return;
+  UpdateImuNoise(win);
   t = Clock::now();
   Smooth();
   timing_.stage_s["prior_update"] += SecondsSince(t);
@@ -138,7 +143,7 @@ void Estimator::Solve(int64_t w) {
   timing_.stage_s["local_map"] += SecondsSince(t);
   while (!imu_.empty() && ImuTime(imu_.front().t_ns) < win.end_ns) imu_.pop_front();
   if (o_.opt_time_offset) {
-    const bool estimated = EstimatesTimeOffset(w);
+    const bool estimated = win.estimates_offsets;
     if (estimated && (timing_.time_offsets.empty() || !timing_.time_offsets.back().estimated)) {
       log_.Info("time offsets are estimated from window ", w, " on (", NsToSec(win.begin_ns - t0_), " s after the start)");
     }
@@ -154,6 +159,36 @@ void Estimator::Solve(int64_t w) {
   timing_.windows++;
   timing_.lidar_factors += win.num_associated;
   timing_.imu_factors += static_cast<int64_t>(win.imu.size());
+}
+
+double Estimator::TimeOffsetInformation(const Window& win) const {
+  double info = 0.0;
+  constexpr int kTimeOffsetBlock = 2 * factor::kOrder + 2;  // ImuFactor: knots, b_g, b_a, t_I, tilt
+  for (size_t i = 0; i < win.num_imu_factors; ++i) {
+    const auto& r = win.fixed[i];
+    double residual[6], d_t[6];
+    double* jacobians[2 * factor::kOrder + 4] = {};
+    jacobians[kTimeOffsetBlock] = d_t;
+    if (!r.cost->Evaluate(r.blocks.data(), residual, jacobians)) continue;
+    for (double d : d_t) info += d * d;
+  }
+  return info;
+}
+
+void Estimator::UpdateImuNoise(const Window& win) {
+  std::vector<Eigen::Vector3d> gyro, accel;
+  for (size_t i = 0; i < win.num_imu_factors; ++i) {
+    const auto& r = win.fixed[i];
+    Eigen::Matrix<double, 6, 1> e;
+    if (!r.cost->Evaluate(r.blocks.data(), e.data(), nullptr)) continue;
+    gyro.push_back(win.imu_noise.gyro_sigma * e.head<3>());
+    accel.push_back(win.imu_noise.accel_sigma * e.tail<3>());
+  }
+  imu_noise_.Update(gyro, accel, NsToSec(window_ns_));
+  timing_.imu_gyro_scale_sum += imu_noise_.GyroScale();
+  timing_.imu_accel_scale_sum += imu_noise_.AccelScale();
+  timing_.imu_gyro_scale_max = std::max(timing_.imu_gyro_scale_max, imu_noise_.GyroScale());
+  timing_.imu_accel_scale_max = std::max(timing_.imu_accel_scale_max, imu_noise_.AccelScale());
 }
 
 void Estimator::Diverge(int64_t t_ns, const std::string& cause, const std::string& what) {
@@ -263,7 +298,8 @@ void Estimator::ExtendAndInitialize(int64_t w, Window* win) {
   }
   const double dt = static_cast<double>(dt_ns_), inv_dt = 1e9 / dt;
   const Eigen::Vector3d g0(0.0, 0.0, -o_.imu.gravity), g = Gravity();
-  const factor::ImuNoise noise = factor::ImuNoise::FromDensities(o_.imu.gyro_noise, o_.imu.accel_noise, o_.imu.rate_hz);
+  const factor::ImuNoise noise = imu_noise_.Current();
+  win->imu_noise = noise;
   Bias& bias = BiasOf(w);
   for (const ImuSample& s : win->imu) {
     // On the knot grid at the sample's time (stamp + t_I); the factor adds t_I to the stamp itself.
@@ -274,6 +310,7 @@ void Estimator::ExtendAndInitialize(int64_t w, Window* win) {
     blocks.insert(blocks.end(), {bias.gyro.data(), bias.accel.data(), &imu_time_offset_, gravity_tilt_.data()});
     win->fixed.push_back({win->owned.back().get(), nullptr, blocks});
   }
+  win->num_imu_factors = win->fixed.size();
   // An IMU gap (fewer than half the window's samples): nothing but the LiDAR (and camera) holds
   // the new control points; a weak constant-velocity model bridges it, at the start, the middle
   // and the end of each segment (measured: without it, or at the middles alone, the end knot of a
@@ -331,6 +368,15 @@ void Estimator::ExtendAndInitialize(int64_t w, Window* win) {
     if (tilt) {
       sigma.tail<2>().setConstant(o_.gravity_tilt_sigma);
       pb.push_back({gravity_tilt_.data(), factor::BlockKind::kEuclidean, 2, {init_->gravity_tilt.x(), init_->gravity_tilt.y()}});
+    }
+    if (o_.opt_time_offset && o_.time_offset_prior_sigma_s > 0.0) {  // offsets known from a first run
+      std::vector<double*> offsets = {&imu_time_offset_};
+      if (camera_) offsets.push_back(&camera_time_offset_);
+      for (double* x : offsets) {
+        sigma.conservativeResize(sigma.size() + 1);
+        sigma(sigma.size() - 1) = o_.time_offset_prior_sigma_s;
+        pb.push_back({x, factor::BlockKind::kEuclidean, 1, {*x}});
+      }
     }
     win->owned.push_back(std::make_unique<factor::PriorFactor>(pb, Eigen::MatrixXd(sigma.cwiseInverse().asDiagonal()),
                                                                Eigen::VectorXd::Zero(sigma.size())));
@@ -402,6 +448,7 @@ bool Estimator::StillStanding(const Window& win) {
   const Eigen::Array3d sg = init_->gyro_std.array().max(1e-4), sa = init_->accel_std.array().max(1e-3);
   if ((dg > k * sg).any() || (da > k * sa).any()) {
     still_ = false;
+    first_motion_ns_ = win.begin_ns;
     log_.Info("first motion at ", NsToSec(win.begin_ns - t0_), " s after the initialization");
   }
   return still_;
@@ -440,62 +487,31 @@ void Estimator::Associate(Window* win) const {
 }
 
 void Estimator::Optimize(Window* win, int max_iterations) {
-  ceres::Problem::Options po;
-  po.cost_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
-  po.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
-  po.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
-  ceres::Problem problem(po);
-  for (const auto* list : {&win->fixed, &win->lidar, &win->visual, &win->depth, &win->persistent}) {
-    for (const auto& r : *list) {
-      problem.AddResidualBlock(const_cast<ceres::CostFunction*>(r.cost), const_cast<ceres::LossFunction*>(r.loss), r.blocks);
-    }
-  }
-  spline::CubicTrajectory& traj = *trajectory_;
-  for (int64_t k = win->first_knot; k <= win->last_knot; ++k) {
-    double* q = traj.RotationKnot(k).coeffs().data();
-    if (problem.HasParameterBlock(q)) problem.SetManifold(q, so3_.get());
-  }
-  // Visual factors reach knots outside the window: in the problem, held constant (Sec. V-B2).
-  for (int64_t k : win->constant_knots) {
-    double* q = traj.RotationKnot(k).coeffs().data();
-    problem.SetManifold(q, so3_.get());
-    problem.SetParameterBlockConstant(q);
-    problem.SetParameterBlockConstant(traj.PositionKnot(k).data());
-  }
-  if (camera_ && problem.HasParameterBlock(q_ic_.coeffs().data())) {
-    problem.SetManifold(q_ic_.coeffs().data(), so3_.get());
-    problem.SetParameterBlockConstant(q_ic_.coeffs().data());
-    problem.SetParameterBlockConstant(t_ic_.data());
-  }
-  // Also when every factor of the window holds the camera's frames (no q_ic in the problem): a
-  // step past zero puts the landmark behind the camera, which fails the evaluation of the step.
-  for (double* rho : win->rho_blocks) problem.SetParameterLowerBound(rho, 0, 1e-4);
-  for (auto& [id, pl] : persistent_) {
-    if (problem.HasParameterBlock(&pl.rho)) problem.SetParameterLowerBound(&pl.rho, 0, 1e-4);
-  }
-  for (size_t i = 0; i < q_il_.size(); ++i) {
-    if (!problem.HasParameterBlock(q_il_[i].coeffs().data())) continue;
-    problem.SetManifold(q_il_[i].coeffs().data(), so3_.get());
-    problem.SetParameterBlockConstant(q_il_[i].coeffs().data());
-    problem.SetParameterBlockConstant(t_il_[i].data());
-  }
-  for (double* offset : {&imu_time_offset_, &camera_time_offset_}) {
-    const bool held = !EstimatesTimeOffset(win->index) || (offset == &camera_time_offset_ && camera_minus_imu_);
-    if (problem.HasParameterBlock(offset) && held) problem.SetParameterBlockConstant(offset);
-  }
-  if (!EstimatesGravity() && problem.HasParameterBlock(gravity_tilt_.data())) {
-    problem.SetParameterBlockConstant(gravity_tilt_.data());
-  }
-  ceres::Solver::Options so;
-  so.linear_solver_type = ParseSolver(o_.solver.linear_solver);
-  so.max_num_iterations = max_iterations;
-  so.num_threads = o_.solver.threads;
-  so.initial_trust_region_radius = o_.solver.initial_trust_region_radius;
-  so.function_tolerance = o_.solver.function_tolerance;
-  // With bounds (the inverse distances') Ceres runs a projected line search after every step, a
-  // second evaluation of the problem with its gradient; the step is clamped to the bounds anyway.
-  so.max_num_line_search_step_size_iterations = 0;
-  const auto solve = [&] {
+  // Held: the time offsets clamped at their step after the first solve (below).
+  std::set<const double*> held;
+  for (int attempt = 0; attempt < 2; ++attempt) {
+    // Ceres fails a solve whose initial state does not evaluate: a reprojection factor whose
+    // landmark cannot be projected into its frame there is dropped first (DropUnprojectable).
+    if (camera_) DropUnprojectable(win);
+    ceres::Problem::Options po;
+    po.cost_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+    po.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+    po.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+    ceres::Problem problem(po);
+    BuildProblem(*win, held, &problem);
+    ceres::Solver::Options so;
+    so.linear_solver_type = ParseSolver(o_.solver.linear_solver);
+    so.max_num_iterations = max_iterations;
+    so.num_threads = o_.solver.threads;
+    so.initial_trust_region_radius = o_.solver.initial_trust_region_radius;
+    so.function_tolerance = o_.solver.function_tolerance;
+    // A step that moves a landmark out of a camera's projectable region does not evaluate: Ceres
+    // rejects it (an infinite cost) and shrinks the trust region, as it should, without a
+    // warning on the console each time (a failed solve is reported by CheckHealth).
+    so.logging_type = ceres::SILENT;
+    // With bounds (the inverse distances') Ceres runs a projected line search after every step, a
+    // second evaluation of the problem with its gradient; the step is clamped to the bounds anyway.
+    so.max_num_line_search_step_size_iterations = 0;
     ceres::Solver::Summary summary;
     ceres::Solve(so, &problem, &summary);
     win->solver_iterations += static_cast<int>(summary.iterations.size());
@@ -505,25 +521,75 @@ void Estimator::Optimize(Window* win, int max_iterations) {
     if (summary.termination_type == ceres::FAILURE || !summary.IsSolutionUsable()) {
       win->solver_failed = true;
       win->solver_message = summary.message;
+      ++timing_.failed_solves;
     }
-  };
-  solve();
-  // A time offset that moved more than time_offset_max_step_s in this window (its estimate is far
-  // from linear at first) is held at that step and the window solved again. (Bounds in Ceres
-  // would clamp its step alone: the control points' step, computed for the unclamped offset, no
-  // longer fits, the step fails and the damping grows until the offset barely moves.)
-  if (EstimatesTimeOffset(win->index)) {
+    // A time offset that moved more than time_offset_max_step_s in this window (its estimate is
+    // far from linear at first) is held at that step and the window solved again. (Bounds in
+    // Ceres would clamp its step alone: the control points' step, computed for the unclamped
+    // offset, no longer fits, the step fails and the damping grows until the offset barely moves.)
+    if (attempt > 0 || !win->estimates_offsets) return;
     bool clamped = false;
     for (auto [offset, start] : {std::pair{&imu_time_offset_, win->imu_time_offset_start},
                                  std::pair{&camera_time_offset_, win->camera_time_offset_start}}) {
       if (!problem.HasParameterBlock(offset)) continue;
-      const double held = std::clamp(*offset, start - o_.time_offset_max_step_s, start + o_.time_offset_max_step_s);
-      if (held == *offset) continue;
-      *offset = held;
-      problem.SetParameterBlockConstant(offset);
+      const double limited = std::clamp(*offset, start - o_.time_offset_max_step_s, start + o_.time_offset_max_step_s);
+      if (limited == *offset) continue;
+      *offset = limited;
+      held.insert(offset);
       clamped = true;
     }
-    if (clamped) solve();
+    if (!clamped) return;
+  }
+}
+
+void Estimator::BuildProblem(const Window& win, const std::set<const double*>& held, ceres::Problem* problem) {
+  for (const auto* list : {&win.fixed, &win.lidar, &win.visual, &win.depth, &win.persistent}) {
+    for (const auto& r : *list) {
+      problem->AddResidualBlock(const_cast<ceres::CostFunction*>(r.cost), const_cast<ceres::LossFunction*>(r.loss), r.blocks);
+    }
+  }
+  spline::CubicTrajectory& traj = *trajectory_;
+  for (int64_t k = win.first_knot; k <= win.last_knot; ++k) {
+    double* q = traj.RotationKnot(k).coeffs().data();
+    if (problem->HasParameterBlock(q)) problem->SetManifold(q, so3_.get());
+  }
+  // Visual factors reach knots outside the window: in the problem, held constant (Sec. V-B2).
+  for (int64_t k : win.constant_knots) {
+    double* q = traj.RotationKnot(k).coeffs().data();
+    if (!problem->HasParameterBlock(q)) continue;  // its factors were all dropped
+    problem->SetManifold(q, so3_.get());
+    problem->SetParameterBlockConstant(q);
+    problem->SetParameterBlockConstant(traj.PositionKnot(k).data());
+  }
+  if (camera_ && problem->HasParameterBlock(q_ic_.coeffs().data())) {
+    problem->SetManifold(q_ic_.coeffs().data(), so3_.get());
+    problem->SetParameterBlockConstant(q_ic_.coeffs().data());
+    problem->SetParameterBlockConstant(t_ic_.data());
+  }
+  // Also when every factor of the window holds the camera's frames (no q_ic in the problem): a
+  // step past zero puts the landmark behind the camera, which fails the evaluation of the step.
+  for (double* rho : win.rho_blocks) {
+    if (problem->HasParameterBlock(rho)) problem->SetParameterLowerBound(rho, 0, 1e-4);
+  }
+  for (auto& [id, pl] : persistent_) {
+    if (problem->HasParameterBlock(&pl.rho)) problem->SetParameterLowerBound(&pl.rho, 0, 1e-4);
+  }
+  for (size_t i = 0; i < q_il_.size(); ++i) {
+    if (!problem->HasParameterBlock(q_il_[i].coeffs().data())) continue;
+    problem->SetManifold(q_il_[i].coeffs().data(), so3_.get());
+    problem->SetParameterBlockConstant(q_il_[i].coeffs().data());
+    problem->SetParameterBlockConstant(t_il_[i].data());
+  }
+  for (double* offset : {&imu_time_offset_, &camera_time_offset_}) {
+    // t_C: held until the rotation alignment has found it (AlignCameraTimeOffset), then following
+    // t_I until that has settled.
+    const bool hold = !win.estimates_offsets ||
+                      (offset == &camera_time_offset_ && (camera_minus_imu_ || !camera_time_aligned_)) ||
+                      held.count(offset) > 0;
+    if (problem->HasParameterBlock(offset) && hold) problem->SetParameterBlockConstant(offset);
+  }
+  if (!EstimatesGravity() && problem->HasParameterBlock(gravity_tilt_.data())) {
+    problem->SetParameterBlockConstant(gravity_tilt_.data());
   }
 }
 
@@ -546,8 +612,12 @@ void Estimator::Marginalize(Window* win) {
     m.SetConstant(&camera_time_offset_);
   }
   if (!EstimatesGravity()) m.SetConstant(gravity_tilt_.data());
-  for (const auto* list : {&win->fixed, &win->lidar, &win->persistent}) {
+  for (const auto* list : {&win->fixed, &win->lidar}) {
     for (const auto& r : *list) m.AddFactor(r.cost, r.loss, r.blocks);
+  }
+  for (const auto& r : win->persistent) {  // one that does not evaluate would fail the marginalization
+    double residual[2];
+    if (r.cost->Evaluate(r.blocks.data(), residual, nullptr)) m.AddFactor(r.cost, r.loss, r.blocks);
   }
   std::vector<double*> drop;
   for (int64_t k = win->first_knot; k < win->first_knot + o_.eta; ++k) {
@@ -603,7 +673,8 @@ void Estimator::Marginalize(Window* win) {
     // The offsets drift (random walk): what older windows said of them, linearized where the
     // estimate was then, fades instead of holding the estimate there for good.
     const double window_s = NsToSec(window_ns_);
-    prior_->Diffuse(&imu_time_offset_, o_.imu_time_offset_walk * o_.imu_time_offset_walk * window_s);
+    const double walk = TimeOffsetsSettled() ? o_.imu_time_offset_settled_walk : o_.imu_time_offset_walk;
+    prior_->Diffuse(&imu_time_offset_, walk * walk * window_s);
     prior_->Diffuse(&camera_time_offset_, o_.camera_time_offset_walk * o_.camera_time_offset_walk * window_s);
   }
   for (auto it = persistent_.begin(); it != persistent_.end();) it = it->second.lost ? persistent_.erase(it) : std::next(it);

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "clic/estimator/estimator.h"
+#include "clic/factor/imu_factor.h"
 
 namespace clic::estimator {
 
@@ -25,6 +26,8 @@ struct Estimator::Window {
   };
   std::vector<std::unique_ptr<ceres::CostFunction>> owned;
   std::vector<Residual> fixed;  ///< IMU, bias, anchors and the prior: the same in every round
+  size_t num_imu_factors = 0;   ///< the first of `fixed` are the IMU samples' factors
+  factor::ImuNoise imu_noise;   ///< the sigmas they were made with
   std::vector<Residual> lidar;  ///< point-to-plane, rebuilt by each association
   std::vector<std::unique_ptr<ceres::CostFunction>> lidar_owned;
   /// Reprojection factors and what they observe; not marginalized with the LI window: their
@@ -55,6 +58,9 @@ struct Estimator::Window {
   bool solver_failed = false;  ///< a solve ended in FAILURE or with an unusable solution
   std::string solver_message;  ///< Ceres' account of it
   int64_t num_associated = 0;  ///< points with a plane in the last association
+  /// Whether the time offsets are states in this window: after their delay (EstimatesTimeOffset)
+  /// and with motion enough to tell them (TimeOffsetInformation).
+  bool estimates_offsets = false;
   /// t_I and t_C when the window was made: each moves at most time_offset_max_step_s from there.
   double imu_time_offset_start = 0.0, camera_time_offset_start = 0.0;
 };
