@@ -45,7 +45,7 @@ estimator:
   opt_time_offset: false     # estimate t_I against the LiDAR (the time base)
   time_offset_delay_s: 1.0   # ... from this long after the first motion on (s; held in windows without motion enough to tell them)
   time_offset_max_step_s: 0.003  # an offset moves at most this far in one window (s)
-  imu_time_offset_walk: 1.0e-3     # random walk of t_I (s/sqrt(s)): how fast the prior forgets it ...
+  imu_time_offset_walk: 3.0e-4     # random walk of t_I (s/sqrt(s)): how fast the prior forgets it ...
   imu_time_offset_settled_walk: 1.0e-4  # ... once settled, and in the second run
   time_offset_rerun: true      # once they settle, start again from the first message with them
   time_offset_rerun_max_s: 30.0         # ... if within this much data (s; the messages are kept until then)

@@ -188,7 +188,7 @@ struct EstimatorOptions {
   /// Random walks of t_I and t_C (s/sqrt(s)): the prior forgets what it knew of them at this rate
   /// (what older windows said, linearized where the estimate was then, fades instead of holding
   /// the estimate there). Larger: faster from a far start, noisier once there.
-  double imu_time_offset_walk = 1e-3;
+  double imu_time_offset_walk = 3e-4;
   double camera_time_offset_walk = 1e-4;
   /// t_I's walk once the offsets have settled, and in the second run that starts from them: near
   /// the truth there is no stale linearization to forget, and the larger walk only lets the

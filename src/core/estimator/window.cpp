@@ -30,9 +30,11 @@ constexpr double kGapVelocitySigma = 0.3;
 constexpr double kGapRateSigma = 0.3;
 /// Windows in a row whose solve failed: diverged.
 constexpr int kMaxFailedSolves = 3;
-/// A window estimates the time offsets only if its IMU factors tell t_I to 1 ms or better
-/// (information 1 / (1 ms)^2; a hand-held walk gives 1e7-1e8 per window, standing still ~0).
-constexpr double kMinTimeOffsetInformation = 1e6;
+/// A window estimates the time offsets only if its IMU factors tell t_I to 0.3 ms or better
+/// (information 1e7 s^-2). Measured per window: standing still 1e5-2e6 (the spline fitting the
+/// IMU's noise, whatever its density), a hand-held walk 1e7-1e9, our smooth drone and vehicle
+/// 2e5-1e6 (their offsets are held: a window there cannot tell them).
+constexpr double kMinTimeOffsetInformation = 1e7;
 
 
 ceres::LinearSolverType ParseSolver(const std::string& name) {
