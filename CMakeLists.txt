@@ -153,6 +153,12 @@ if(CLIC_WITH_ROS)
   set_target_properties(clic_offline PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CLIC_BIN_DIR})
   clic_warnings(clic_offline)
 
+  # docs/configuration.md, from the options' declarations (a test keeps the file up to date).
+  add_executable(clic_options_doc src/tools/options_doc.cpp)
+  target_link_libraries(clic_options_doc PRIVATE clic_ros)
+  set_target_properties(clic_options_doc PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CLIC_BIN_DIR})
+  clic_warnings(clic_options_doc)
+
   add_executable(clic_simulate src/nodes/simulate_main.cpp)
   target_link_libraries(clic_simulate PRIVATE clic_ros yaml-cpp)
   set_target_properties(clic_simulate PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CLIC_BIN_DIR})

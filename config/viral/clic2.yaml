@@ -1,39 +1,32 @@
 # NTU VIRAL, CLIC2: both LiDARs, the IMU and the left camera.
 # rosrun clic clic_offline --config config/viral/clic2.yaml --bag BAG --out DIR
+# Every option, its default and meaning: docs/configuration.md.
+base: ../base_clic.yaml
 
-# --- IMU: VectorNav VN100, z down; noise densities of the paper's configs ----------------------
-imu:
+imu:                         # VectorNav VN100, z down; noise densities of the paper's configs
   topic: /imu/imu
-  rate_hz: 385               # nominal rate (Hz): turns densities into per-sample sigmas
+  rate_hz: 385
   gyro_noise: 6.1e-5         # rad/s/sqrt(Hz)
   gyro_walk: 3.4e-6          # rad/s^2/sqrt(Hz)
   accel_noise: 1.4e-3        # m/s^2/sqrt(Hz)
   accel_walk: 3.9e-4         # m/s^3/sqrt(Hz)
-  gravity: 9.81              # m/s^2
-  time_offset: 0.0           # t_I (s): a sample stamped t was measured at t + t_I on the LiDAR clock
-  max_gyro: 34.9             # full scale (rad/s; 2000 deg/s): samples at or beyond it are saturated, dropped
-  max_accel: 156.9           # ... (m/s^2; 16 g)
-  adaptive_noise: true       # the IMU factors' noise from their residuals: what the spline cannot follow
-  adaptive_noise_memory_s: 1.0  # ... averaged over this much data (s)
-  max_noise_scale: 50.0      # ... at most this times the white noise above
 
-# --- LiDARs ------------------------------------------------------------------------------------
 lidars:
-  - topic: /os1_cloud_node1/points   # horizontal Ouster OS1-16
+  - topic: /os1_cloud_node1/points  # horizontal Ouster OS1-16
     stamp: scan_end          # NTU VIRAL stamps a scan at its end: it covers [stamp - scan_period, stamp]
-    scan_period: 0.1         # s
     # LiDAR in the IMU frame (LiDAR -> IMU), row-major 4x4 (DATASETS.md)
     T_imu_lidar: [1, 0, 0, -0.050,  0, 1, 0, 0.0,  0, 0, 1, 0.055,  0, 0, 0, 1]
-  - topic: /os1_cloud_node2/points   # vertical Ouster OS1-16
+  - topic: /os1_cloud_node2/points  # vertical Ouster OS1-16
     stamp: scan_end
-    scan_period: 0.1
     T_imu_lidar: [-1, 0, 0, -0.550,  0, 0, 1, 0.030,  0, 1, 0, 0.050,  0, 0, 0, 1]
 
-# --- camera: the left camera of the stereo pair (DATASETS.md) ----------------------------------
-camera:
-  topic: /left/image_raw     # sensor_msgs/Image mono8 (CompressedImage if 'compressed: true')
+estimator:
+  max_points_per_window: 1600  # two LiDARs: more points per window
+
+camera:                      # the left camera of the stereo pair (DATASETS.md)
+  topic: /left/image_raw     # sensor_msgs/Image mono8
   frame_id: left             # tf frame published for it (base_link -> left)
-  model: pinhole-radtan      # pinhole-radtan [fx fy cx cy k1 k2 p1 p2], pinhole, mei, equidistant
+  model: pinhole-radtan      # [fx fy cx cy k1 k2 p1 p2]
   width: 752
   height: 480
   intrinsics: [431.3364265799752, 432.7527965378035, 354.8956286992647, 232.5508916495161,
@@ -43,142 +36,3 @@ camera:
               0.99975965, 0.00230088, -0.02180248, -0.12431302,
               -0.00201407, 0.99991127, 0.01316761, 0.01614686,
               0, 0, 0, 1]
-  frontend_thread: true      # track (and decode) images on a thread of their own (same results as in line)
-  lookahead_s: 0.1           # a window is solved once images this far past its end are in: the thread tracks
-                             # the next ones meanwhile (same results; live odometry this much later)
-  time_offset: 0.0           # t_C (s): an image stamped t was exposed at t + t_C on the LiDAR/IMU clock
-  time_offset_search_s: 0.05 # opt_time_offset: t_C is first aligned by rotation within +- this of time_offset (s)
-  mask_radius: 0             # > 0: only pixels within this of the principal point (fisheye; px)
-
-# --- estimator: the continuous-time fixed-lag smoother (paper Sec. IV) -------------------------
-estimator:
-  knot_dt: 0.03              # knot spacing of the cubic B-spline trajectory (s)
-  eta: 4                     # window length in knots: a window of eta * knot_dt is solved each time
-  point_sigma: 0.05          # noise of a LiDAR point along the plane normal (m)
-  lidar_loss:
-    type: huber              # robust loss of the point-to-plane residuals: huber, cauchy or none
-    scale: 3.0               # where the loss stops being quadratic (in sigmas)
-  init_velocity_sigma: 0.1   # velocity factor that initializes new control points (m/s, Eq. 25)
-  output_rate_hz: 100        # poses written to trajectory.tum (Hz)
-  max_points_per_window: 1600  # at most this many LiDAR points in one window (subsampled)
-  lidar_wait_s: 0.5          # a window waits at most this long for a late or silent LiDAR (s)
-  # online temporal calibration (paper Sec. V-C2; README "Online temporal calibration")
-  opt_time_offset: false     # estimate t_I and t_C against the LiDAR (the time base)
-  time_offset_delay_s: 1.0   # ... from this long after the first motion on (s; held in windows without motion enough to tell them)
-  time_offset_max_step_s: 0.003  # an offset moves at most this far in one window (s)
-  imu_time_offset_walk: 3.0e-4     # random walk of t_I (s/sqrt(s)): how fast the prior forgets it ...
-  imu_time_offset_settled_walk: 1.0e-4  # ... once settled, and in the second run
-  camera_time_offset_walk: 1.0e-4  # ... of t_C
-  time_offset_rerun: true      # once they settle, start again from the first message with them
-  time_offset_rerun_max_s: 30.0         # ... if within this much data (s; the messages are kept until then)
-  time_offset_rerun_min_change_s: 1.0e-3  # ... and one moved more than this from its configured value (s)
-  smoothing_lag_s: 1.0       # marginalized knots within this lag follow each window (fixed-lag smoother); poses are final this much later (s)
-  gravity_tilt_sigma: 0.02    # gravity direction estimated (prior of its tilt, rad; 0: held along -z, the paper's):
-                             # a static start cannot tell an accelerometer bias across gravity from a tilt
-
-# --- static IMU initialization (Sec. V-C1) -----------------------------------------------------
-init:
-  window_s: 0.5              # length of the static period averaged (s)
-  max_gyro_std: 0.05         # static if every gyro axis' std stays below this (rad/s)
-  max_gyro_mean: 0.05        # ... and its mean rate (rad/s): a steady turn is no static period
-  max_accel_std: 0.3         # ... and every accelerometer axis' std below this (m/s^2)
-  max_gravity_error: 0.5     # |mean specific force| within this of the gravity (m/s^2)
-  motion_sigmas: 4.0         # held still (zero velocity) until a window's mean gyro or specific force
-                             # leaves the static period's by this many standard errors (0: not held)
-
-# --- LiDAR features: curvature-based planar points (LOAM-style, per ring) ----------------------
-features:
-  min_range: 1.0             # points nearer than this are ignored (m)
-  max_range: 100.0           # points farther than this are ignored (m)
-  neighbors: 5               # ring neighbours on each side for the smoothness
-  planar_threshold: 0.005    # smoothness below which a point is planar (rad; see feature_extractor.h;
-                             # 0.005 passes most points of noisy planes, rejects corners within 1 point)
-  sectors: 6                 # sectors per ring; at most max_per_sector planar points per sector
-  max_per_sector: 20         # planar points kept per sector, smoothest first
-  max_column_gap: 3          # ring neighbours farther apart (missing returns) break the neighbourhood
-  depth_jump: 0.1            # a range jump by this fraction breaks it too (occlusions)
-  reject_unreliable: true    # drop points on surfaces nearly parallel to the beam ...
-  max_incidence_deg: 75.0    # ... beyond this incidence (deg)
-  voxel: 0.4                 # voxel downsampling of the planar points of a scan (m)
-
-# --- local map of keyscans and point-to-plane association ---------------------------------------
-map:
-  voxel: 1.0                 # hash voxel edge (m); neighbours are searched in the 8 around a point's octant
-  max_points_per_voxel: 20   # map density: at most this many points per voxel ...
-  min_spacing: 0.15          # ... none closer than this (m)
-  radius: 80.0               # the map keeps what lies within this of the current position (m)
-  keyscan_distance: 0.3      # a scan becomes a keyscan after this motion (m) ...
-  keyscan_angle_deg: 5.0     # ... or this rotation (deg) ...
-  keyscan_time: 0.0          # ... or this time (s) since the last keyscan (0: never by time alone)
-  knn: 5                     # plane fit of the k nearest map points
-  max_neighbor_distance: 1.0 # all within this of the point (m)
-  plane_threshold: 0.1       # and within this of the fitted plane (m)
-  min_plane_spread: 0.05     # and spread in 2-D: middle / largest eigenvalue of their scatter (a scan line is no plane)
-
-# --- Ceres Levenberg-Marquardt -----------------------------------------------------------------
-solver:
-  max_iterations: 6          # iterations per solve
-  association_rounds: 1      # one association per window: with the camera a second round costs 40 % of the solve
-                             # and changed the APE by < 0.3 mm on the simulated sequences (paper: 2)
-  linear_solver: dense_schur  # eliminates the inverse distances first; or dense_normal_cholesky, dense_qr, sparse_normal_cholesky
-  threads: 1                 # the single estimator thread of the benchmarks
-  initial_trust_region_radius: 1.0e8  # LM's first damping: small (the window starts near its optimum)
-  function_tolerance: 1.0e-4  # a solve stops when an iteration gains less than this fraction of the cost (Ceres: 1e-6):
-                             # with the camera that halves the iterations, APE unchanged to 0.1 mm (hall drone)
-
-# --- visual front end: Shi-Tomasi corners tracked by KLT (paper Sec. V-B1) -----------------------
-tracker:
-  max_features: 150        # features kept per image
-  min_distance: 25           # minimum distance between features (px)
-  min_new_features: 15       # new corners are searched for when at least this many are missing
-  quality: 0.01              # Shi-Tomasi quality level, relative to the best corner
-  block_size: 3              # corner detector block (px)
-  pyramid_levels: 3          # KLT pyramid levels
-  window: 15                 # KLT window (px)
-  max_fb_error: 0.5          # forward-backward check: a feature tracked back farther than this is lost (px)
-  ransac_threshold: 1.0      # essential-matrix RANSAC on bearings: px on a virtual focal of 460 px
-  equalize: true             # CLAHE histogram equalization before tracking
-  border: 5.0                # features this close to the border are dropped (px)
-
-# --- visual keyframe window, landmarks and reprojection factors (Sec. V-B2) ---------------------
-visual:
-  window_size: 10            # frames in the keyframe window (paper: 10), the newest included
-  min_parallax_px: 10.0      # keyframe: rotation-compensated parallax to the last keyframe (px @ 460) ...
-  min_tracked: 30            # ... or fewer features shared with it
-  min_observations: 3        # triangulate a landmark seen in this many frames ...
-  min_triangulation_angle_deg: 1.0  # ... whose rays span at least this angle
-  max_reprojection_px: 3.0   # every observation of a new landmark within this of its projection (px)
-  min_depth: 0.3             # anchor depth range of a landmark (m)
-  max_depth: 150.0
-  sigma_px: 1.5              # pixel noise of an observation
-  loss:
-    type: huber              # robust loss of the reprojection residuals: huber, cauchy or none
-    scale: 2.0               # in sigmas
-  outlier_px: 4.0            # after a window, observations farther than this from their projection go (px)
-  marginalize_landmarks: true  # oldest keyframe's landmarks into the prior (false: re-anchored, no visual prior)
-  lidar_depth_sigma: 0.05     # a new landmark on a plane of the LiDAR map takes its depth as a prior (noise along
-                             # the normal, m; 0: off, the paper): it fixes the scale the monocular camera cannot
-
-# --- loop closure (paper Sec. V-C3; off as in the paper's configs; README "Loop closure") -------
-loop:
-  enable: false
-  search_radius: 10.0        # a candidate: the nearest past keyscan within this (m) ...
-  min_time_gap_s: 30.0       # ... at least this much older (s) ...
-  min_index_gap: 50          # ... and this many keyscans back
-  min_interval_s: 5.0        # at most one verification per this much data (s)
-  submap_half_width: 10      # the submap: the keyscans within this many of the candidate
-  keyscan_voxel: 0.4         # keyscans kept downsampled to this voxel (m)
-  icp_iterations: 30         # point-to-plane ICP against the submap (the plane fit is the map's)
-  icp_max_residual: 0.5      # residuals beyond this are left out (m)
-  fitness_threshold: 0.1     # accepted: RMS point-to-plane distance of the inliers below this (m) ...
-  min_inlier_ratio: 0.4      # ... with this fraction of the keyscan's points on the submap's planes ...
-  min_constraint: 0.02       # ... whose planes constrain every direction (0-1/3; the ground alone: 0) ...
-  max_correction_m: 1.0      # ... and a correction below this plus max_correction_per_m of the path since
-  max_correction_per_m: 0.05 #     the candidate (m, m/m) ...
-  max_correction_rad: 0.1    # ... and below this rotation (rad)
-  odometry_sigma_m: 0.01     # pose graph: odometry edges' sigmas per sqrt(m) travelled
-  odometry_sigma_rad: 0.001
-  loop_sigma_m: 0.05         # ... the loop edge's
-  loop_sigma_rad: 0.005
-  loop_sigma_tilt_rad: 0.1   # ... about its roll and pitch: weak (gravity knows them better than a registration)
-  async: true                # the correction on its own thread while the odometry goes on (false: in line)

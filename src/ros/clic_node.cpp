@@ -12,6 +12,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "clic/common/options_loader.h"
 #include "clic/estimator/options_io.h"
 #include "clic/lidar/global_map.h"
 #include "clic/ros/image_conversion.h"
@@ -59,21 +60,6 @@ std::vector<std::string> ParamOverrides(const ros::NodeHandle& pnh) {
     out.push_back(key + "=" + ToYaml(value));
   }
   return out;
-}
-
-NodeOptions LoadNodeOptions(const Config& cfg, size_t lidars) {
-  NodeOptions o;
-  o.map_frame = cfg.Get("ros.map_frame", o.map_frame);
-  o.odom_frame = cfg.Get("ros.odom_frame", o.odom_frame);
-  o.base_frame = cfg.Get("ros.base_frame", o.base_frame);
-  for (size_t i = 0; i < lidars; ++i) {
-    o.lidar_frames.push_back(cfg.Get("lidars." + std::to_string(i) + ".frame_id", "lidar" + std::to_string(i)));
-  }
-  o.cache_delay_s = cfg.Get("ros.cache_delay_s", o.cache_delay_s);
-  o.map_publish_period_s = cfg.Get("ros.map_publish_period_s", o.map_publish_period_s);
-  o.map_publish_voxel = cfg.Get("ros.map_publish_voxel", o.map_publish_voxel);
-  o.publish_imu_rate_odometry = cfg.Get("ros.publish_imu_rate_odometry", o.publish_imu_rate_odometry);
-  return o;
 }
 
 sensor_msgs::PointCloud2 ToCloud(const std::vector<Eigen::Vector3f>& points, const std::string& frame, const ros::Time& stamp) {
@@ -146,6 +132,14 @@ nav_msgs::Odometry ToOdometry(const estimator::Estimator::State& s, const Eigen:
 
 }  // namespace
 
+NodeOptions LoadNodeOptions(const Config& cfg, const SensorSetup& setup) {
+  NodeOptions o;
+  LoadOptions(cfg, "ros", &o);
+  o.lidar_frames = setup.lidar_frames;
+  return o;
+}
+
+
 ClicNode::ClicNode(ros::NodeHandle nh, ros::NodeHandle pnh)
     : nh_(nh), pnh_(pnh), log_(MakeRosLogger(LogLevel::kInfo)) {
   std::string config_file, setup;
@@ -157,7 +151,7 @@ ClicNode::ClicNode(ros::NodeHandle nh, ros::NodeHandle pnh)
   setup_ = LoadSensorSetup(cfg);
   const estimator::EstimatorOptions options = estimator::LoadEstimatorOptions(cfg);
   estimator::SessionOptions session = estimator::LoadSessionOptions(cfg, out_dir_);
-  node_ = LoadNodeOptions(cfg, setup_.lidars.size());
+  node_ = LoadNodeOptions(cfg, setup_);
   // The launch files name the setup: a mismatch with the config is a user error worth stopping on.
   if (!setup.empty()) {
     const bool wants_camera = setup.rfind("clic", 0) == 0;

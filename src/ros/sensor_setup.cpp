@@ -1,5 +1,7 @@
 #include "clic/ros/sensor_setup.h"
 
+#include "clic/common/options_loader.h"
+
 namespace clic::ros_shell {
 
 std::vector<std::string> SensorSetup::Topics() const {
@@ -18,35 +20,32 @@ int SensorSetup::LidarIndex(const std::string& topic) const {
 
 SensorSetup LoadSensorSetup(const Config& cfg) {
   SensorSetup s;
-  s.imu_topic = cfg.Require<std::string>("imu.topic");
+  ImuTopicOptions imu;
+  LoadOptions(cfg, "imu", &imu);
+  s.imu_topic = imu.topic;
   const size_t n = cfg.Size("lidars");
   if (n == 0) throw ConfigError("config " + cfg.Source() + ": 'lidars' must list at least one LiDAR");
   for (size_t i = 0; i < n; ++i) {
-    const std::string key = "lidars." + std::to_string(i) + ".";
-    s.lidar_topics.push_back(cfg.Require<std::string>(key + "topic"));
+    LidarTopicOptions l;
+    LoadOptions(cfg, "lidars." + std::to_string(i), &l);
+    s.lidar_topics.push_back(l.topic);
+    s.lidar_frames.push_back(l.frame_id.empty() ? "lidar" + std::to_string(i) : l.frame_id);
     PointCloudOptions p;
     p.lidar_index = static_cast<int>(i);
-    const std::string stamp = cfg.Require<std::string>(key + "stamp");
-    if (stamp == "scan_start") {
-      p.stamp = StampConvention::kScanStart;
-    } else if (stamp == "scan_end") {
-      p.stamp = StampConvention::kScanEnd;
-    } else {
-      throw ConfigError("config " + cfg.Source() + ": '" + key + "stamp' is '" + stamp +
-                        "'; expected scan_start or scan_end");
-    }
-    p.scan_period_s = cfg.Get(key + "scan_period", 0.1);
-    p.time_field = cfg.Get<std::string>(key + "time_field", "");
-    p.time_unit = cfg.Get<std::string>(key + "time_unit", "");
+    p.stamp = l.stamp == "scan_end" ? StampConvention::kScanEnd : StampConvention::kScanStart;
+    p.scan_period_s = l.scan_period;
+    p.time_field = l.time_field;
+    p.time_unit = l.time_unit;
     s.lidars.push_back(p);
   }
   if (cfg.Has("camera")) {
-    s.camera_topic = cfg.Require<std::string>("camera.topic");
+    CameraTopicOptions c;
+    LoadOptions(cfg, "camera", &c);
+    s.camera_topic = c.topic;
     const std::string suffix = "/compressed";
-    const bool ends = s.camera_topic.size() >= suffix.size() &&
-                      s.camera_topic.compare(s.camera_topic.size() - suffix.size(), suffix.size(), suffix) == 0;
-    s.camera_compressed = cfg.Get("camera.compressed", ends);
-    s.camera_frame = cfg.Get("camera.frame_id", s.camera_frame);
+    const bool ends = c.topic.size() >= suffix.size() && c.topic.compare(c.topic.size() - suffix.size(), suffix.size(), suffix) == 0;
+    s.camera_compressed = c.compressed == "auto" ? ends : c.compressed == "true";
+    s.camera_frame = c.frame_id;
   }
   return s;
 }

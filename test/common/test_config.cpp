@@ -394,6 +394,31 @@ TEST(Config, FromFileAndSaveEffective) {
   std::filesystem::remove_all(dir);
 }
 
+TEST(Config, ABaseFileGivesTheKeysTheFileDoesNotSet) {
+  const std::string dir = ::testing::TempDir() + "clic_config_base_" + std::to_string(::getpid());
+  std::filesystem::create_directories(dir + "/setup");
+  std::ofstream(dir + "/root.yaml") << "solver:\n  rounds: 1\n  tol: 1e-4\nlidars:\n  - topic: /a\n";
+  std::ofstream(dir + "/mid.yaml") << "base: root.yaml\nsolver:\n  tol: 1e-3\nvisual:\n  sigma: 2\n";
+  std::ofstream(dir + "/setup/top.yaml") << "base: ../mid.yaml\nsolver:\n  threads: 2\nlidars:\n  - topic: /b\n  - topic: /c\n";
+  const Config cfg = Config::FromFile(dir + "/setup/top.yaml");
+  EXPECT_EQ(cfg.Get("solver.rounds", 0), 1);        // from the root
+  EXPECT_EQ(cfg.Get("solver.tol", 0.0), 1e-3);      // the middle file over the root
+  EXPECT_EQ(cfg.Get("solver.threads", 0), 2);       // the file itself
+  EXPECT_EQ(cfg.Get("visual.sigma", 0.0), 2.0);
+  ASSERT_EQ(cfg.Size("lidars"), 2u);                // a sequence is replaced, not merged
+  EXPECT_EQ(cfg.Get<std::string>("lidars.0.topic", ""), "/b");
+  EXPECT_EQ(cfg.Get<std::string>("lidars.1.topic", ""), "/c");
+  EXPECT_TRUE(cfg.UnusedKeys().empty()) << "base is no unknown key";
+  EXPECT_EQ(cfg.EffectiveYaml().find("base:"), std::string::npos) << cfg.EffectiveYaml();
+  // A loop of bases and a missing base are errors naming the file.
+  std::ofstream(dir + "/loop_a.yaml") << "base: loop_b.yaml\n";
+  std::ofstream(dir + "/loop_b.yaml") << "base: loop_a.yaml\n";
+  EXPECT_THAT(ErrorOf([&] { Config::FromFile(dir + "/loop_a.yaml"); }), HasSubstr("loops"));
+  std::ofstream(dir + "/orphan.yaml") << "base: nowhere.yaml\n";
+  EXPECT_THAT(ErrorOf([&] { Config::FromFile(dir + "/orphan.yaml"); }), HasSubstr("nowhere.yaml"));
+  std::filesystem::remove_all(dir);
+}
+
 TEST(Config, CopiesShareTheBookkeeping) {
   const Config cfg = Config::FromString("a: 1\nb: 2\n", "c.yaml");
   const Config copy = cfg;  // e.g. handed to a module by value

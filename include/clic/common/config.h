@@ -65,7 +65,9 @@ class Config {
  public:
   /// Loads a YAML file (throws ConfigError with the file name and yaml-cpp's line/column on a parse
   /// error or a missing file). The top level must be a map (an empty file is an empty config);
-  /// duplicate keys and keys containing '.' are errors.
+  /// duplicate keys and keys containing '.' are errors. A top-level `base: FILE` (relative to this
+  /// file; it may have a base of its own) gives the keys this file does not set: maps are merged
+  /// key by key, anything else (a value, a sequence such as `lidars`) is this file's.
   static Config FromFile(const std::string& path);
   /// Parses YAML text; `name` stands for the file in messages.
   static Config FromString(const std::string& yaml, const std::string& name = "<string>");

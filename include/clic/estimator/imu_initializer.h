@@ -8,27 +8,26 @@
 
 #include "clic/common/log.h"
 #include "clic/common/types.h"
+#include "clic/common/option_table.h"
 
 namespace clic::estimator {
 
+/// Config section init. max_gyro_std, max_accel_std: a few times the discrete IMU noise of
+/// common sensors, far below any hand-held or vehicle motion. max_gyro_mean: a smooth, steady turn
+/// has a small standard deviation too (a drone yawing at 0.07-0.13 rad/s passed without it); well
+/// above the zero-rate offset of the common MEMS gyros (~0.02 rad/s).
+#define CLIC_INITIALIZER_OPTIONS(X)                                                                    \
+  X(opt, double, window_s, 0.5, "s", x > 0, "length of the static window averaged")                   \
+  X(opt, double, max_gyro_std, 0.05, "rad/s", x > 0, "static if every gyro axis' standard deviation stays below this ...") \
+  X(opt, double, max_accel_std, 0.3, "m/s^2", x > 0, "... and every accelerometer axis' below this ...") \
+  X(opt, double, max_gyro_mean, 0.05, "rad/s", x > 0, "... and the mean rate (the gyro bias it would be) below this on every axis") \
+  X(opt, double, max_gravity_error, 0.5, "m/s^2", x > 0, "the mean specific force must be within this of the gravity magnitude") \
+  X(opt, double, motion_sigmas, 4.0, "sigmas", x >= 0, "held still (zero velocity) until a window's mean gyro or specific force leaves the static period's by this many standard errors (0: not held)")
+
 struct InitializerOptions {
-  /// Length of the static window averaged (s).
-  double window_s = 0.5;
-  /// Static if every axis' standard deviation stays below these (rad/s, m/s^2): a few times the
-  /// discrete IMU noise of common sensors, far below any hand-held or vehicle motion.
-  double max_gyro_std = 0.05;
-  double max_accel_std = 0.3;
-  /// ... and the mean rate (the gyro bias it would be) below this on every axis (rad/s): a smooth,
-  /// steady turn has a small standard deviation too (a drone yawing at 0.07-0.13 rad/s passed the
-  /// test without it). Well above the zero-rate offset of the common MEMS gyros (~0.02 rad/s).
-  double max_gyro_mean = 0.05;
-  /// The mean specific force must be within this of the gravity magnitude (m/s^2).
-  double max_gravity_error = 0.5;
-  /// After the initialization the sensor is held still (zero-velocity factors) until a window's
-  /// mean gyro or specific force leaves the static period's by more than motion_sigmas standard
-  /// errors on any axis (the first motion; never again after it). 0: not held.
-  double motion_sigmas = 4.0;
-  double gravity = 9.81;
+  CLIC_INITIALIZER_OPTIONS(CLIC_OPTION_MEMBER)
+  CLIC_OPTION_VISITOR(CLIC_INITIALIZER_OPTIONS)
+  double gravity = 9.81;  ///< imu.gravity
 };
 
 struct InitialState {

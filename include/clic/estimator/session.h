@@ -35,12 +35,16 @@
 
 namespace clic::estimator {
 
+/// Config section output.
+#define CLIC_OUTPUT_OPTIONS(X)                                                                         \
+  X(opt, double, map_voxel, 0.2, "m", x > 0, "map.pcd: one point per voxel of this edge")           \
+  X(opt, int64_t, max_map_points, 5000000, "points", x > 0, "map.pcd: at most this many points")
+
 struct SessionOptions {
+  CLIC_OUTPUT_OPTIONS(CLIC_OPTION_MEMBER)
+  CLIC_OPTION_VISITOR(CLIC_OUTPUT_OPTIONS)
   /// Output folder (created): trajectory.tum, timing.json, config_used.yaml, map.pcd.
   std::string out_dir;
-  /// Global map: voxel edge (m) and size cap (points).
-  double map_voxel = 0.2;
-  int64_t max_map_points = 5000000;
   /// Wall time (s) a second run (estimator.time_offset_rerun) catches up for per Process(); 0: all
   /// at once (offline). The live node takes a slice, so that the messages keep flowing and the
   /// first run keeps publishing until the second has caught up.

@@ -4,13 +4,18 @@
 
 #include <string>
 
+#include "clic/common/option_table.h"
+
 namespace clic::factor {
 
+/// A robust loss (config: a subsection, e.g. estimator.lidar_loss.type, .scale).
+#define CLIC_LOSS_OPTIONS(X)                                                                        \
+  X(opt, std::string, type, "huber", "", (OneOf(x, "huber", "cauchy", "none")), "the robust loss")   \
+  X(opt, double, scale, 1.0, "sigmas", x > 0, "where the loss stops being quadratic, in units of the whitened residual")
+
 struct LossOptions {
-  /// "huber", "cauchy" or "none".
-  std::string type = "huber";
-  /// Scale of the loss in units of the (whitened) residual: where it stops being quadratic.
-  double scale = 1.0;
+  CLIC_LOSS_OPTIONS(CLIC_OPTION_MEMBER)
+  CLIC_OPTION_VISITOR(CLIC_LOSS_OPTIONS)
 };
 
 /// A new loss (the caller, usually ceres::Problem, takes ownership), nullptr for "none".

@@ -18,59 +18,57 @@
 #include <cstddef>
 #include <vector>
 
+#include "clic/common/option_table.h"
 #include "clic/common/types.h"
 
 namespace clic::lidar {
 
+/// Notes on the options (config section features):
+/// - planar_threshold: a point is planar if c_i < planar_threshold, with
+///     v = sum_{j in S} (p_j - p_i),   t = (p_{i+n} - p_{i-n}) / |p_{i+n} - p_{i-n}|,
+///     c_i = |v - (v.t) t| / (|S| r_i)                     (|S| = 2n, r_i = |p_i|, n = neighbors).
+///   This is LOAM's smoothness |v| / (|S| r_i) without the component of v along the window's chord
+///   t: on a straight ring segment with uneven spacing (a tilted plane seen in perspective) v is
+///   parallel to t, so c_i = 0 at any incidence (LOAM's own value grows as sec tan of the incidence:
+///   0.0033 at 70 deg on a 1024-column sensor). c_i is the angle (rad) at the sensor by which p_i
+///   sits off the centroid of its neighbours, across the chord. With n = 5 and ring step alpha:
+///     - 90 deg corner seen at 45 deg, noise-free: c = 0.0103, 0.0068, 0.0038, 0.0018 at 0, 1, 2, 3
+///       points from it at 1800 columns (0.018, 0.012, 0.0067, 0.0031 at 1024);
+///     - curve of radius R at range r: c ~ (n+1)(2n+1)/12 alpha^2 r / R = 5.5 alpha^2 r / R;
+///     - range noise sigma: c ~ 1.05 sigma / r (1 sigma).
+///   0.002 rejects corners up to 2 points away (3 at 1024 columns) and cylinders with r / R > 30 at
+///   1800 columns (> 10 at 1024). Curvature only counts at the window's scale: thinner objects
+///   leave no full window (r / R > 57 at 1800 columns), thicker ones look planar over 11 points
+///   (a 0.3 m pole 5 m away at 1800 columns). Plane points with 2 cm noise pass at 26 % (3 m),
+///   40 % (5 m), 70 % (10 m), 96 % (20 m): enough for the sector caps, which keep only the
+///   smoothest 20 per sector anyway (in the tests' noisy room every sector fills its cap).
+/// - sectors, max_per_sector: 6 x 20 per ring gives <= 1920 points for 16 beams and <= 7680 for 64
+///   beams before the voxel filter (the non-maximum suppression alone allows one per n+1 points:
+///   50 per sector at 1800 columns, 28 at 1024).
+/// - max_column_gap: unorganized clouds number their points consecutively per ring, so only depth
+///   jumps split them.
+/// - depth_jump: no point within n of a discontinuity gets a smoothness: neither the near
+///   object's silhouette nor the occluded edge on the far surface (LOAM's occlusion check, always
+///   on). 0.1 breaks a plane only beyond ~88 deg incidence at 1800 columns.
+/// - reject_unreliable (LOAM's second check): the window's chord t makes an angle >
+///   max_incidence_deg with the plane normal to the beam, |t . p_i| / r_i > sin(max_incidence_deg);
+///   such ranges are noisy and their footprints long.
+#define CLIC_FEATURE_OPTIONS(X)                                                                           \
+  X(opt, double, min_range, 1.0, "m", x >= 0, "points nearer than this are ignored")                      \
+  X(opt, double, max_range, 100.0, "m", x > 0, "points farther than this are ignored")                    \
+  X(opt, int, neighbors, 5, "points", x >= 1, "n: ring neighbours on each side in the smoothness window (LOAM: 5)") \
+  X(opt, double, planar_threshold, 0.002, "rad", x > 0, "a point is planar if its smoothness c_i is below this (see the notes)") \
+  X(opt, int, sectors, 6, "", x >= 1, "each ring is split into this many sectors of equal point count")   \
+  X(opt, int, max_per_sector, 20, "points", x >= 0, "planar points kept per sector, smoothest first, each suppressing its n neighbours (0: no cap)") \
+  X(opt, int, max_column_gap, 3, "columns", x >= 1, "ring neighbours farther apart are in different segments (no window spans a break)") \
+  X(opt, double, depth_jump, 0.1, "", x > 0, "ring neighbours whose ranges differ by more than this fraction of the nearer are in different segments") \
+  X(opt, bool, reject_unreliable, true, "", true, "reject points on surfaces nearly parallel to the beam")  \
+  X(opt, double, max_incidence_deg, 75.0, "deg", x > 0 && x < 90, "... beyond this incidence")            \
+  X(opt, double, voxel, 0.4, "m", x >= 0, "voxel of the final downsampling (0: none)")
+
 struct FeatureOptions {
-  /// Points nearer / farther than this are ignored (m).
-  double min_range = 1.0;
-  double max_range = 100.0;
-  /// n: ring neighbours on each side in the smoothness window S = {i-n..i+n} \ {i} (LOAM uses 5).
-  int neighbors = 5;
-  /// A point is planar if c_i < planar_threshold, with
-  ///   v = sum_{j in S} (p_j - p_i),   t = (p_{i+n} - p_{i-n}) / |p_{i+n} - p_{i-n}|,
-  ///   c_i = |v - (v.t) t| / (|S| r_i)                     (|S| = 2n, r_i = |p_i|).
-  /// This is LOAM's smoothness |v| / (|S| r_i) without the component of v along the window's chord
-  /// t: on a straight ring segment with uneven spacing (a tilted plane seen in perspective) v is
-  /// parallel to t, so c_i = 0 at any incidence (LOAM's own value grows as sec tan of the incidence:
-  /// 0.0033 at 70 deg on a 1024-column sensor). c_i is the angle (rad) at the sensor by which p_i
-  /// sits off the centroid of its neighbours, across the chord. With n = 5 and ring step alpha:
-  ///   - 90 deg corner seen at 45 deg, noise-free: c = 0.0103, 0.0068, 0.0038, 0.0018 at 0, 1, 2, 3
-  ///     points from it at 1800 columns (0.018, 0.012, 0.0067, 0.0031 at 1024);
-  ///   - curve of radius R at range r: c ~ (n+1)(2n+1)/12 alpha^2 r / R = 5.5 alpha^2 r / R;
-  ///   - range noise sigma: c ~ 1.05 sigma / r (1 sigma).
-  /// 0.002 rejects corners up to 2 points away (3 at 1024 columns) and cylinders with r / R > 30 at
-  /// 1800 columns (> 10 at 1024). Curvature only counts at the window's scale: thinner objects
-  /// leave no full window (r / R > 57 at 1800 columns), thicker ones look planar over 11 points
-  /// (a 0.3 m pole 5 m away at 1800 columns). Plane points with 2 cm noise pass at 26 % (3 m),
-  /// 40 % (5 m), 70 % (10 m), 96 % (20 m): enough for the sector caps, which keep only the
-  /// smoothest 20 per sector anyway (in the tests' noisy room every sector fills its cap).
-  double planar_threshold = 0.002;
-  /// Each ring is split into this many sectors of equal point count; at most max_per_sector planar
-  /// points are kept per sector (0 = no cap), smoothest first, each pick suppressing its n ring
-  /// neighbours on each side. 6 x 20 per ring gives <= 1920 points for 16 beams and <= 7680 for
-  /// 64 beams before the voxel filter (the non-maximum suppression alone allows one per n+1 points:
-  /// 50 per sector at 1800 columns, 28 at 1024).
-  int sectors = 6;
-  int max_per_sector = 20;
-  /// Ring neighbours more than this many columns apart (max_column_gap - 1 missing returns) are in
-  /// different segments; no window spans a segment break. Unorganized clouds number their points
-  /// consecutively per ring, so only depth jumps split them.
-  int max_column_gap = 3;
-  /// Ring neighbours whose ranges differ by more than this fraction of the nearer range are in
-  /// different segments (a depth discontinuity). So no point within n of one gets a smoothness:
-  /// neither the near object's silhouette nor the occluded edge on the far surface (LOAM's
-  /// occlusion check, always on). 0.1 breaks a plane only beyond ~88 deg incidence at 1800 columns.
-  double depth_jump = 0.1;
-  /// Reject points on surfaces nearly parallel to the beam (LOAM's second check): the window's
-  /// chord t makes an angle > max_incidence_deg with the plane normal to the beam, |t . p_i| / r_i
-  /// > sin(max_incidence_deg). Their ranges are noisy and their footprints long. (Occluded edges
-  /// are always rejected, see depth_jump.)
-  bool reject_unreliable = true;
-  double max_incidence_deg = 75.0;
-  /// Voxel size (m) of the final downsampling (0 = none).
-  double voxel = 0.4;
+  CLIC_FEATURE_OPTIONS(CLIC_OPTION_MEMBER)
+  CLIC_OPTION_VISITOR(CLIC_FEATURE_OPTIONS)
 };
 
 /// Counts of one ExtractPlanarPoints call: input >= in_range >= planar >= output.

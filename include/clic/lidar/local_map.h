@@ -9,32 +9,30 @@
 #include <unordered_map>
 #include <vector>
 
+#include "clic/common/option_table.h"
+
 namespace clic::lidar {
 
+/// Notes (config section map): keyscan_time 0 means never by time alone -- a standing sensor
+/// would stack copies of the same view, each with its own small pose error, into layered
+/// surfaces. min_plane_spread: neighbours on one scan line (a ring seen from one place: far
+/// objects, the ground of an open field) fit every plane through that line, most of them wrong.
+#define CLIC_LOCAL_MAP_OPTIONS(X)                                                                         \
+  X(opt, double, voxel, 1.0, "m", x > 0, "edge of a hash voxel; neighbours are searched in the 2x2x2 voxels around a query's octant") \
+  X(opt, int, max_points_per_voxel, 20, "points", x >= 1, "map density: at most this many points per voxel ...") \
+  X(opt, double, min_spacing, 0.15, "m", x >= 0, "... none closer than this")                            \
+  X(opt, double, radius, 80.0, "m", x > 0, "voxels farther than this from the current position are dropped") \
+  X(opt, double, keyscan_distance, 0.3, "m", x >= 0, "a scan becomes a keyscan after this motion ...")   \
+  X(opt, double, keyscan_angle_deg, 5.0, "deg", x >= 0, "... or this rotation ...")                       \
+  X(opt, double, keyscan_time, 0.0, "s", x >= 0, "... or this time since the last keyscan (0: never by time alone)") \
+  X(opt, int, knn, 5, "points", x >= 3, "plane fit: the k nearest map points ...")                        \
+  X(opt, double, max_neighbor_distance, 1.0, "m", x > 0, "... all within this of the query (at most a voxel) ...") \
+  X(opt, double, plane_threshold, 0.1, "m", x > 0, "... and within this of the fitted plane ...")        \
+  X(opt, double, min_plane_spread, 0.05, "", x >= 0 && x <= 1, "... and spread in 2-D: middle / largest eigenvalue of their scatter at least this")
+
 struct LocalMapOptions {
-  /// Edge of a hash voxel (m); neighbours are searched in the 2x2x2 voxels around a query's
-  /// octant (exact within half a voxel).
-  double voxel = 1.0;
-  /// At most this many points per voxel, and no two closer than min_spacing (m).
-  int max_points_per_voxel = 20;
-  double min_spacing = 0.15;
-  /// Voxels farther than this from the current position are dropped (m): bounds the memory.
-  double radius = 80.0;
-  /// A scan becomes a keyscan after this motion / rotation / time since the last keyscan
-  /// (keyscan_time 0: never by time alone -- a standing sensor would stack copies of the same
-  /// view, each with its own small pose error, into layered surfaces).
-  double keyscan_distance = 0.3;
-  double keyscan_angle_deg = 5.0;
-  double keyscan_time = 0.0;
-  /// Plane fit: k nearest points, all within max_neighbor_distance of the query (m; at most a
-  /// voxel) and within plane_threshold of the fitted plane (m).
-  int knn = 5;
-  double max_neighbor_distance = 1.0;
-  double plane_threshold = 0.1;
-  /// ... and spread in two directions: the middle eigenvalue of their scatter at least this
-  /// fraction of the largest. Neighbours on one scan line (a ring seen from one place: far
-  /// objects, the ground of an open field) fit every plane through that line, most of them wrong.
-  double min_plane_spread = 0.05;
+  CLIC_LOCAL_MAP_OPTIONS(CLIC_OPTION_MEMBER)
+  CLIC_OPTION_VISITOR(CLIC_LOCAL_MAP_OPTIONS)
 };
 
 /// n^T x + d = 0 with |n| = 1.

@@ -17,51 +17,46 @@
 #include <optional>
 #include <vector>
 
+#include "clic/common/option_table.h"
+
 namespace clic::loop {
 
+/// Config section loop. min_constraint: the smallest eigenvalue of the inliers' mean n n^T
+/// (translation), and of their mean (p x n)(p x n)^T over the mean |p|^2 (rotation), at least
+/// this (a match of the ground alone constrains neither x, y nor yaw). loop_sigma_tilt_rad: the
+/// IMU's gravity knows the horizontal axes better than a registration of scans taken from
+/// elsewhere, whose tilt a miscalibrated LiDAR biases (measured: 5 mrad, a 0.15 m swing of a 300 m
+/// loop). The ICP's plane fit (knn, max_neighbor_distance, plane_threshold) is the local map's.
+#define CLIC_LOOP_OPTIONS(X)                                                                           \
+  X(opt, bool, enable, false, "", true, "loop closure (off in the paper's configs)")                  \
+  X(opt, double, search_radius, 10.0, "m", x > 0, "a candidate: the nearest past keyscan within this ...") \
+  X(opt, double, min_time_gap_s, 30.0, "s", x >= 0, "... at least this much older ...")               \
+  X(opt, int, min_index_gap, 50, "keyscans", x >= 1, "... and this many keyscans back")               \
+  X(opt, double, min_interval_s, 5.0, "s", x >= 0, "at most one verification per this much data, none within it after a loop") \
+  X(opt, int, submap_half_width, 10, "keyscans", x >= 0, "the submap: the keyscans within this many of the candidate") \
+  X(opt, double, keyscan_voxel, 0.4, "m", x > 0, "keyscans are kept downsampled to this voxel")       \
+  X(opt, int, icp_iterations, 30, "", x >= 1, "point-to-plane ICP against the submap")                \
+  X(opt, double, icp_max_residual, 0.5, "m", x > 0, "residuals beyond this are left out")             \
+  X(opt, double, fitness_threshold, 0.1, "m", x > 0, "accepted: RMS point-to-plane distance of the inliers below this ...") \
+  X(opt, double, min_inlier_ratio, 0.4, "", x >= 0 && x <= 1, "... with this fraction of the keyscan's points on the submap's planes ...") \
+  X(opt, double, min_constraint, 0.02, "", x >= 0, "... whose planes constrain every direction (0-1/3; the ground alone: 0) ...") \
+  X(opt, double, max_correction_m, 1.0, "m", x >= 0, "... and a correction below this ...")            \
+  X(opt, double, max_correction_rad, 0.1, "rad", x >= 0, "... and this ...")                          \
+  X(opt, double, max_correction_per_m, 0.05, "", x >= 0, "... plus this fraction of the path since the candidate") \
+  X(opt, double, odometry_sigma_m, 0.01, "m/m", x > 0, "pose graph: odometry edges' sigma per metre travelled (and a floor) ...") \
+  X(opt, double, odometry_sigma_rad, 0.001, "rad/m", x > 0, "... and in rotation")                    \
+  X(opt, double, loop_sigma_m, 0.05, "m", x > 0, "the loop edge's sigma ...")                          \
+  X(opt, double, loop_sigma_rad, 0.005, "rad", x > 0, "... in yaw ...")                                \
+  X(opt, double, loop_sigma_tilt_rad, 0.1, "rad", x > 0, "... about the horizontal axes (the tilt, which the IMU knows better)") \
+  X(opt, bool, async, true, "", true, "the correction runs on its own thread while the odometry goes on (false: in line)")
+
 struct LoopOptions {
-  bool enable = false;
-  /// A candidate: the nearest past keyscan within this distance (m) of the current one ...
-  double search_radius = 10.0;
-  /// ... at least this much older (s) and this many keyscans back.
-  double min_time_gap_s = 30.0;
-  int min_index_gap = 50;
-  /// At most one verification per this interval (s of data), and none within it after a loop.
-  double min_interval_s = 5.0;
-  /// Submap: the keyscans within this many indices of the candidate.
-  int submap_half_width = 10;
-  /// Keyscans are stored downsampled to this voxel (m) in their own frame.
-  double keyscan_voxel = 0.4;
-  /// ICP: iterations, the plane fit (as lidar::LocalMapOptions) and the residual gate (m).
-  int icp_iterations = 30;
+  CLIC_LOOP_OPTIONS(CLIC_OPTION_MEMBER)
+  CLIC_OPTION_VISITOR(CLIC_LOOP_OPTIONS)
+  /// The ICP's plane fit: map.knn, map.max_neighbor_distance, map.plane_threshold.
   int knn = 5;
   double max_neighbor_distance = 1.0;
   double plane_threshold = 0.1;
-  double icp_max_residual = 0.5;
-  /// Accepted if the RMS point-to-plane distance of the inliers is below this (m) ...
-  double fitness_threshold = 0.1;
-  /// ... with at least this fraction of the current keyscan's points on submap planes ...
-  double min_inlier_ratio = 0.4;
-  /// ... whose planes constrain every direction: the smallest eigenvalue of the inliers' mean
-  /// n n^T (translation), and of their mean (p x n)(p x n)^T over the mean |p|^2 (rotation), at
-  /// least this (a match of the ground alone constrains neither x, y nor yaw) ...
-  double min_constraint = 0.02;
-  /// ... and a correction of the current pose no larger than this (m, rad) plus this fraction of
-  /// the distance travelled since the candidate (what odometry drift can explain).
-  double max_correction_m = 1.0;
-  double max_correction_rad = 0.1;
-  double max_correction_per_m = 0.05;
-  /// Pose graph: odometry edges' sigmas per metre travelled (and a floor), the loop edge's.
-  double odometry_sigma_m = 0.01;
-  double odometry_sigma_rad = 0.001;
-  double loop_sigma_m = 0.05;
-  double loop_sigma_rad = 0.005;
-  /// ... except about the horizontal axes (tilt):
-  /// the IMU's gravity knows those better than a registration of scans taken from elsewhere,
-  /// whose tilt a miscalibrated LiDAR biases (measured: 5 mrad, a 0.15 m swing of a 300 m loop).
-  double loop_sigma_tilt_rad = 0.1;
-  /// The correction runs on its own thread while the odometry goes on (false: in line, at once).
-  bool async = true;
 };
 
 /// A keyscan: its end time, the IMU pose then, its points (IMU frame, deskewed, downsampled) and

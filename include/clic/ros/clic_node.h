@@ -27,17 +27,24 @@
 
 namespace clic::ros_shell {
 
-/// ROS-side options of the node (config keys ros.*).
+/// Config section ros: the node's frames and publishing (REP-105: map -> odom -> base_link).
+#define CLIC_NODE_OPTIONS(X)                                                                           \
+  X(opt, std::string, map_frame, "map", "", !x.empty(), "the world frame of the trajectory")         \
+  X(opt, std::string, odom_frame, "odom", "", !x.empty(), "the odometry frame (map -> odom is identity until a loop moves it)") \
+  X(opt, std::string, base_frame, "base_link", "", !x.empty(), "the IMU's frame")                    \
+  X(opt, double, cache_delay_s, 0.02, "s", x >= 0, "jitter tolerance of the message cache")          \
+  X(opt, double, map_publish_period_s, 1.0, "s", x > 0, "the local map is published this often ...") \
+  X(opt, double, map_publish_voxel, 0.5, "m", x > 0, "... voxel-filtered to this")                  \
+  X(opt, bool, publish_imu_rate_odometry, true, "", true, "publish ~odometry at the IMU rate (predicted past the last window)")
+
 struct NodeOptions {
-  std::string map_frame = "map";
-  std::string odom_frame = "odom";
-  std::string base_frame = "base_link";
-  std::vector<std::string> lidar_frames;  ///< per LiDAR (default lidar<N>)
-  double cache_delay_s = 0.02;            ///< jitter tolerance of the message cache
-  double map_publish_period_s = 1.0;      ///< the local map is published this often
-  double map_publish_voxel = 0.5;         ///< ... voxel-filtered to this (m)
-  bool publish_imu_rate_odometry = true;
+  CLIC_NODE_OPTIONS(CLIC_OPTION_MEMBER)
+  CLIC_OPTION_VISITOR(CLIC_NODE_OPTIONS)
+  std::vector<std::string> lidar_frames;  ///< lidars.N.frame_id
 };
+
+/// Reads section ros (the frames of the LiDARs come from the sensor setup).
+NodeOptions LoadNodeOptions(const Config& cfg, const SensorSetup& setup);
 
 class ClicNode {
  public:

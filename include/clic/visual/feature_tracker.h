@@ -10,38 +10,35 @@
 #include <vector>
 
 #include "clic/common/types.h"
+#include "clic/common/option_table.h"
 #include "clic/visual/camera_model.h"
 
 namespace clic::visual {
 
+/// Config section tracker. min_new_features: detection is the costliest step; a few missing
+/// features are topped up a few images later. max_gap_s: after a longer gap between images (a
+/// camera dropout) nothing is tracked across it, every feature starts anew.
+#define CLIC_TRACKER_OPTIONS(X)                                                                        \
+  X(opt, int, max_features, 150, "", x >= 8, "features kept per image ...")                            \
+  X(opt, double, min_distance, 25.0, "px", x >= 0, "... at least this far apart")                      \
+  X(opt, int, min_new_features, 15, "", x >= 0, "new corners are searched for only when at least this many are missing") \
+  X(opt, double, quality, 0.01, "", x > 0 && x < 1, "Shi-Tomasi quality level, relative to the best corner") \
+  X(opt, int, block_size, 3, "px", x >= 3, "Shi-Tomasi block size")                                    \
+  X(opt, bool, detect_half_resolution, true, "", true, "detect on the image downsampled by 2, refined to sub-pixel on the full one") \
+  X(opt, int, pyramid_levels, 3, "", x >= 0, "KLT pyramid levels")                                     \
+  X(opt, int, window, 15, "px", x >= 5, "KLT window")                                                  \
+  X(opt, double, max_fb_error, 0.5, "px", x > 0, "KLT forward-backward error limit")                  \
+  X(opt, double, ransac_threshold, 1.0, "px", x > 0, "RANSAC: a ray's distance from its epipolar plane, in pixels at the image centre") \
+  X(opt, bool, equalize, true, "", true, "CLAHE histogram equalization before tracking")               \
+  X(opt, double, border, 5.0, "px", x >= 0, "features closer than this to the border are dropped")    \
+  X(opt, double, max_gap_s, 0.5, "s", x > 0, "nothing is tracked across a longer gap between images")
+
 struct TrackerOptions {
-  /// Features kept per image, and the minimum distance between them (px).
-  int max_features = 150;
-  double min_distance = 25.0;
-  /// New corners are searched for only when at least this many are missing (detection is the
-  /// costliest step; a few missing features are topped up a few images later).
-  int min_new_features = 15;
-  /// Shi-Tomasi quality level (relative to the best corner) and block size.
-  double quality = 0.01;
-  int block_size = 3;
-  /// Detect on the image downsampled by 2 (4x fewer pixels), refined to sub-pixel on the full one.
-  bool detect_half_resolution = true;
-  /// KLT: pyramid levels, window (px), forward-backward error limit (px).
-  int pyramid_levels = 3;
-  int window = 15;
-  double max_fb_error = 0.5;
-  /// RANSAC threshold of the essential matrix: distance of a ray from its epipolar plane, in
-  /// pixels at the image centre (px).
-  double ransac_threshold = 1.0;
-  /// CLAHE histogram equalization before tracking.
-  bool equalize = true;
-  /// Pixels farther than this from the principal point are outside the image (fisheye lenses; 0: none).
+  CLIC_TRACKER_OPTIONS(CLIC_OPTION_MEMBER)
+  CLIC_OPTION_VISITOR(CLIC_TRACKER_OPTIONS)
+  /// Pixels farther than this from the principal point are outside the image (fisheye lenses;
+  /// 0: none): camera.mask_radius.
   double mask_radius = 0.0;
-  /// Features closer than this to the border are dropped (px).
-  double border = 5.0;
-  /// After a gap longer than this between images (s; a camera dropout) nothing is tracked across
-  /// it: every feature starts anew.
-  double max_gap_s = 0.5;
 };
 
 struct Feature {

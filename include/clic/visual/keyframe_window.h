@@ -18,16 +18,20 @@
 #include <optional>
 #include <vector>
 
+#include "clic/common/option_table.h"
+
 namespace clic::visual {
 
+/// Config section visual (the keyframe window's part). Parallax is measured on a virtual focal
+/// length of 460 px, rotation-compensated.
+#define CLIC_KEYFRAME_OPTIONS(X)                                                                       \
+  X(opt, int, window_size, 10, "frames", x >= 3, "keyframes in the window, the newest included (paper: 10)") \
+  X(opt, double, min_parallax_px, 10.0, "px", x >= 0, "a frame is a keyframe if its mean parallax to the last keyframe is at least this ...") \
+  X(opt, int, min_tracked, 30, "", x >= 0, "... or it shares fewer features with it")
+
 struct KeyframeOptions {
-  /// Frames in the window, the newest included (paper: 10).
-  int window_size = 10;
-  /// A frame is a keyframe if the mean rotation-compensated parallax of the features it shares
-  /// with the last keyframe is at least this (px on a virtual focal length of 460 px) ...
-  double min_parallax_px = 10.0;
-  /// ... or it shares fewer than this many features with it.
-  int min_tracked = 30;
+  CLIC_KEYFRAME_OPTIONS(CLIC_OPTION_MEMBER)
+  CLIC_OPTION_VISITOR(CLIC_KEYFRAME_OPTIONS)
 };
 
 struct Observation {

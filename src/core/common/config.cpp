@@ -1,4 +1,5 @@
 #include "clic/common/config.h"
+#include "clic/common/options_loader.h"
 
 #include <yaml-cpp/yaml.h>
 
@@ -505,7 +506,9 @@ void Config::State::SetOverride(const std::vector<std::string>& parts, const std
 
 Config::Config(std::shared_ptr<State> state) : state_(std::move(state)) {}
 
-Config Config::FromFile(const std::string& path) {
+namespace {
+
+std::string ReadFile(const std::string& path) {
   std::error_code ec;
   if (!std::filesystem::exists(path, ec)) throw ConfigError("cannot open config file '" + path + "': no such file");
   if (std::filesystem::is_directory(path, ec))
@@ -513,7 +516,50 @@ Config Config::FromFile(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
   const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   if (!in.is_open() || in.bad()) throw ConfigError("cannot read config file '" + path + "'");
-  return FromString(text, path);
+  return text;
+}
+
+/// Overlays `top` on `base`: maps key by key (recursively), anything else replaced.
+void Overlay(const Tree& top, Tree* base) {
+  if (top.kind != Kind::kMap || base->kind != Kind::kMap) {
+    *base = top;
+    return;
+  }
+  for (const auto& [k, v] : top.map) {
+    auto it = std::find_if(base->map.begin(), base->map.end(), [&](const auto& e) { return e.first == k; });
+    if (it == base->map.end()) base->map.emplace_back(k, v);
+    else Overlay(v, &it->second);
+  }
+}
+
+void PrefixOrigins(const std::string& file, Tree* t) {
+  if (!t->origin.empty()) t->origin = file + " " + t->origin;
+  for (auto& [k, v] : t->map) PrefixOrigins(file, &v);
+  for (Tree& v : t->seq) PrefixOrigins(file, &v);
+}
+
+}  // namespace
+
+Config Config::FromFile(const std::string& path) {
+  Config c = FromString(ReadFile(path), path);
+  // base: FILE (relative to this one): the base's keys first, this file's over them.
+  std::vector<std::string> chain = {path};
+  while (const Tree* b = Child(c.state_->doc, "base")) {
+    if (b->kind != Kind::kScalar || b->scalar.empty()) throw ConfigError("config " + path + ": base must name a file");
+    const std::string base_path = (std::filesystem::path(chain.back()).parent_path() / b->scalar).lexically_normal().string();
+    if (chain.size() > 8 || std::find(chain.begin(), chain.end(), base_path) != chain.end()) {
+      throw ConfigError("config " + path + ": the chain of base files loops or is too long (" + base_path + ")");
+    }
+    Config base = FromString(ReadFile(base_path), base_path);
+    PrefixOrigins(std::filesystem::path(base_path).filename().string(), &base.state_->doc);
+    Tree top = c.state_->doc;
+    top.map.erase(std::remove_if(top.map.begin(), top.map.end(), [](const auto& e) { return e.first == "base"; }),
+                  top.map.end());
+    Overlay(top, &base.state_->doc);
+    c.state_->doc = base.state_->doc;
+    chain.push_back(base_path);
+  }
+  return c;
 }
 
 Config Config::FromString(const std::string& yaml, const std::string& name) {
@@ -654,3 +700,39 @@ void Config::SaveEffective(const std::string& path) const {
 const std::string& Config::Source() const { return state_->source; }
 
 }  // namespace clic
+
+namespace clic::options_detail {
+
+std::string Readable(const std::string& check) {
+  std::string s = check;
+  while (s.size() >= 2 && s.front() == '(' && s.back() == ')') s = s.substr(1, s.size() - 2);
+  if (s.rfind("OneOf(x, ", 0) == 0 && s.back() == ')') {
+    std::string list = s.substr(9, s.size() - 10), out;
+    for (char ch : list) {
+      if (ch != '"') out += ch;
+    }
+    for (size_t i = 0; (i = out.find(", , ", i)) != std::string::npos;) out.replace(i, 4, ", \"\", ");
+    if (out.rfind(", ", 0) == 0) out = "\"\"" + out;
+    return "one of: " + out;
+  }
+  if (s == "!x.empty()") return "not empty";
+  for (size_t i = 0; (i = s.find(" && ", i)) != std::string::npos;) s.replace(i, 4, " and ");
+  for (size_t i = 0; (i = s.find("x ", i)) != std::string::npos;) {
+    if (i == 0 || s[i - 1] == ' ') s.erase(i, 2);
+    else ++i;
+  }
+  return s;
+}
+
+Eigen::Isometry3d ToIsometry(const Eigen::Matrix4d& m, const std::string& key, const std::string& source) {
+  const Eigen::Matrix3d R = m.topLeftCorner<3, 3>();
+  if (!((R.transpose() * R - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff() < 1e-3) || !(R.determinant() > 0.0)) {
+    throw ConfigError("config " + source + ": " + key + ": the rotation part is not a rotation matrix");
+  }
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  T.linear() = Eigen::Quaterniond(R).normalized().toRotationMatrix();
+  T.translation() = m.topRightCorner<3, 1>();
+  return T;
+}
+
+}  // namespace clic::options_detail

@@ -36,7 +36,7 @@ Estimator::Estimator(const EstimatorOptions& options, Logger logger)
   }
   if (o_.camera) {
     std::string error;
-    camera_ = visual::MakeCameraModel(o_.camera->params, &error);
+    camera_ = visual::MakeCameraModel(o_.camera->Params(), &error);
     if (!camera_) throw std::invalid_argument("camera: " + error);
     tracker_ = std::make_unique<visual::FeatureTracker>(o_.camera->tracker, camera_);
     keyframes_ = std::make_unique<visual::KeyframeWindow>(o_.camera->keyframes);
@@ -44,7 +44,7 @@ Estimator::Estimator(const EstimatorOptions& options, Logger logger)
     t_ic_ = o_.camera->T_imu_cam.translation();
     camera_time_offset_ = o_.camera->time_offset;
     ceres::LossFunction* loss = nullptr;
-    if (!factor::MakeLoss(o_.camera->loss, &loss, &error)) throw std::invalid_argument("visual.loss: " + error);
+    if (!factor::MakeLoss(o_.camera->visual.loss, &loss, &error)) throw std::invalid_argument("visual.loss: " + error);
     visual_loss_.reset(loss);  // null for "none"
   }
 }

@@ -33,7 +33,7 @@ bool MovedLittle(const std::deque<double>& recent, size_t windows_per_second) {
 int64_t Estimator::ImageTime(int64_t stamp_ns) const { return stamp_ns + SecToNs(camera_time_offset_); }
 
 double Estimator::ObsSigma(int64_t anchor_ns, int64_t frame_ns) const {
-  const CameraOptions& c = *o_.camera;
+  const VisualOptions& c = o_.camera->visual;
   const double age = std::abs(NsToSec(frame_ns - anchor_ns));
   return std::sqrt(c.sigma_px * c.sigma_px + c.track_drift_px * c.track_drift_px * age);
 }
@@ -293,7 +293,7 @@ std::optional<double> Estimator::TransferAnchor(const visual::Landmark& l) const
   if (!T_a || !T_b || !(l.rho > 0.0)) return std::nullopt;
   const Eigen::Vector3d p_b = T_b->inverse() * (*T_a * (l.obs[0].bearing / l.rho));
   const double d = l.obs[1].bearing.dot(p_b);
-  if (!(d >= o_.camera->min_depth && d <= o_.camera->max_depth)) return std::nullopt;
+  if (!(d >= o_.camera->visual.min_depth && d <= o_.camera->visual.max_depth)) return std::nullopt;
   return 1.0 / d;
 }
 
@@ -338,7 +338,7 @@ void Estimator::UpdateVisualWindow(Window* win) {
 }
 
 void Estimator::Triangulate() {
-  const CameraOptions& c = *o_.camera;
+  const VisualOptions& c = o_.camera->visual;
   const double min_angle = c.min_triangulation_angle_deg * M_PI / 180.0;
   for (auto& [id, l] : keyframes_->Landmarks()) {
     if (l.triangulated || static_cast<int>(l.obs.size()) < c.min_observations) continue;
@@ -374,7 +374,7 @@ void Estimator::LidarDepth(const Eigen::Isometry3d& T_w_c, const Eigen::Vector3d
                            visual::Landmark* l) const {
   constexpr double kMinCosIncidence = 0.2;  // rays more grazing than ~78 deg to the plane's normal: no depth
   constexpr double kMaxDisagreement = 0.5;  // the map's depth within this fraction of the triangulated one
-  const CameraOptions& c = *o_.camera;
+  const VisualOptions& c = o_.camera->visual;
   const Eigen::Vector3d ray = T_w_c.linear() * bearing, center = T_w_c.translation();
   Eigen::Vector3d x = p_w;
   double s = 0.0, cos_incidence = 0.0;
@@ -501,7 +501,7 @@ void Estimator::AddVisualFactors(Window* win) {
 }
 
 bool Estimator::MakePersistent(uint64_t id, const visual::Landmark& l, int64_t newest_ns) {
-  const CameraOptions& c = *o_.camera;
+  const VisualOptions& c = o_.camera->visual;
   if (!(c.persistent_min_depth > 0.0) || static_cast<int>(persistent_.size()) >= c.max_persistent) return false;
   if (!(l.rho > 0.0) || 1.0 / l.rho < c.persistent_min_depth || l.obs.back().frame_ns != newest_ns) return false;
   const auto T_a = CameraPose(l.obs[0].frame_ns);
@@ -532,7 +532,7 @@ void Estimator::AddPersistentFactors(Window* win) {
 }
 
 void Estimator::CheckPersistent(Window* win) {
-  const CameraOptions& c = *o_.camera;
+  const VisualOptions& c = o_.camera->visual;
   for (size_t i = 0; i < win->persistent.size(); ++i) {
     const auto& r = win->persistent[i];
     double residual[2];
@@ -601,7 +601,7 @@ void Estimator::SlideVisualWindow(Window* win) {
   // Landmarks anchored in the oldest keyframe: marginalized into the prior (their information is
   // kept there, so they must not live on: re-anchoring them would count their observations twice),
   // or, with visual.marginalize_landmarks false, moved to their next observation.
-  const bool marginalize = o_.camera->marginalize_landmarks;
+  const bool marginalize = o_.camera->visual.marginalize_landmarks;
   const auto transfer = [this, marginalize](const visual::Landmark& l) {
     return marginalize ? std::optional<double>() : TransferAnchor(l);
   };
@@ -653,7 +653,7 @@ void Estimator::DropUnprojectable(Window* win) {
 
 void Estimator::RemoveVisualOutliers(Window* win) {
   CheckPersistent(win);
-  const CameraOptions& c = *o_.camera;
+  const VisualOptions& c = o_.camera->visual;
   std::vector<std::pair<uint64_t, int64_t>> outliers;
   for (size_t i = 0; i < win->visual.size(); ++i) {
     const auto& r = win->visual[i];
