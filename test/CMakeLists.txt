@@ -2,16 +2,32 @@ find_package(GTest REQUIRED)
 include(GoogleTest)
 
 set(CLIC_TEST_BIN_DIR ${CMAKE_BINARY_DIR}/test_bin)
+# Builds the binaries of the unit label only (scripts/test.sh --quick).
+add_custom_target(clic_unit_tests)
 
-# clic_add_gtest(name source...): a gtest binary on clic_core, asserts on, each case a CTest test.
+# clic_add_gtest(name source...): a gtest binary on clic_core, asserts on, each case a CTest test,
+# labelled by the folder of its first source: integration/ (simulated sequences through the
+# estimator, seconds to a minute each) -> integration; ros/ (the ROS shell) -> ros; else unit
+# (no sequence, well under a second each). `scripts/test.sh --quick` runs the unit label.
 function(clic_add_gtest name)
+  list(GET ARGN 0 first_source)
+  if(first_source MATCHES "^integration/")
+    set(label integration)
+  elseif(first_source MATCHES "^ros/")
+    set(label ros)
+  else()
+    set(label unit)
+  endif()
   add_executable(${name} ${ARGN})
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   target_link_libraries(${name} PRIVATE clic_core GTest::gmock GTest::gtest_main)
   target_compile_definitions(${name} PRIVATE CLIC_ENABLE_ASSERTS)
   set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CLIC_TEST_BIN_DIR})
   clic_warnings(${name})
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 120 PROPERTIES LABELS unit)
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 120 PROPERTIES LABELS ${label})
+  if(label STREQUAL "unit")
+    add_dependencies(clic_unit_tests ${name})
+  endif()
 endfunction()
 
 clic_add_gtest(test_log common/test_log.cpp)
@@ -65,6 +81,9 @@ target_compile_definitions(test_clic PRIVATE CLIC_SOURCE_DIR="${PROJECT_SOURCE_D
 clic_add_gtest(test_time_offsets integration/test_time_offsets.cpp)
 target_link_libraries(test_time_offsets PRIVATE clic_sim)
 target_compile_definitions(test_time_offsets PRIVATE CLIC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+clic_add_gtest(test_odometry integration/test_odometry.cpp)
+target_link_libraries(test_odometry PRIVATE clic_sim)
+target_compile_definitions(test_odometry PRIVATE CLIC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 clic_add_gtest(test_robustness integration/test_robustness.cpp)
 target_link_libraries(test_robustness PRIVATE clic_sim)
 target_compile_definitions(test_robustness PRIVATE CLIC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
@@ -73,7 +92,7 @@ if(CLIC_WITH_ROS)
   clic_add_gtest(test_ros_shell ros/test_ros_shell.cpp)
   target_link_libraries(test_ros_shell PRIVATE clic_ros)
   clic_add_gtest(test_pointcloud_conversion ros/test_pointcloud_conversion.cpp)
-  target_link_libraries(test_pointcloud_conversion PRIVATE clic_ros)
+  target_link_libraries(test_pointcloud_conversion PRIVATE clic_sim_bag)
   # The libFuzzer targets of the conversions (scripts/fuzz) built with gcc and replayed on the seed
   # corpus and fixed-seed mutations of it; --write-seeds DIR re-makes ros/fuzz/corpus/NAME.
   foreach(name pointcloud2 imu)
@@ -83,7 +102,7 @@ if(CLIC_WITH_ROS)
     set_target_properties(fuzz_${name}_replay PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CLIC_TEST_BIN_DIR})
     clic_warnings(fuzz_${name}_replay)
     add_test(NAME fuzz_${name}_replay COMMAND fuzz_${name}_replay ${CMAKE_CURRENT_SOURCE_DIR}/ros/fuzz/corpus/${name})
-    set_tests_properties(fuzz_${name}_replay PROPERTIES LABELS unit)
+    set_tests_properties(fuzz_${name}_replay PROPERTIES LABELS ros)
   endforeach()
   clic_add_gtest(test_shipped_configs ros/test_shipped_configs.cpp)
   target_link_libraries(test_shipped_configs PRIVATE clic_ros)
@@ -93,7 +112,7 @@ if(CLIC_WITH_ROS)
   clic_add_gtest(test_image_conversion ros/test_image_conversion.cpp)
   target_link_libraries(test_image_conversion PRIVATE clic_ros opencv_imgcodecs)
   clic_add_gtest(test_sim_bag ros/test_sim_bag.cpp)
-  target_link_libraries(test_sim_bag PRIVATE clic_ros opencv_imgcodecs)
+  target_link_libraries(test_sim_bag PRIVATE clic_sim_bag opencv_imgcodecs)
 endif()
 
 # The ROS-free core must stay ROS-free.

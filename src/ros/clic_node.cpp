@@ -164,7 +164,10 @@ ClicNode::ClicNode(ros::NodeHandle nh, ros::NodeHandle pnh)
     }
   }
   cfg.WarnUnused(log_);
-  log_.Info("effective config (", config_file, "):\n", cfg.EffectiveYaml());
+  // The whole effective config at debug level (rosconsole's clic logger); it is written to
+  // config_used.yaml in the output folder as well.
+  log_.Info("config ", config_file, " (the effective values at debug level and in ", out_dir_, "/config_used.yaml)");
+  log_.Debug("effective config (", config_file, "):\n", cfg.EffectiveYaml());
   // estimator.time_offset_rerun: the second run catches up in slices of the message callbacks, so
   // that messages keep flowing (and the first run keeps publishing) meanwhile.
   session.rerun_slice_s = 0.02;
@@ -310,7 +313,7 @@ void ClicNode::Drain(bool flush) {
 
 void ClicNode::PublishPredicted(const ImuSample& imu) {
   const auto& x = session_->Predicted();
-  if (!x || x->t_ns != imu.t_ns) return;
+  if (!x || session_->PredictedStamp() != imu.t_ns) return;
   const ros::Time stamp = FromNs(x->t_ns);
   const Eigen::Isometry3d T = Eigen::Translation3d(x->p_w_i) * x->q_w_i;
   tf_.sendTransform(ToTransform(T, node_.odom_frame, node_.base_frame, stamp));
@@ -421,6 +424,8 @@ void ClicNode::Finish() {
   finished_ = true;
   Drain(true);
   session_->Finish(busy_s_);
+  const std::string status = session_->Core().StartupStatus();
+  if (!status.empty() && session_->Resets().empty()) log_.Warn("no trajectory: ", status);
 }
 
 }  // namespace clic::ros_shell

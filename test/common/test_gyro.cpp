@@ -1,4 +1,4 @@
-#include "clic/common/gyro.h"
+#include "clic/common/imu_integration.h"
 
 #include <gtest/gtest.h>
 

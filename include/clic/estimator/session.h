@@ -66,9 +66,12 @@ class Session {
   /// run that has just replaced the first counts as one).
   int Process();
 
-  /// The IMU state predicted at the newest IMU sample, from the last solved window (spline) and
-  /// the IMU integrated past it; nullopt before the first window.
+  /// The IMU state predicted at the newest IMU sample's time on the estimator's clock (its stamp
+  /// plus t_I), from the last solved window (spline) and the IMU integrated past it; nullopt
+  /// before the first window.
   const std::optional<Estimator::State>& Predicted() const { return predicted_; }
+  /// The stamp (IMU clock) of the sample Predicted() is at; -1 if it is not at a sample.
+  int64_t PredictedStamp() const { return predicted_ ? predicted_stamp_ns_ : -1; }
   const Estimator& Core() const { return *run_.estimator; }
   /// How many times a second run replaced the first (0 or 1): trajectory.tum, LastFinalPoses and
   /// the global map are then the second's.
@@ -161,6 +164,7 @@ class Session {
   Run run_;  ///< the run whose estimates are published
   std::deque<ImuSample> recent_imu_;  ///< the last samples, for the prediction past the last solved window
   std::optional<Estimator::State> predicted_;
+  int64_t predicted_stamp_ns_ = -1;
   std::vector<spline::TimedPose> last_final_;
   int64_t first_ns_ = -1, last_ns_ = -1;
   bool finished_ = false;

@@ -8,6 +8,8 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "clic/common/imu_integration.h"
+
 namespace clic::estimator {
 namespace {
 
@@ -24,15 +26,20 @@ std::string MakeOutDir(const std::string& dir) {
   return dir;
 }
 
-/// One IMU step of the state (bias-corrected rate and specific force, the estimated world gravity).
-void Propagate(const ImuSample& s, const Eigen::Vector3d& gravity, Estimator::State* x) {
-  const double dt = NsToSec(s.t_ns - x->t_ns);
-  if (dt <= 0.0) return;
-  const Eigen::Vector3d a = x->q_w_i * (s.accel - x->accel_bias) + gravity;
-  x->p_w_i += x->v_w * dt + 0.5 * a * dt * dt;
-  x->v_w += a * dt;
-  x->q_w_i = (x->q_w_i * so3::Exp(((s.gyro - x->gyro_bias) * dt).eval())).normalized();
-  x->t_ns = s.t_ns;
+/// Advances x to to_ns (the estimator's clock) with the samples (stamp + offset_ns = time), the
+/// state's biases and the estimated world gravity: the project's one IMU integrator.
+void Propagate(const std::deque<ImuSample>& samples, int64_t to_ns, int64_t offset_ns, const Eigen::Vector3d& gravity,
+               Estimator::State* x) {
+  ImuKinematics k;
+  k.t_ns = x->t_ns;
+  k.q_w_i = x->q_w_i;
+  k.p_w_i = x->p_w_i;
+  k.v_w = x->v_w;
+  if (!IntegrateImu(samples, to_ns, ImuBiases{x->gyro_bias, x->accel_bias}, gravity, offset_ns, &k, true)) return;
+  x->t_ns = k.t_ns;
+  x->q_w_i = k.q_w_i;
+  x->p_w_i = k.p_w_i;
+  x->v_w = k.v_w;
 }
 
 }  // namespace
@@ -61,9 +68,13 @@ void Session::AddImu(const ImuSample& s) {
   if (first_ns_ < 0) first_ns_ = s.t_ns;
   last_ns_ = std::max(last_ns_, s.t_ns);
   Feed(run_.estimator.get(), s);
-  if (predicted_ && s.t_ns > predicted_->t_ns) {
+  if (predicted_ && (recent_imu_.empty() || s.t_ns > recent_imu_.back().t_ns)) {
     recent_imu_.push_back(s);
-    Propagate(s, run_.estimator->Gravity(), &*predicted_);
+    const int64_t offset = SecToNs(run_.estimator->ImuTimeOffset());
+    if (s.t_ns + offset > predicted_->t_ns) {
+      Propagate(recent_imu_, s.t_ns + offset, offset, run_.estimator->Gravity(), &*predicted_);
+      predicted_stamp_ns_ = s.t_ns;
+    }
   }
   Keep(s);
 }
@@ -194,9 +205,8 @@ void Session::StartOver(const std::string& cause, const std::string& what, int64
       imu_history_.back().t_ns - healthy->t_ns <= SecToNs(options_.health.seed_max_age_s)) {
     // From the last healthy state, propagated with the IMU to the newest sample.
     Estimator::State x = *healthy;
-    for (const ImuSample& s : imu_history_) {
-      if (s.t_ns > x.t_ns) Propagate(s, est.Gravity(), &x);
-    }
+    const int64_t offset = SecToNs(est.ImuTimeOffset());
+    Propagate(imu_history_, imu_history_.back().t_ns + offset, offset, est.Gravity(), &x);
     InitialState seed;
     seed.t_ns = x.t_ns;
     seed.q_w_i = x.q_w_i;
@@ -431,7 +441,12 @@ void Session::Repredict() {
   // Two seconds are kept, so that a second run whose last window is older than the first's still
   // finds the samples past it.
   while (!recent_imu_.empty() && recent_imu_.front().t_ns <= predicted_->t_ns - SecToNs(2.0)) recent_imu_.pop_front();
-  for (const ImuSample& s : recent_imu_) Propagate(s, run_.estimator->Gravity(), &*predicted_);
+  predicted_stamp_ns_ = -1;
+  if (recent_imu_.empty()) return;
+  const int64_t offset = SecToNs(run_.estimator->ImuTimeOffset());
+  if (recent_imu_.back().t_ns + offset <= predicted_->t_ns) return;
+  Propagate(recent_imu_, recent_imu_.back().t_ns + offset, offset, run_.estimator->Gravity(), &*predicted_);
+  predicted_stamp_ns_ = recent_imu_.back().t_ns;
 }
 
 double Session::DataSeconds() const {

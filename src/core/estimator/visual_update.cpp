@@ -10,7 +10,7 @@
 #include <set>
 #include <unordered_map>
 
-#include "clic/common/gyro.h"
+#include "clic/common/imu_integration.h"
 #include "clic/factor/visual_factor.h"
 #include "clic/visual/image_codec.h"
 #include "clic/visual/triangulation.h"

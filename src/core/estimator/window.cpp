@@ -13,6 +13,7 @@
 #include "clic/factor/lidar_factor.h"
 #include "clic/factor/pose_factors.h"
 #include "window.h"
+#include "clic/common/imu_integration.h"
 
 namespace clic::estimator {
 namespace {
@@ -50,22 +51,6 @@ std::vector<double*> SegmentBlocks(spline::CubicTrajectory& traj, int64_t segmen
   for (int m = 0; m < factor::kOrder; ++m) blocks.push_back(traj.RotationKnot(segment + m).coeffs().data());
   for (int m = 0; m < factor::kOrder; ++m) blocks.push_back(traj.PositionKnot(segment + m).data());
   return blocks;
-}
-
-/// Velocity at the end of the samples by integrating them from (R, v) at their start.
-Eigen::Vector3d IntegrateVelocity(const std::vector<ImuSample>& imu, int64_t begin_ns, int64_t end_ns,
-                                  Eigen::Quaterniond R, Eigen::Vector3d v, const Eigen::Vector3d& bg,
-                                  const Eigen::Vector3d& ba, const Eigen::Vector3d& g) {
-  int64_t t = begin_ns;
-  for (size_t k = 0; k < imu.size(); ++k) {
-    const int64_t t_next = k + 1 < imu.size() ? imu[k + 1].t_ns : end_ns;
-    const double dt = NsToSec(t_next - t);
-    const Eigen::Quaterniond R_next = (R * so3::Exp(((imu[k].gyro - bg) * dt).eval())).normalized();
-    v += (R.slerp(0.5, R_next) * (imu[k].accel - ba) + g) * dt;
-    R = R_next;
-    t = t_next;
-  }
-  return v;
 }
 
 }  // namespace
@@ -390,8 +375,12 @@ void Estimator::ExtendAndInitialize(int64_t w, Window* win) {
   // IMU integrates to at the window's end.
   const auto start = traj.PoseAt(win->begin_ns);
   const Eigen::Vector3d v_start = w == 0 ? init_->v_w : *traj.Velocity(win->begin_ns);
-  const Eigen::Vector3d v_end = IntegrateVelocity(win->imu, win->begin_ns, win->end_ns, start->q_w_b, v_start,
-                                                  bias.gyro, bias.accel, g);
+  ImuKinematics x;  // (the position does not enter)
+  x.t_ns = win->begin_ns;
+  x.q_w_i = start->q_w_b;
+  x.v_w = v_start;
+  IntegrateImu(win->imu, win->end_ns, ImuBiases{bias.gyro, bias.accel}, g, SecToNs(imu_time_offset_), &x, true);
+  const Eigen::Vector3d v_end = x.v_w;
   const int64_t last_segment = win->last_knot - 3;
   win->owned.push_back(std::make_unique<factor::VelocityFactor>(v_end, 1.0, inv_dt, o_.init_velocity_sigma));
   const auto blocks = SegmentBlocks(traj, last_segment);
