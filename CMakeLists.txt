@@ -43,7 +43,7 @@ if(CLIC_WITH_ROS)
   find_package(catkin REQUIRED COMPONENTS ${CLIC_CATKIN_COMPONENTS})
   catkin_package(
     INCLUDE_DIRS include
-    LIBRARIES clic_core clic_sim clic_ros
+    LIBRARIES clic_core clic_ros
     CATKIN_DEPENDS ${CLIC_CATKIN_COMPONENTS}
   )
   set(CLIC_BIN_DIR ${CATKIN_DEVEL_PREFIX}/${CATKIN_PACKAGE_BIN_DESTINATION})
@@ -137,11 +137,16 @@ if(CLIC_WITH_ROS)
     src/ros/pointcloud_conversion.cpp
     src/ros/rosconsole_sink.cpp
     src/ros/sensor_setup.cpp
-    src/ros/sim_bag_writer.cpp
   )
   target_include_directories(clic_ros PUBLIC ${catkin_INCLUDE_DIRS})
-  target_link_libraries(clic_ros PUBLIC clic_core clic_sim ${catkin_LIBRARIES} PRIVATE opencv_core opencv_imgproc opencv_imgcodecs)
+  target_link_libraries(clic_ros PUBLIC clic_core ${catkin_LIBRARIES} PRIVATE opencv_core opencv_imgproc opencv_imgcodecs)
   clic_warnings(clic_ros)
+
+  # clic_sim_bag: the simulator's bag writer (clic_simulate and the tests; not the estimator's programs).
+  add_library(clic_sim_bag STATIC src/ros/sim_bag_writer.cpp)
+  target_link_libraries(clic_sim_bag PUBLIC clic_ros clic_sim PRIVATE opencv_core opencv_imgcodecs)
+  set_target_properties(clic_sim_bag PROPERTIES POSITION_INDEPENDENT_CODE ON)
+  clic_warnings(clic_sim_bag)
 
   add_executable(clic_node src/nodes/node_main.cpp)
   target_link_libraries(clic_node PRIVATE clic_ros)
@@ -154,13 +159,13 @@ if(CLIC_WITH_ROS)
   clic_warnings(clic_offline)
 
   # docs/configuration.md, from the options' declarations (a test keeps the file up to date).
-  add_executable(clic_options_doc src/tools/options_doc.cpp)
+  add_executable(clic_options_doc src/nodes/options_doc_main.cpp)
   target_link_libraries(clic_options_doc PRIVATE clic_ros)
   set_target_properties(clic_options_doc PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CLIC_BIN_DIR})
   clic_warnings(clic_options_doc)
 
   add_executable(clic_simulate src/nodes/simulate_main.cpp)
-  target_link_libraries(clic_simulate PRIVATE clic_ros yaml-cpp)
+  target_link_libraries(clic_simulate PRIVATE clic_sim_bag yaml-cpp)
   set_target_properties(clic_simulate PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CLIC_BIN_DIR})
   clic_warnings(clic_simulate)
 endif()
@@ -175,7 +180,7 @@ endif()
 
 # ---------------------------------------------------------------- install
 if(CLIC_WITH_ROS)
-  install(TARGETS clic_core clic_sim clic_ros
+  install(TARGETS clic_core clic_ros
     ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
     LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
     RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})

@@ -23,6 +23,7 @@ int main(int argc, char** argv) {
   p.Option("duration", "process at most this many seconds (-1: all)", std::string("-1"));
   p.Repeated("set", "override a config option: dotted.key=value");
   p.Flag("quiet", "no progress line");
+  p.Flag("verbose", "print the effective config (every option's value)");
   std::string error;
   clic::ros_shell::OfflineOptions o;
   if (!p.Parse(argc, argv, &error) || (!p.HelpRequested() && (!p.GetDouble("start", &o.start_s, &error) ||
@@ -39,6 +40,7 @@ int main(int argc, char** argv) {
   o.out_dir = p.Get("out");
   o.overrides = p.All("set");
   o.progress = !p.FlagSet("quiet");
+  o.verbose = p.FlagSet("verbose");
   std::signal(SIGINT, OnSignal);
   std::signal(SIGTERM, OnSignal);
   return clic::ros_shell::RunOffline(o, clic::Logger(), &g_stop);

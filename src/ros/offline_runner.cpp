@@ -117,7 +117,12 @@ int RunOffline(const OfflineOptions& o, const Logger& log, const std::atomic<boo
     return 2;
   }
   cfg->WarnUnused(log);
-  log.Info("effective config:\n", cfg->EffectiveYaml());
+  if (o.verbose) {
+    log.Info("effective config:\n", cfg->EffectiveYaml());
+  } else {
+    log.Info("config ", o.config_file, o.overrides.empty() ? "" : " with " + std::to_string(o.overrides.size()) + " --set",
+             "; the effective values go to ", o.out_dir, "/config_used.yaml (--verbose prints them)");
+  }
 
   rosbag::Bag bag;
   try {
@@ -163,8 +168,11 @@ int RunOffline(const OfflineOptions& o, const Logger& log, const std::atomic<boo
   const double wall = std::chrono::duration<double>(Clock::now() - t_start).count();
   progress.Update(session->DataSeconds(), wall, true);
   session->Finish(wall);
-  // 3: the estimator never initialized (a run that started over counts its earlier segments).
-  return session->Core().Initialized() || !session->Resets().empty() ? 0 : 3;
+  // 3: no window was solved (a run that started over counts its earlier segments), and why.
+  const std::string status = session->Core().StartupStatus();
+  if (status.empty() || !session->Resets().empty()) return 0;
+  log.Error("no trajectory: ", status);
+  return 3;
 }
 
 }  // namespace clic::ros_shell

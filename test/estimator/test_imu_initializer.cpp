@@ -70,6 +70,26 @@ TEST(ImuInitializer, AMovingSensorIsNotStatic) {
     s.accel = Eigen::Vector3d(1.5 * std::sin(0.03 * k), 0.0, kG);
     EXPECT_FALSE(init.Add(s).has_value()) << "sample " << k;
   }
+  // A run that ends here says why it never initialized, with the numbers against the limits.
+  const std::string status = init.Status();
+  EXPECT_NE(status.find("never static"), std::string::npos) << status;
+  EXPECT_NE(status.find("gyro std"), std::string::npos) << status;
+  EXPECT_NE(status.find("800 samples"), std::string::npos) << status;
+}
+
+TEST(ImuInitializer, SaysWhyItHasNotInitialized) {
+  ImuInitializer init(InitializerOptions{}, Logger(nullptr, LogLevel::kWarn));
+  EXPECT_EQ(init.Status(), "no IMU sample arrived");
+  // 0.3 s of a still sensor (a bag too short): the window needs 0.5 s.
+  for (int k = 0; k < 120; ++k) {
+    ImuSample s;
+    s.t_ns = 1000000000LL + k * 2500000LL;
+    s.accel = Eigen::Vector3d(0.0, 0.0, kG);
+    ASSERT_FALSE(init.Add(s).has_value());
+  }
+  const std::string status = init.Status();
+  EXPECT_NE(status.find("span 0.2975 s"), std::string::npos) << status;
+  EXPECT_NE(status.find("needs 0.5 s"), std::string::npos) << status;
 }
 
 TEST(ImuInitializer, ASteadyTurnIsNotStatic) {

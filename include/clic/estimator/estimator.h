@@ -188,6 +188,9 @@ class Estimator {
   int64_t LastScanEndNs() const { return last_scan_end_ns_; }
 
   bool Initialized() const { return trajectory_.has_value(); }
+  /// For a run that solved no window: why (the IMU initialization's status, or no LiDAR scan or
+  /// image after it). Empty once a window has been solved.
+  std::string StartupStatus() const;
   const spline::CubicTrajectory* Trajectory() const { return trajectory_ ? &*trajectory_ : nullptr; }
   const Timing& Timings() const { return timing_; }
   const lidar::LocalMap& Map() const;

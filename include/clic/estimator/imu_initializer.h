@@ -5,6 +5,7 @@
 #include <Eigen/Geometry>
 #include <deque>
 #include <optional>
+#include <string>
 
 #include "clic/common/log.h"
 #include "clic/common/types.h"
@@ -54,12 +55,18 @@ class ImuInitializer {
   ImuInitializer(const InitializerOptions& options, Logger logger);
   /// Adds a sample; returns the initial state once a static window has been seen.
   std::optional<InitialState> Add(const ImuSample& s);
+  /// Why no initial state has come yet, for a run that ends without one: no sample, too short a
+  /// span of samples, or never static (with the last window's statistics against the limits).
+  std::string Status() const;
 
  private:
   InitializerOptions o_;
   Logger log_;
   std::deque<ImuSample> window_;
   int rejections_ = 0;
+  int64_t samples_ = 0;
+  int64_t first_ns_ = 0, last_ns_ = 0;
+  std::string last_rejection_;  ///< the statistics of the last window found not static
 };
 
 }  // namespace clic::estimator

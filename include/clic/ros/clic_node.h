@@ -30,7 +30,7 @@ namespace clic::ros_shell {
 /// Config section ros: the node's frames and publishing (REP-105: map -> odom -> base_link).
 #define CLIC_NODE_OPTIONS(X)                                                                           \
   X(opt, std::string, map_frame, "map", "", !x.empty(), "the world frame of the trajectory")         \
-  X(opt, std::string, odom_frame, "odom", "", !x.empty(), "the odometry frame (map -> odom is identity until a loop moves it)") \
+  X(opt, std::string, odom_frame, "odom", "", !x.empty(), "the odometry frame: map -> odom is a static identity (a loop correction moves the odometry itself)") \
   X(opt, std::string, base_frame, "base_link", "", !x.empty(), "the IMU's frame")                    \
   X(opt, double, cache_delay_s, 0.02, "s", x >= 0, "jitter tolerance of the message cache")          \
   X(opt, double, map_publish_period_s, 1.0, "s", x > 0, "the local map is published this often ...") \

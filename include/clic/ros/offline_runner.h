@@ -19,6 +19,7 @@ struct OfflineOptions {
   double duration_s = -1.0;  ///< process at most this much (< 0: all)
   std::vector<std::string> overrides;  ///< --set key=value
   bool progress = true;      ///< progress line on stderr
+  bool verbose = false;   ///< print the effective config (it always goes to config_used.yaml)
 };
 
 /// Runs the estimator over the bag. Returns 0 on success, non-zero with a logged reason on a bad

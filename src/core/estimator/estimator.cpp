@@ -162,6 +162,13 @@ void Estimator::AddImu(const ImuSample& s) {
   StartAt(*init_);
 }
 
+std::string Estimator::StartupStatus() const {
+  if (next_window_ > 0) return {};
+  if (!Initialized()) return "the IMU initialization did not complete: " + initializer_.Status();
+  return have_extero_ ? "the IMU initialized but no window was complete before the data ended"
+                      : "the IMU initialized but no usable LiDAR scan or image followed it";
+}
+
 void Estimator::StartAt(const InitialState& init) {
   init_ = init;
   t0_ = init.t_ns;

@@ -1,5 +1,7 @@
 #include "clic/estimator/imu_initializer.h"
 
+#include <sstream>
+
 #include <cmath>
 
 namespace clic::estimator {
@@ -25,6 +27,8 @@ ImuInitializer::ImuInitializer(const InitializerOptions& options, Logger logger)
 std::optional<InitialState> ImuInitializer::Add(const ImuSample& s) {
   if (!window_.empty() && s.t_ns <= window_.back().t_ns) return std::nullopt;  // out of order: ignore
   window_.push_back(s);
+  if (samples_++ == 0) first_ns_ = s.t_ns;
+  last_ns_ = s.t_ns;
   const int64_t span = static_cast<int64_t>(o_.window_s * 1e9);
   if (window_.back().t_ns - window_.front().t_ns < span) return std::nullopt;
   Eigen::Vector3d gyro_mean, gyro_std, acc_mean, acc_std;
@@ -34,6 +38,12 @@ std::optional<InitialState> ImuInitializer::Add(const ImuSample& s) {
                      gyro_mean.cwiseAbs().maxCoeff() < o_.max_gyro_mean &&
                      std::abs(acc_mean.norm() - o_.gravity) < o_.max_gravity_error;
   if (!still) {
+    std::ostringstream why;
+    why << "gyro std " << gyro_std.maxCoeff() << " rad/s (limit " << o_.max_gyro_std << "), mean rate "
+        << gyro_mean.cwiseAbs().maxCoeff() << " rad/s (limit " << o_.max_gyro_mean << "), accel std " << acc_std.maxCoeff()
+        << " m/s^2 (limit " << o_.max_accel_std << "), |f| " << acc_mean.norm() << " m/s^2 (gravity " << o_.gravity
+        << " +- " << o_.max_gravity_error << ")";
+    last_rejection_ = why.str();
     if (rejections_++ == 0 || rejections_ % 20 == 0) {
       log_.Warn("IMU initialization: the sensor is not static (gyro std ", gyro_std.maxCoeff(), " rad/s, mean rate ",
                 gyro_mean.cwiseAbs().maxCoeff(), " rad/s, accel std ", acc_std.maxCoeff(), " m/s^2, |f| ",
@@ -55,6 +65,20 @@ std::optional<InitialState> ImuInitializer::Add(const ImuSample& s) {
   log_.Info("IMU initialized from ", window_.size(), " static samples: gravity ", acc_mean.norm(), " m/s^2, gyro bias [",
             gyro_mean.transpose(), "] rad/s");
   return init;
+}
+
+std::string ImuInitializer::Status() const {
+  std::ostringstream out;
+  if (samples_ == 0) return "no IMU sample arrived";
+  const double span_s = (last_ns_ - first_ns_) * 1e-9;
+  if (rejections_ == 0) {
+    out << "the IMU samples span " << span_s << " s; the static initialization needs " << o_.window_s
+        << " s of a still sensor (init.window_s)";
+  } else {
+    out << "the sensor was never static for " << o_.window_s << " s in " << span_s << " s of IMU (" << samples_
+        << " samples); the last window: " << last_rejection_ << " (init.* options)";
+  }
+  return out.str();
 }
 
 }  // namespace clic::estimator
