@@ -127,6 +127,8 @@ class Session {
   /// Solves the ready windows of a run, writes its final poses and adds its keyscans to its map.
   int Solve(Run* run, std::vector<spline::TimedPose>* final_poses);
   void Repredict();
+  /// Advances the prediction to the newest kept IMU sample (at its stamp + t_I), if it is ahead.
+  void PredictToNewestSample();
   /// A global map (keeping its keyscans for CorrectMap with loop.enable).
   lidar::GlobalMap NewMap() const;
   /// Takes the run's new keyscans into its global map.

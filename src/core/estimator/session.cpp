@@ -70,11 +70,7 @@ void Session::AddImu(const ImuSample& s) {
   Feed(run_.estimator.get(), s);
   if (predicted_ && (recent_imu_.empty() || s.t_ns > recent_imu_.back().t_ns)) {
     recent_imu_.push_back(s);
-    const int64_t offset = SecToNs(run_.estimator->ImuTimeOffset());
-    if (s.t_ns + offset > predicted_->t_ns) {
-      Propagate(recent_imu_, s.t_ns + offset, offset, run_.estimator->Gravity(), &*predicted_);
-      predicted_stamp_ns_ = s.t_ns;
-    }
+    PredictToNewestSample();
   }
   Keep(s);
 }
@@ -441,6 +437,10 @@ void Session::Repredict() {
   // Two seconds are kept, so that a second run whose last window is older than the first's still
   // finds the samples past it.
   while (!recent_imu_.empty() && recent_imu_.front().t_ns <= predicted_->t_ns - SecToNs(2.0)) recent_imu_.pop_front();
+  PredictToNewestSample();
+}
+
+void Session::PredictToNewestSample() {
   predicted_stamp_ns_ = -1;
   if (recent_imu_.empty()) return;
   const int64_t offset = SecToNs(run_.estimator->ImuTimeOffset());
