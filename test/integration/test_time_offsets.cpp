@@ -127,6 +127,31 @@ TEST(TimeOffsetCalibration, RecoversKnownImuAndCameraOffsetsAndStartsAgainWithTh
   EXPECT_EQ(rerun.restarts, 1);
   EXPECT_TRUE(rerun.restarted_before_finish);
   EXPECT_NE(rerun.timing_json.find("\"time_offset_restart\": {\"data_s\": "), std::string::npos);
+  // Over the data they settled on, the second run holds the offsets and estimates them after it
+  // (estimated again from the start, they take the first motion's pull once more: on an NCD
+  // hand-held hall walk with t_I = -15 ms, 2.5 ms off and an APE of 2.4 mm against 1.2 mm given).
+  const std::string key = "\"time_offset_restart\": {\"data_s\": ";
+  const size_t at = rerun.timing_json.find(key);
+  ASSERT_NE(at, std::string::npos);
+  const double restart_data_s = std::stod(rerun.timing_json.substr(at + key.size()));
+  const auto& rows = rerun.timing.time_offsets;
+  ASSERT_FALSE(rows.empty());
+  int held = 0, estimated_after = 0;
+  for (const auto& row : rows) {
+    const double t = NsToSec(row.t_ns - rows.front().t_ns);
+    if (t < restart_data_s - 1.0) {
+      ++held;
+      EXPECT_FALSE(row.estimated) << "at " << t << " s";
+      EXPECT_EQ(row.imu, rows.front().imu) << "at " << t << " s";
+      EXPECT_EQ(row.camera, rows.front().camera) << "at " << t << " s";
+    } else if (row.estimated) {
+      ++estimated_after;
+    }
+  }
+  std::printf("the second run held the offsets over %d windows (%.2f s of data), then estimated them in %d\n", held,
+              restart_data_s, estimated_after);
+  EXPECT_GT(held, 20);
+  EXPECT_GT(estimated_after, 20);
   ASSERT_FALSE(once.poses.empty());
   ASSERT_FALSE(rerun.poses.empty());
   EXPECT_EQ(rerun.poses.front().t_ns, once.poses.front().t_ns);

@@ -213,6 +213,14 @@ class Estimator {
   /// estimated it, and t_C (with a camera) has been aligned by rotation and still follows t_I or,
   /// since it stopped, moved by less than that too.
   bool TimeOffsetsSettled() const;
+  /// estimator.time_offset_rerun (Session): the configured offsets are what the data up to t_ns
+  /// (LiDAR clock) settled on. They are held over it (estimated again from the same data they
+  /// would only take the first motion's pull again) and estimated after it; t_C is not aligned
+  /// by rotation again.
+  void HoldTimeOffsetsUntil(int64_t t_ns) {
+    hold_offsets_until_ns_ = t_ns;
+    camera_time_aligned_ = true;
+  }
   /// Every pose emitted so far, again from the current trajectory (after loop corrections).
   std::vector<spline::TimedPose> CorrectedPoses() const;
   /// loop.enable: every keyscan's time and IMU pose, as corrected by the loops so far (oldest first).
@@ -419,6 +427,7 @@ class Estimator {
   std::deque<visual::RayPair> ray_pairs_;
   std::optional<Frame> ray_prev_;
   bool camera_time_aligned_ = false;
+  int64_t hold_offsets_until_ns_ = std::numeric_limits<int64_t>::min();  ///< HoldTimeOffsetsUntil
   std::optional<double> camera_minus_imu_;  ///< t_C - t_I found by the alignment while t_C follows t_I
   std::deque<double> recent_imu_offsets_;   ///< t_I after each of the last second's windows that estimated it
   std::deque<double> recent_camera_offsets_;  ///< t_C likewise, since it stopped following t_I

@@ -238,7 +238,8 @@ void Estimator::AddPlanarScan(lidar::PlanarScan scan) {
 }
 
 bool Estimator::EstimatesTimeOffset(int64_t w) const {
-  return o_.opt_time_offset && first_motion_ns_ && WindowStart(w) - *first_motion_ns_ >= SecToNs(o_.time_offset_delay_s);
+  return o_.opt_time_offset && first_motion_ns_ && WindowStart(w) - *first_motion_ns_ >= SecToNs(o_.time_offset_delay_s) &&
+         WindowStart(w) >= hold_offsets_until_ns_;
 }
 
 bool Estimator::Ready(int64_t w) const {

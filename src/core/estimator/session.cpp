@@ -336,6 +336,9 @@ void Session::MaybeStartRerun() {
                        {}, std::chrono::steady_clock::now(), 0.0});
   std::vector<Message>().swap(kept_);  // the slots still pending are in the queue now
   if (!rerun_->run.writer->Ok()) throw std::runtime_error("cannot write " + part);
+  // Over the data they settled on, the offsets are held (NCD hand-held, t_I -15 ms: estimated
+  // again, t_I is pulled 2.5 ms off by the first motion and the APE doubles); estimated after it.
+  if (const auto x = first.LatestState()) rerun_->run.estimator->HoldTimeOffsetsUntil(x->t_ns);
 }
 
 bool Session::CatchUp(double budget_s) {
