@@ -281,7 +281,7 @@ void ClicNode::PublishVisual(const Image& image) {
   if (tracked_pub_.getNumSubscribers() == 0) return;
   recent_images_.push_back(image);
   while (recent_images_.size() > 16) recent_images_.pop_front();
-  const visual::TrackedFrame& frame = session_->Core().LastTrackedFrame();
+  const visual::TrackedFrame& frame = session_->LastTrackedFrame();
   if (frame.t_ns <= drawn_ns_) return;
   for (const Image& im : recent_images_) {
     if (im.t_ns != frame.t_ns) continue;
@@ -297,15 +297,15 @@ void ClicNode::Drain(bool flush) {
   for (Item& item : flush ? cache_->Flush() : cache_->Pop()) {
     if (auto* imu = std::get_if<ImuSample>(&item)) {
       session_->AddImu(*imu);
-      if (session_->Process() > 0) PublishWindow();
+      PublishWindow(session_->Process());
       PublishPredicted(*imu);
     } else if (auto* scan = std::get_if<LidarScan>(&item)) {
       session_->AddScan(*scan);
-      if (session_->Process() > 0) PublishWindow();
+      PublishWindow(session_->Process());
     } else {
       const Image& image = std::get<Image>(item);
       session_->AddImage(image);
-      if (session_->Process() > 0) PublishWindow();
+      PublishWindow(session_->Process());
       PublishVisual(image);
     }
   }
@@ -320,53 +320,41 @@ void ClicNode::PublishPredicted(const ImuSample& imu) {
   if (node_.publish_imu_rate_odometry) odom_pub_.publish(ToOdometry(*x, imu.gyro - x->gyro_bias, node_));
 }
 
-void ClicNode::PublishWindow() {
-  const auto state = session_->Core().LatestState();
-  if (!state) return;
-  const auto* traj = session_->Core().Trajectory();
-  const Eigen::Vector3d w = *traj->AngularVelocity(state->t_ns);
-  window_odom_pub_.publish(ToOdometry(*state, w, node_));
-  if (session_->Restarts() != path_restarts_ || session_->Segment() != path_segment_) {
-    // The run started again (time offsets), or a new segment (time went back, or a static
-    // initialization after a divergence: a new world frame): its path replaces the old one.
-    path_.poses.clear();
-    path_restarts_ = session_->Restarts();
-    path_segment_ = session_->Segment();
-  }
-  if (session_->Resets().size() != resets_seen_) {  // a new estimator: its loops count from 0
-    resets_seen_ = session_->Resets().size();
-    loops_published_ = 0;
-  }
-  for (const spline::TimedPose& p : session_->LastFinalPoses()) {
+void ClicNode::PublishWindow(const estimator::Session::Update& u) {
+  // The run started again (time offsets), or a new segment (time went back, or a static
+  // initialization after a divergence: a new world frame): its path replaces the old one.
+  if (u.restarted || u.new_segment) path_.poses.clear();
+  if (!u.newest) return;
+  const estimator::Estimator::State& state = *u.newest;
+  newest_state_ns_ = state.t_ns;
+  window_odom_pub_.publish(ToOdometry(state, u.angular_velocity, node_));
+  for (const spline::TimedPose& p : u.final_poses) {
     if (path_.poses.empty() || p.t_ns - ToNs(path_.poses.back().header.stamp) >= 100000000) {  // 10 Hz path
       path_.poses.push_back(ToPoseStamped(p, node_.odom_frame));
     }
   }
-  if (session_->Core().Timings().loops.size() != loops_published_) PublishLoops();
-  path_.header.stamp = FromNs(state->t_ns);
+  if (u.loop_applied) PublishLoops();
+  path_.header.stamp = FromNs(state.t_ns);
   path_pub_.publish(path_);
-  const auto& est = session_->Core();
-  if (est.LastScanEndNs() != published_scan_end_ && scan_pub_.getNumSubscribers() > 0) {
+  if (session_->LastScanEndNs() != published_scan_end_ && scan_pub_.getNumSubscribers() > 0) {
     std::vector<Eigen::Vector3f> pts;
-    for (const Eigen::Vector3d& p : est.LastScanWorld()) pts.push_back(p.cast<float>());
-    scan_pub_.publish(ToCloud(pts, node_.odom_frame, FromNs(est.LastScanEndNs())));
+    for (const Eigen::Vector3d& p : session_->LastScanWorld()) pts.push_back(p.cast<float>());
+    scan_pub_.publish(ToCloud(pts, node_.odom_frame, FromNs(session_->LastScanEndNs())));
   }
-  published_scan_end_ = est.LastScanEndNs();
-  if (est.HasCamera() && landmarks_pub_.getNumSubscribers() > 0) {
+  published_scan_end_ = session_->LastScanEndNs();
+  if (session_->HasCamera() && landmarks_pub_.getNumSubscribers() > 0) {
     std::vector<Eigen::Vector3f> pts;
-    for (const Eigen::Vector3d& p : est.Landmarks()) pts.push_back(p.cast<float>());
-    landmarks_pub_.publish(ToCloud(pts, node_.odom_frame, FromNs(state->t_ns)));
+    for (const Eigen::Vector3d& p : session_->Landmarks()) pts.push_back(p.cast<float>());
+    landmarks_pub_.publish(ToCloud(pts, node_.odom_frame, FromNs(state.t_ns)));
   }
 }
 
 void ClicNode::PublishLoops() {
   // A loop moved the past: the path again from the corrected trajectory (10 Hz), and every
   // loop so far as a line between its two keyscans, with a point at each end.
-  const auto& est = session_->Core();
-  loops_published_ = est.Timings().loops.size();
   path_.poses.clear();
   int64_t last_ns = std::numeric_limits<int64_t>::min();
-  for (const spline::TimedPose& p : est.CorrectedPoses()) {
+  for (const spline::TimedPose& p : session_->CorrectedPoses()) {
     if (p.t_ns - last_ns < 100000000) continue;
     last_ns = p.t_ns;
     path_.poses.push_back(ToPoseStamped(p, node_.odom_frame));
@@ -386,7 +374,7 @@ void ClicNode::PublishLoops() {
   lines.color.r = ends.color.r = 1.0;
   lines.color.g = ends.color.g = 0.2;
   lines.color.a = ends.color.a = 1.0;
-  for (const auto& l : est.Timings().loops) {
+  for (const auto& l : session_->Loops()) {
     for (const Eigen::Vector3d& p : {l.p_current, l.p_match}) {
       geometry_msgs::Point g;
       g.x = p.x();
@@ -401,13 +389,13 @@ void ClicNode::PublishLoops() {
 }
 
 void ClicNode::PublishMap(const ros::TimerEvent&) {
-  if (map_pub_.getNumSubscribers() == 0 || !session_->Core().Initialized()) return;
+  if (map_pub_.getNumSubscribers() == 0 || !session_->Initialized()) return;
   lidar::GlobalMap filtered(node_.map_publish_voxel, 2000000);
   std::vector<Eigen::Vector3d> pts;
-  for (const Eigen::Vector3f& p : session_->Core().Map().Points()) pts.push_back(p.cast<double>());
+  for (const Eigen::Vector3f& p : session_->LocalMapPoints()) pts.push_back(p.cast<double>());
   filtered.Add(pts);
-  const auto state = session_->Core().LatestState();
-  map_pub_.publish(ToCloud(filtered.Points(), node_.odom_frame, state ? FromNs(state->t_ns) : ros::Time::now()));
+  map_pub_.publish(ToCloud(filtered.Points(), node_.odom_frame,
+                           newest_state_ns_ >= 0 ? FromNs(newest_state_ns_) : ros::Time::now()));
 }
 
 bool ClicNode::SaveMap(std_srvs::Trigger::Request&, std_srvs::Trigger::Response& res) {
@@ -424,7 +412,7 @@ void ClicNode::Finish() {
   finished_ = true;
   Drain(true);
   session_->Finish(busy_s_);
-  const std::string status = session_->Core().StartupStatus();
+  const std::string status = session_->StartupStatus();
   if (!status.empty() && session_->Resets().empty()) log_.Warn("no trajectory: ", status);
 }
 

@@ -169,7 +169,7 @@ int RunOffline(const OfflineOptions& o, const Logger& log, const std::atomic<boo
   progress.Update(session->DataSeconds(), wall, true);
   session->Finish(wall);
   // 3: no window was solved (a run that started over counts its earlier segments), and why.
-  const std::string status = session->Core().StartupStatus();
+  const std::string status = session->StartupStatus();
   if (status.empty() || !session->Resets().empty()) return 0;
   log.Error("no trajectory: ", status);
   return 3;

@@ -88,7 +88,7 @@ class FaultFeeder : public sim::SimSink {
       session_ ? session_->AddImage(std::get<clic::Image>(m)) : est_->AddImage(std::get<clic::Image>(m));
     }
     if (session_) {
-      session_->Process();
+      updates.Add(session_->Process());
     } else if (est_->Process() > 0) {
       for (const auto& p : est_->TakeFinalPoses()) poses.push_back(p);
     }
@@ -96,6 +96,7 @@ class FaultFeeder : public sim::SimSink {
   Fault fault;
   bool images = false;
   std::vector<spline::TimedPose> poses;
+  test::UpdateCounts updates;  ///< with a session
 
  private:
   estimator::Estimator* est_ = nullptr;
@@ -336,6 +337,11 @@ TEST(Robustness, TimeGoingBackStartsANewSegmentFromAStaticInitialization) {
     EXPECT_EQ(session.Resets()[0].cause, "time-jump");
     EXPECT_FALSE(session.Resets()[0].seeded);
     EXPECT_EQ(session.Segment(), 2);
+    // Session::Process() said so once (what the node starts a new path on).
+    EXPECT_EQ(feeder.updates.reset, 1);
+    EXPECT_EQ(feeder.updates.new_segment, 1);
+    EXPECT_EQ(feeder.updates.restarted, 0);
+    EXPECT_GT(feeder.updates.final_poses, 1400u);  // of the two passes' ~1,600 written
   }
   EXPECT_EQ(log.Count("went back in time", LogLevel::kWarn), 1) << log.All();
   const test::TumFile first = test::ReadTum(out + "/trajectory.tum"), second = test::ReadTum(out + "/trajectory_2.tum");

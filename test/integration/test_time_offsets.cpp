@@ -30,6 +30,7 @@ struct Result {
   std::vector<int64_t> offset_times;     ///< time_offsets.csv's window ends
   std::string timing_json;
   double ape = 0.0;
+  test::UpdateCounts updates;  ///< Session::Process() said
 };
 
 std::string Slurp(const std::string& path) {
@@ -68,6 +69,7 @@ Result RunClic(double duration_s, double imu_offset, double camera_offset, const
     feeder.images = true;
     sim.Run(&feeder);
     r.restarted_before_finish = session.Restarts() > 0;
+    r.updates = feeder.updates;
     session.Finish(1.0);
     r.timing = session.Core().Timings();
     r.restarts = session.Restarts();
@@ -126,6 +128,12 @@ TEST(TimeOffsetCalibration, RecoversKnownImuAndCameraOffsetsAndStartsAgainWithTh
   // same span of poses as without it, not the first seconds twice.
   EXPECT_EQ(rerun.restarts, 1);
   EXPECT_TRUE(rerun.restarted_before_finish);
+  // Session::Process() said so: the offsets settled once in each, and the second run replaced the first once.
+  EXPECT_EQ(once.updates.offsets_settled, 1);
+  EXPECT_EQ(once.updates.restarted, 0);
+  EXPECT_EQ(rerun.updates.offsets_settled, 1);
+  EXPECT_EQ(rerun.updates.restarted, 1);
+  EXPECT_EQ(rerun.updates.reset + once.updates.reset, 0);
   EXPECT_NE(rerun.timing_json.find("\"time_offset_restart\": {\"data_s\": "), std::string::npos);
   // Over the data they settled on, the second run holds the offsets and estimates them after it
   // (estimated again from the start, they take the first motion's pull once more: on an NCD

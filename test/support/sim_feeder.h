@@ -35,6 +35,21 @@ inline LidarScan ToLidarScan(const sim::LidarScan& scan, int64_t base) {
   return out;
 }
 
+/// What a session's Process() calls reported, added up.
+struct UpdateCounts {
+  int windows = 0, restarted = 0, reset = 0, new_segment = 0, loop_applied = 0, offsets_settled = 0;
+  size_t final_poses = 0;  ///< poses reported final (after a restart, the second run's again)
+  void Add(const estimator::Session::Update& u) {
+    windows += u.windows;
+    restarted += u.restarted;
+    reset += u.reset;
+    new_segment += u.new_segment;
+    loop_applied += u.loop_applied;
+    offsets_settled += u.offsets_settled;
+    final_poses += u.final_poses.size();
+  }
+};
+
 /// Feeds the simulator's measurements, in recording order, to the estimator (collecting its final
 /// poses) or to a session (which writes them).
 class Feeder : public sim::SimSink {
@@ -60,13 +75,14 @@ class Feeder : public sim::SimSink {
   void Prism(const Eigen::Vector3d&, int64_t, int64_t) override {}
   void Drain() {
     if (session_) {
-      session_->Process();
+      updates.Add(session_->Process());
       return;
     }
     if (est_->Process() == 0) return;
     for (const auto& p : est_->TakeFinalPoses()) poses.push_back(p);
   }
   std::vector<spline::TimedPose> poses;
+  UpdateCounts updates;  ///< with a session
   bool images = false;  ///< pass the camera's images on (CLIC)
 
  private:

@@ -10,7 +10,9 @@
 /// goes on) and replaces it, trajectory.tum and the global map included, once it has every
 /// message. What is kept does not depend on the offsets: the IMU samples, the scans' planar points
 /// (not the scans) and the images' tracked features (not the images; the tracker goes without the
-/// gyro's prediction until the offsets are aligned, and is handed over to the second run).
+/// gyro's prediction until the offsets are aligned, and is handed over to the second run). The
+/// second run holds the settled offsets over the data the first settled on, and estimates them
+/// after it (Estimator::HoldTimeOffsetsUntil).
 ///
 /// Resets (health.*): when the estimator diverges, the run starts over with a new estimator, from
 /// the last healthy state propagated with the IMU; trajectory.tum gets a "# reset ..." line and
@@ -62,9 +64,26 @@ class Session {
   void AddScan(const LidarScan& scan);
   /// CLIC: an image (dropped without a camera in the config).
   void AddImage(const Image& image);
-  /// Solves the windows that are ready and writes their final poses; returns how many (a second
-  /// run that has just replaced the first counts as one).
-  int Process();
+  /// What one Process() did: all the node and the offline runner need to publish and report.
+  struct Update {
+    /// Windows solved (a second run that has just replaced the first counts as one).
+    int windows = 0;
+    /// The poses that became final and were written to trajectory.tum (after a restart: all of
+    /// the second run's so far).
+    std::vector<spline::TimedPose> final_poses;
+    /// With windows: the state at the newest solved window's end and its angular velocity (rad/s,
+    /// IMU frame; bias-free, from the spline).
+    std::optional<Estimator::State> newest;
+    Eigen::Vector3d angular_velocity = Eigen::Vector3d::Zero();
+    bool restarted = false;        ///< a second run (estimator.time_offset_rerun) replaced the first
+    /// Since the last Process() (time going back starts over when the message comes):
+    bool reset = false;            ///< the run started over (health.*, time going back): Resets()
+    bool new_segment = false;      ///< ... in a new world frame: Segment() went up
+    bool loop_applied = false;     ///< a loop correction moved the past: CorrectedPoses(), Loops()
+    bool offsets_settled = false;  ///< estimator.opt_time_offset: the offsets settled (once per session)
+  };
+  /// Solves the windows that are ready and writes their final poses.
+  Update Process();
 
   /// The IMU state predicted at the newest IMU sample's time on the estimator's clock (its stamp
   /// plus t_I), from the last solved window (spline) and the IMU integrated past it; nullopt
@@ -72,7 +91,20 @@ class Session {
   const std::optional<Estimator::State>& Predicted() const { return predicted_; }
   /// The stamp (IMU clock) of the sample Predicted() is at; -1 if it is not at a sample.
   int64_t PredictedStamp() const { return predicted_ ? predicted_stamp_ns_ : -1; }
+  /// The current run's estimator (tests; the node and the offline runner use what follows).
   const Estimator& Core() const { return *run_.estimator; }
+  // What the node draws, of the current run (Estimator's accessors of the same names).
+  bool Initialized() const { return run_.estimator->Initialized(); }
+  bool HasCamera() const { return run_.estimator->HasCamera(); }
+  /// Why there is no trajectory yet (empty once there is).
+  std::string StartupStatus() const { return run_.estimator->StartupStatus(); }
+  const visual::TrackedFrame& LastTrackedFrame() const { return run_.estimator->LastTrackedFrame(); }
+  const std::vector<Eigen::Vector3d>& LastScanWorld() const { return run_.estimator->LastScanWorld(); }
+  int64_t LastScanEndNs() const { return run_.estimator->LastScanEndNs(); }
+  std::vector<Eigen::Vector3d> Landmarks() const { return run_.estimator->Landmarks(); }
+  std::vector<Eigen::Vector3f> LocalMapPoints() const { return run_.estimator->Map().Points(); }
+  std::vector<spline::TimedPose> CorrectedPoses() const { return run_.estimator->CorrectedPoses(); }
+  const std::vector<Timing::Loop>& Loops() const { return run_.estimator->Timings().loops; }
   /// How many times a second run replaced the first (0 or 1): trajectory.tum, LastFinalPoses and
   /// the global map are then the second's.
   int Restarts() const { return restarts_; }
@@ -84,9 +116,6 @@ class Session {
   /// First to last measurement time (s).
   double DataSeconds() const;
   size_t PosesWritten() const { return run_.writer->Count(); }
-  /// The final poses written by the last Process() that solved a window (after a restart: all of
-  /// the second run's so far).
-  const std::vector<spline::TimedPose>& LastFinalPoses() const { return last_final_; }
 
   /// Writes the global map (PCD; after loop corrections, rebuilt at the corrected keyscan poses
   /// first); returns false if the file cannot be written.
@@ -176,6 +205,9 @@ class Session {
   std::optional<Rerun> rerun_;
   int restarts_ = 0;
   std::optional<Timing> first_run_;  ///< the first run's timing, up to the switch
+  size_t resets_reported_ = 0;  ///< resets_.size() at the end of the last Process()
+  int segment_reported_ = 1;    ///< segment_ likewise
+  bool offsets_settled_ = false;  ///< Update::offsets_settled reported
   double settled_data_s_ = 0.0;      ///< the data time (s from the first message) the offsets settled at
   // Resets.
   std::deque<ImuSample> imu_history_;  ///< the last seconds of IMU samples (to propagate a seed)

@@ -72,7 +72,8 @@ class ClicNode {
   int64_t drawn_ns_ = -1;
   void OnCloud(int lidar, const sensor_msgs::PointCloud2::ConstPtr& msg);
   void Drain(bool flush);
-  void PublishWindow();
+  /// After a Process() that solved windows: the window's odometry, the path, the scan, landmarks.
+  void PublishWindow(const estimator::Session::Update& u);
   void PublishPredicted(const ImuSample& imu);
   void PublishMap(const ros::TimerEvent&);
   bool SaveMap(std_srvs::Trigger::Request&, std_srvs::Trigger::Response& res);
@@ -94,10 +95,8 @@ class ClicNode {
   tf2_ros::TransformBroadcaster tf_;
   tf2_ros::StaticTransformBroadcaster static_tf_;
   nav_msgs::Path path_;
-  int path_restarts_ = 0;  ///< the session's restarts the path has seen (estimator.time_offset_rerun)
-  int path_segment_ = 1;   ///< the session's segment the path is of
-  size_t resets_seen_ = 0;  ///< the session's resets seen (each starts a new estimator)
-  size_t loops_published_ = 0;  ///< the estimator's loop closures the path and the markers have seen (loop.enable)
+  int64_t newest_state_ns_ = -1;  ///< the newest solved window's end (the map's stamp); -1: none
+  /// A loop moved the past: the path from the corrected trajectory, and the loops as markers.
   void PublishLoops();
   int64_t published_scan_end_ = 0;
   double busy_s_ = 0.0;

@@ -252,22 +252,47 @@ void Session::StartOver(const std::string& cause, const std::string& what, int64
   }
 }
 
-int Session::Process() {
+Session::Update Session::Process() {
+  Update u;
+  const Estimator* before = run_.estimator.get();
+  const size_t loops_before = before->Timings().loops.size();
   std::vector<spline::TimedPose> final_poses;
-  const int solved = Solve(&run_, &final_poses);
-  if (!pending_slots_.empty()) CollectFrames();
+  u.windows = Solve(&run_, &final_poses);
+  if (!pending_slots_.empty() || keeping_) CollectFrames();
   if (const auto& d = run_.estimator->Diverged()) {
     const auto divergence = *d;
     StartOver(divergence.cause, divergence.what, divergence.t_ns, false);
-    return solved;
+  } else {
+    if (u.windows > 0) {
+      last_final_ = final_poses;
+      Repredict();
+      if (keeping_) MaybeStartRerun();
+    }
+    if (!offsets_settled_ && u.windows > 0 && run_.estimator->TimeOffsetsSettled()) {
+      u.offsets_settled = offsets_settled_ = true;  // once per session
+    }
+    if (rerun_ && CatchUp(o_.rerun_slice_s > 0.0 ? o_.rerun_slice_s : -1.0)) {
+      u.windows = std::max(u.windows, 1);
+      u.restarted = true;
+      final_poses = last_final_;
+    }
   }
-  if (solved > 0) {
-    last_final_ = std::move(final_poses);
-    Repredict();
-    if (keeping_) MaybeStartRerun();
+  u.final_poses = std::move(final_poses);
+  // Since the last Process(): a sensor's time going back starts over when the message comes.
+  u.reset = resets_.size() != resets_reported_;
+  u.new_segment = segment_ != segment_reported_;
+  resets_reported_ = resets_.size();
+  segment_reported_ = segment_;
+  const size_t loops = run_.estimator->Timings().loops.size();
+  u.loop_applied = run_.estimator.get() == before ? loops > loops_before : loops > 0;
+  if (u.windows > 0) {
+    u.newest = run_.estimator->LatestState();
+    const spline::CubicTrajectory* traj = run_.estimator->Trajectory();
+    if (u.newest && traj) {
+      if (const auto w = traj->AngularVelocity(u.newest->t_ns)) u.angular_velocity = *w;
+    }
   }
-  if (rerun_ && CatchUp(o_.rerun_slice_s > 0.0 ? o_.rerun_slice_s : -1.0)) return std::max(solved, 1);
-  return solved;
+  return u;
 }
 
 int Session::Solve(Run* run, std::vector<spline::TimedPose>* final_poses) {
