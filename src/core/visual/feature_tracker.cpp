@@ -109,6 +109,114 @@ struct FeatureTracker::Impl {
     for (int i : best) inlier[static_cast<size_t>(i)] = 1;
     return inlier;
   }
+
+  void ClearTracks() {
+    pts.clear();
+    ids.clear();
+    lengths.clear();
+  }
+
+  /// The previous image's features into this one's pyramid: KLT (from where the rotation predicts
+  /// them, if given), the forward-backward check, the RANSAC.
+  void Follow(const std::vector<cv::Mat>& pyramid, const std::optional<Eigen::Quaterniond>& R_prev_cur,
+              TrackerStats* stats) {
+    const cv::Size win(o.window, o.window);
+    const cv::TermCriteria criteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 30, 0.01);
+    std::vector<cv::Point2f> next = R_prev_cur ? Predict(*R_prev_cur) : pts;
+    std::vector<uint8_t> status, back_status;
+    std::vector<float> err;
+    cv::calcOpticalFlowPyrLK(prev_pyramid, pyramid, pts, next, status, err, win, o.pyramid_levels, criteria,
+                             cv::OPTFLOW_USE_INITIAL_FLOW);
+    // Backward from where the feature was: a correct track returns there within a pixel or so,
+    // so one pyramid level above the image is enough (and a third of the cost).
+    std::vector<cv::Point2f> back = pts;
+    const cv::TermCriteria back_criteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 10, 0.01);
+    cv::calcOpticalFlowPyrLK(pyramid, prev_pyramid, next, back, back_status, err, win, std::min(1, o.pyramid_levels),
+                             back_criteria, cv::OPTFLOW_USE_INITIAL_FLOW);
+    std::vector<cv::Point2f> kept_prev, kept;
+    std::vector<uint64_t> kept_ids;
+    std::vector<int> kept_len;
+    for (size_t i = 0; i < pts.size(); ++i) {
+      const cv::Point2f d = back[i] - pts[i];
+      if (!status[i] || !back_status[i] || d.dot(d) > o.max_fb_error * o.max_fb_error || !Valid(next[i])) {
+        ++stats->lost_klt;
+        continue;
+      }
+      kept_prev.push_back(pts[i]);
+      kept.push_back(next[i]);
+      kept_ids.push_back(ids[i]);
+      kept_len.push_back(lengths[i] + 1);
+    }
+    const std::vector<uint8_t> inlier = Ransac(kept_prev, kept, R_prev_cur);
+    ClearTracks();
+    for (size_t i = 0; i < kept.size(); ++i) {
+      if (!inlier[i]) {
+        ++stats->rejected_ransac;
+        continue;
+      }
+      pts.push_back(kept[i]);
+      ids.push_back(kept_ids[i]);
+      lengths.push_back(kept_len[i]);
+    }
+    stats->tracked = static_cast<int>(pts.size());
+  }
+
+  /// Keeps the longest tracks where features crowd (min_distance apart); returns the mask of
+  /// where new corners may go.
+  cv::Mat KeepSpread() {
+    std::vector<size_t> order(pts.size());
+    std::iota(order.begin(), order.end(), 0);
+    std::stable_sort(order.begin(), order.end(), [&](size_t a, size_t b) { return lengths[a] > lengths[b]; });
+    cv::Mat mask = valid.clone();
+    const int radius = static_cast<int>(std::lround(o.min_distance));
+    std::vector<cv::Point2f> kept_pts;
+    std::vector<uint64_t> kept_ids;
+    std::vector<int> kept_len;
+    for (size_t i : order) {
+      const cv::Point p(static_cast<int>(std::lround(pts[i].x)), static_cast<int>(std::lround(pts[i].y)));
+      if (mask.at<uint8_t>(p.y, p.x) == 0) continue;  // Valid() was checked: p is inside the image
+      kept_pts.push_back(pts[i]);
+      kept_ids.push_back(ids[i]);
+      kept_len.push_back(lengths[i]);
+      cv::circle(mask, p, radius, cv::Scalar(0), cv::FILLED);
+    }
+    pts.swap(kept_pts);
+    ids.swap(kept_ids);
+    lengths.swap(kept_len);
+    return mask;
+  }
+
+  /// Tops the features up with up to `wanted` new Shi-Tomasi corners where mask allows.
+  void Detect(const cv::Mat& cur, const std::vector<cv::Mat>& pyramid, int wanted, cv::Mat* mask,
+              TrackerStats* stats) {
+    std::vector<cv::Point2f> corners;
+    if (o.detect_half_resolution) {
+      // Shi-Tomasi on the image downsampled by 2 (a quarter of the pixels), then sub-pixel on the
+      // full image: pixel i of the half image covers full pixels 2i and 2i + 1.
+      cv::Mat half, half_mask;
+      if (pyramid.size() > 2) half = pyramid[2];  // level 1 of the KLT pyramid (with derivatives: [I0 dI0 I1 ...])
+      else cv::pyrDown(cur, half);
+      cv::resize(*mask, half_mask, half.size(), 0.0, 0.0, cv::INTER_NEAREST);
+      cv::goodFeaturesToTrack(half, corners, wanted, o.quality, 0.5 * o.min_distance, half_mask, o.block_size);
+      for (cv::Point2f& c : corners) c = 2.0f * c + cv::Point2f(0.5f, 0.5f);
+    } else {
+      cv::goodFeaturesToTrack(cur, corners, wanted, o.quality, o.min_distance, *mask, o.block_size);
+    }
+    if (!corners.empty()) {
+      const int half_window = o.detect_half_resolution ? 3 : 2;
+      cv::cornerSubPix(cur, corners, cv::Size(half_window, half_window), cv::Size(-1, -1),
+                       cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 10, 0.01));
+    }
+    for (const cv::Point2f& c : corners) {
+      if (!Valid(c)) continue;
+      const cv::Point p(static_cast<int>(std::lround(c.x)), static_cast<int>(std::lround(c.y)));
+      if (mask->at<uint8_t>(p.y, p.x) == 0) continue;  // moved next to a kept feature
+      pts.push_back(c);
+      ids.push_back(next_id++);
+      lengths.push_back(1);
+      ++stats->detected;
+    }
+  }
 };
 
 FeatureTracker::FeatureTracker(const TrackerOptions& options, std::shared_ptr<const CameraModel> camera)
@@ -137,112 +245,20 @@ TrackedFrame FeatureTracker::Track(const Image& image, const std::optional<Eigen
   else cur = raw.clone();
 
   if (!s.pts.empty() && image.t_ns - s.prev_ns > static_cast<int64_t>(s.o.max_gap_s * 1e9)) {
-    s.pts.clear();  // too long since the previous image: nothing of it is tracked
-    s.ids.clear();
-    s.lengths.clear();
+    s.ClearTracks();  // too long since the previous image: nothing of it is tracked
   }
   s.prev_ns = image.t_ns;
-  const cv::Size window(s.o.window, s.o.window);
-  const cv::TermCriteria criteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 30, 0.01);
   // One pyramid per image, shared by the forward and backward passes and the next image.
   std::vector<cv::Mat> pyramid;
-  cv::buildOpticalFlowPyramid(cur, pyramid, window, s.o.pyramid_levels);
+  cv::buildOpticalFlowPyramid(cur, pyramid, cv::Size(s.o.window, s.o.window), s.o.pyramid_levels);
   if (!s.pts.empty() && !s.prev_pyramid.empty()) {
-    std::vector<cv::Point2f> next = R_prev_cur ? s.Predict(*R_prev_cur) : s.pts;
-    std::vector<uint8_t> status, back_status;
-    std::vector<float> err;
-    cv::calcOpticalFlowPyrLK(s.prev_pyramid, pyramid, s.pts, next, status, err, window, s.o.pyramid_levels, criteria,
-                             cv::OPTFLOW_USE_INITIAL_FLOW);
-    // Backward from where the feature was: a correct track returns there within a pixel or so,
-    // so one pyramid level above the image is enough (and a third of the cost).
-    std::vector<cv::Point2f> back = s.pts;
-    const cv::TermCriteria back_criteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 10, 0.01);
-    cv::calcOpticalFlowPyrLK(pyramid, s.prev_pyramid, next, back, back_status, err, window,
-                             std::min(1, s.o.pyramid_levels), back_criteria, cv::OPTFLOW_USE_INITIAL_FLOW);
-    std::vector<cv::Point2f> kept_prev, kept;
-    std::vector<uint64_t> kept_ids;
-    std::vector<int> kept_len;
-    for (size_t i = 0; i < s.pts.size(); ++i) {
-      const cv::Point2f d = back[i] - s.pts[i];
-      if (!status[i] || !back_status[i] || d.dot(d) > s.o.max_fb_error * s.o.max_fb_error || !s.Valid(next[i])) {
-        ++stats_.lost_klt;
-        continue;
-      }
-      kept_prev.push_back(s.pts[i]);
-      kept.push_back(next[i]);
-      kept_ids.push_back(s.ids[i]);
-      kept_len.push_back(s.lengths[i] + 1);
-    }
-    const std::vector<uint8_t> inlier = s.Ransac(kept_prev, kept, R_prev_cur);
-    s.pts.clear();
-    s.ids.clear();
-    s.lengths.clear();
-    for (size_t i = 0; i < kept.size(); ++i) {
-      if (!inlier[i]) {
-        ++stats_.rejected_ransac;
-        continue;
-      }
-      s.pts.push_back(kept[i]);
-      s.ids.push_back(kept_ids[i]);
-      s.lengths.push_back(kept_len[i]);
-    }
-    stats_.tracked = static_cast<int>(s.pts.size());
+    s.Follow(pyramid, R_prev_cur, &stats_);
   } else {
-    s.pts.clear();
-    s.ids.clear();
-    s.lengths.clear();
+    s.ClearTracks();
   }
-
-  // Keep the longest tracks where features crowd, then top up with new corners away from them.
-  std::vector<size_t> order(s.pts.size());
-  std::iota(order.begin(), order.end(), 0);
-  std::stable_sort(order.begin(), order.end(), [&](size_t a, size_t b) { return s.lengths[a] > s.lengths[b]; });
-  cv::Mat mask = s.valid.clone();
-  const int radius = static_cast<int>(std::lround(s.o.min_distance));
-  std::vector<cv::Point2f> pts;
-  std::vector<uint64_t> ids;
-  std::vector<int> lengths;
-  for (size_t i : order) {
-    const cv::Point p(static_cast<int>(std::lround(s.pts[i].x)), static_cast<int>(std::lround(s.pts[i].y)));
-    if (mask.at<uint8_t>(p.y, p.x) == 0) continue;  // Valid() was checked: p is inside the image
-    pts.push_back(s.pts[i]);
-    ids.push_back(s.ids[i]);
-    lengths.push_back(s.lengths[i]);
-    cv::circle(mask, p, radius, cv::Scalar(0), cv::FILLED);
-  }
-  const int wanted = s.o.max_features - static_cast<int>(pts.size());
-  if (wanted > 0 && (wanted >= s.o.min_new_features || pts.empty())) {
-    std::vector<cv::Point2f> corners;
-    if (s.o.detect_half_resolution) {
-      // Shi-Tomasi on the image downsampled by 2 (a quarter of the pixels), then sub-pixel on the
-      // full image: pixel i of the half image covers full pixels 2i and 2i + 1.
-      cv::Mat half, half_mask;
-      if (pyramid.size() > 2) half = pyramid[2];  // level 1 of the KLT pyramid (with derivatives: [I0 dI0 I1 ...])
-      else cv::pyrDown(cur, half);
-      cv::resize(mask, half_mask, half.size(), 0.0, 0.0, cv::INTER_NEAREST);
-      cv::goodFeaturesToTrack(half, corners, wanted, s.o.quality, 0.5 * s.o.min_distance, half_mask, s.o.block_size);
-      for (cv::Point2f& c : corners) c = 2.0f * c + cv::Point2f(0.5f, 0.5f);
-    } else {
-      cv::goodFeaturesToTrack(cur, corners, wanted, s.o.quality, s.o.min_distance, mask, s.o.block_size);
-    }
-    if (!corners.empty()) {
-      const int half_window = s.o.detect_half_resolution ? 3 : 2;
-      cv::cornerSubPix(cur, corners, cv::Size(half_window, half_window), cv::Size(-1, -1),
-                       cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 10, 0.01));
-    }
-    for (const cv::Point2f& c : corners) {
-      if (!s.Valid(c)) continue;
-      const cv::Point p(static_cast<int>(std::lround(c.x)), static_cast<int>(std::lround(c.y)));
-      if (mask.at<uint8_t>(p.y, p.x) == 0) continue;  // moved next to a kept feature
-      pts.push_back(c);
-      ids.push_back(s.next_id++);
-      lengths.push_back(1);
-      ++stats_.detected;
-    }
-  }
-  s.pts.swap(pts);
-  s.ids.swap(ids);
-  s.lengths.swap(lengths);
+  cv::Mat mask = s.KeepSpread();
+  const int wanted = s.o.max_features - static_cast<int>(s.pts.size());
+  if (wanted > 0 && (wanted >= s.o.min_new_features || s.pts.empty())) s.Detect(cur, pyramid, wanted, &mask, &stats_);
   s.prev = cur;
   s.prev_pyramid = std::move(pyramid);
   out.features.reserve(s.pts.size());
