@@ -259,6 +259,13 @@ class Estimator {
   void Diverge(int64_t t_ns, const std::string& cause, const std::string& what);
   void Solve(int64_t w);
   void ExtendAndInitialize(int64_t w, Window* win);
+  // Its parts, in the order their factors are added:
+  void AddImuFactors(int64_t w, Window* win);  ///< one per sample
+  void BridgeImuGap(Window* win);              ///< a weak constant velocity through an IMU gap
+  void HoldStill(Window* win);                 ///< zero velocity while standing still
+  void AnchorFirstWindow(Window* win);         ///< the initial pose, velocity, biases, tilt (and offsets)
+  /// Fig. 5: the new control points alone, from the IMU factors and the velocity it integrates to.
+  void InitializeNewKnots(int64_t w, int64_t first_new, size_t num_imu, Window* win);
   void Associate(Window* win) const;
   /// Whether the sensor still stands as in its static initialization (latched off at the first motion).
   bool StillStanding(const Window& win);

@@ -283,8 +283,30 @@ void Estimator::ExtendAndInitialize(int64_t w, Window* win) {
     if (traj.NumKnots() == 0) traj.PushKnot(init_->q_w_i, init_->p_w_i);
     else traj.PushKnot(traj.RotationKnot(traj.NumKnots() - 1), traj.PositionKnot(traj.NumKnots() - 1));
   }
-  const double dt = static_cast<double>(dt_ns_), inv_dt = 1e9 / dt;
-  const Eigen::Vector3d g0(0.0, 0.0, -o_.imu.gravity), g = Gravity();
+  AddImuFactors(w, win);
+  // An IMU gap (fewer than half the window's samples): nothing but the LiDAR (and camera) holds
+  // the new control points; a weak constant-velocity model bridges it.
+  if (static_cast<double>(win->imu.size()) < 0.5 * NsToSec(window_ns_) * o_.imu.rate_hz && w > 0) BridgeImuGap(win);
+  if (StillStanding(*win)) HoldStill(win);
+  const size_t num_imu = win->fixed.size();
+  Bias& bias = BiasOf(w);
+  if (w > 0) {
+    Bias& prev = BiasOf(w - 1);
+    win->owned.push_back(std::make_unique<factor::BiasRandomWalkFactor>(o_.imu.gyro_walk, o_.imu.accel_walk,
+                                                                        NsToSec(window_ns_)));
+    win->fixed.push_back({win->owned.back().get(), nullptr, {prev.gyro.data(), prev.accel.data(), bias.gyro.data(), bias.accel.data()}});
+  } else {
+    AnchorFirstWindow(win);
+  }
+  if (prior_) win->fixed.push_back({prior_.get(), nullptr, prior_->Addresses()});
+  if (first_new > win->last_knot) return;
+  InitializeNewKnots(w, first_new, num_imu, win);
+}
+
+void Estimator::AddImuFactors(int64_t w, Window* win) {
+  spline::CubicTrajectory& traj = *trajectory_;
+  const double dt = static_cast<double>(dt_ns_);
+  const Eigen::Vector3d g0(0.0, 0.0, -o_.imu.gravity);
   const factor::ImuNoise noise = imu_noise_.Current();
   win->imu_noise = noise;
   Bias& bias = BiasOf(w);
@@ -298,79 +320,86 @@ void Estimator::ExtendAndInitialize(int64_t w, Window* win) {
     win->fixed.push_back({win->owned.back().get(), nullptr, blocks});
   }
   win->num_imu_factors = win->fixed.size();
-  // An IMU gap (fewer than half the window's samples): nothing but the LiDAR (and camera) holds
-  // the new control points; a weak constant-velocity model bridges it, at the start, the middle
-  // and the end of each segment (measured: without it, or at the middles alone, the end knot of a
-  // window in a 0.3 s gap went off to 17-1000 m/s).
-  if (static_cast<double>(win->imu.size()) < 0.5 * NsToSec(window_ns_) * o_.imu.rate_hz && w > 0) {
-    const Eigen::Vector3d v0 = *traj.Velocity(win->begin_ns), w0 = *traj.AngularVelocity(win->begin_ns);
-    for (int64_t seg = std::max<int64_t>(0, win->first_knot); seg + 3 <= win->last_knot; ++seg) {
-      const auto blocks = SegmentBlocks(traj, seg);
-      for (const double u : {0.0, 0.5, 1.0}) {  // also at the end: only the last knot holds it
-        win->owned.push_back(std::make_unique<factor::VelocityFactor>(v0, u, inv_dt, kGapVelocitySigma));
-        win->fixed.push_back({win->owned.back().get(), nullptr, std::vector<double*>(blocks.begin() + 4, blocks.end())});
-        win->owned.push_back(std::make_unique<factor::AngularVelocityFactor>(w0, u, inv_dt, kGapRateSigma));
-        win->fixed.push_back({win->owned.back().get(), nullptr, std::vector<double*>(blocks.begin(), blocks.begin() + 4)});
-      }
-    }
-  }
-  if (StillStanding(*win)) {
-    ++timing_.still_windows;
-    for (int64_t seg = std::max<int64_t>(0, win->first_knot); seg + 3 <= win->last_knot; ++seg) {
-      win->owned.push_back(std::make_unique<factor::VelocityFactor>(Eigen::Vector3d::Zero(), 0.5, inv_dt, kStillSigma));
-      const auto blocks = SegmentBlocks(traj, seg);
+}
+
+void Estimator::BridgeImuGap(Window* win) {
+  // At the start, the middle and the end of each segment (measured: without it, or at the middles
+  // alone, the end knot of a window in a 0.3 s gap went off to 17-1000 m/s).
+  spline::CubicTrajectory& traj = *trajectory_;
+  const double inv_dt = 1e9 / static_cast<double>(dt_ns_);
+  const Eigen::Vector3d v0 = *traj.Velocity(win->begin_ns), w0 = *traj.AngularVelocity(win->begin_ns);
+  for (int64_t seg = std::max<int64_t>(0, win->first_knot); seg + 3 <= win->last_knot; ++seg) {
+    const auto blocks = SegmentBlocks(traj, seg);
+    for (const double u : {0.0, 0.5, 1.0}) {  // also at the end: only the last knot holds it
+      win->owned.push_back(std::make_unique<factor::VelocityFactor>(v0, u, inv_dt, kGapVelocitySigma));
       win->fixed.push_back({win->owned.back().get(), nullptr, std::vector<double*>(blocks.begin() + 4, blocks.end())});
+      win->owned.push_back(std::make_unique<factor::AngularVelocityFactor>(w0, u, inv_dt, kGapRateSigma));
+      win->fixed.push_back({win->owned.back().get(), nullptr, std::vector<double*>(blocks.begin(), blocks.begin() + 4)});
     }
   }
-  const size_t num_imu = win->fixed.size();
-  if (w > 0) {
-    Bias& prev = BiasOf(w - 1);
-    win->owned.push_back(std::make_unique<factor::BiasRandomWalkFactor>(o_.imu.gyro_walk, o_.imu.accel_walk,
-                                                                        NsToSec(window_ns_)));
-    win->fixed.push_back({win->owned.back().get(), nullptr, {prev.gyro.data(), prev.accel.data(), bias.gyro.data(), bias.accel.data()}});
-  } else {
-    // Anchors of the first window: the initial pose (gauge: position and yaw; with the gravity
-    // estimated, the world keeps the initial attitude and the gravity tilts instead), standing
-    // still, the initial biases and the gravity's tilt.
-    // A re-initialization (seeded) starts in motion: its velocity is known to kSeedVelocitySigma,
-    // its gyro bias to kSeedGyroBiasSigma (the last healthy estimates, propagated).
-    win->owned.push_back(std::make_unique<factor::AbsolutePoseFactor>(init_->q_w_i, init_->p_w_i, 0.0, inv_dt,
-                                                                      1e3 * factor::Matrix6d::Identity()));
-    win->fixed.push_back({win->owned.back().get(), nullptr, SegmentBlocks(traj, 0)});
-    win->owned.push_back(std::make_unique<factor::VelocityFactor>(init_->v_w, 0.0, inv_dt,
-                                                                  init_->seeded ? kSeedVelocitySigma : 0.01));
-    const auto blocks = SegmentBlocks(traj, 0);
+}
+
+void Estimator::HoldStill(Window* win) {
+  spline::CubicTrajectory& traj = *trajectory_;
+  const double inv_dt = 1e9 / static_cast<double>(dt_ns_);
+  ++timing_.still_windows;
+  for (int64_t seg = std::max<int64_t>(0, win->first_knot); seg + 3 <= win->last_knot; ++seg) {
+    win->owned.push_back(std::make_unique<factor::VelocityFactor>(Eigen::Vector3d::Zero(), 0.5, inv_dt, kStillSigma));
+    const auto blocks = SegmentBlocks(traj, seg);
     win->fixed.push_back({win->owned.back().get(), nullptr, std::vector<double*>(blocks.begin() + 4, blocks.end())});
-    const bool tilt = EstimatesGravity();
-    Eigen::VectorXd sigma(tilt ? 8 : 6);
-    // The gyro bias is the static period's mean rate, known to its standard error (floored: an
-    // axis that happened to be quiet); a looser prior lets the yaw-rate bias, which only the
-    // camera observes, wander. The accelerometer bias across gravity is what a tilt hides.
-    const double n = std::max(1, init_->samples);
-    sigma.head<6>() << (init_->seeded ? Eigen::Vector3d::Constant(kSeedGyroBiasSigma)
-                                      : Eigen::Vector3d((init_->gyro_std / std::sqrt(n)).cwiseMax(kMinGyroBiasSigma))),
-        Eigen::Vector3d::Constant(0.2);
-    std::vector<factor::PriorBlock> pb = {{bias.gyro.data(), factor::BlockKind::kEuclidean, 3, {bias.gyro.x(), bias.gyro.y(), bias.gyro.z()}},
-                                          {bias.accel.data(), factor::BlockKind::kEuclidean, 3, {init_->accel_bias.x(), init_->accel_bias.y(), init_->accel_bias.z()}}};
-    if (tilt) {
-      sigma.tail<2>().setConstant(o_.gravity_tilt_sigma);
-      pb.push_back({gravity_tilt_.data(), factor::BlockKind::kEuclidean, 2, {init_->gravity_tilt.x(), init_->gravity_tilt.y()}});
-    }
-    if (o_.opt_time_offset && o_.time_offset_prior_sigma_s > 0.0) {  // offsets known from a first run
-      std::vector<double*> offsets = {&imu_time_offset_};
-      if (camera_) offsets.push_back(&camera_time_offset_);
-      for (double* x : offsets) {
-        sigma.conservativeResize(sigma.size() + 1);
-        sigma(sigma.size() - 1) = o_.time_offset_prior_sigma_s;
-        pb.push_back({x, factor::BlockKind::kEuclidean, 1, {*x}});
-      }
-    }
-    win->owned.push_back(std::make_unique<factor::PriorFactor>(pb, Eigen::MatrixXd(sigma.cwiseInverse().asDiagonal()),
-                                                               Eigen::VectorXd::Zero(sigma.size())));
-    win->fixed.push_back({win->owned.back().get(), nullptr, static_cast<factor::PriorFactor*>(win->owned.back().get())->Addresses()});
   }
-  if (prior_) win->fixed.push_back({prior_.get(), nullptr, prior_->Addresses()});
-  if (first_new > win->last_knot) return;
+}
+
+void Estimator::AnchorFirstWindow(Window* win) {
+  spline::CubicTrajectory& traj = *trajectory_;
+  const double inv_dt = 1e9 / static_cast<double>(dt_ns_);
+  Bias& bias = BiasOf(0);
+  // Anchors of the first window: the initial pose (gauge: position and yaw; with the gravity
+  // estimated, the world keeps the initial attitude and the gravity tilts instead), standing
+  // still, the initial biases and the gravity's tilt.
+  // A re-initialization (seeded) starts in motion: its velocity is known to kSeedVelocitySigma,
+  // its gyro bias to kSeedGyroBiasSigma (the last healthy estimates, propagated).
+  win->owned.push_back(std::make_unique<factor::AbsolutePoseFactor>(init_->q_w_i, init_->p_w_i, 0.0, inv_dt,
+                                                                    1e3 * factor::Matrix6d::Identity()));
+  win->fixed.push_back({win->owned.back().get(), nullptr, SegmentBlocks(traj, 0)});
+  win->owned.push_back(std::make_unique<factor::VelocityFactor>(init_->v_w, 0.0, inv_dt,
+                                                                init_->seeded ? kSeedVelocitySigma : 0.01));
+  const auto blocks = SegmentBlocks(traj, 0);
+  win->fixed.push_back({win->owned.back().get(), nullptr, std::vector<double*>(blocks.begin() + 4, blocks.end())});
+  const bool tilt = EstimatesGravity();
+  Eigen::VectorXd sigma(tilt ? 8 : 6);
+  // The gyro bias is the static period's mean rate, known to its standard error (floored: an
+  // axis that happened to be quiet); a looser prior lets the yaw-rate bias, which only the
+  // camera observes, wander. The accelerometer bias across gravity is what a tilt hides.
+  const double n = std::max(1, init_->samples);
+  sigma.head<6>() << (init_->seeded ? Eigen::Vector3d::Constant(kSeedGyroBiasSigma)
+                                    : Eigen::Vector3d((init_->gyro_std / std::sqrt(n)).cwiseMax(kMinGyroBiasSigma))),
+      Eigen::Vector3d::Constant(0.2);
+  std::vector<factor::PriorBlock> pb = {{bias.gyro.data(), factor::BlockKind::kEuclidean, 3, {bias.gyro.x(), bias.gyro.y(), bias.gyro.z()}},
+                                        {bias.accel.data(), factor::BlockKind::kEuclidean, 3, {init_->accel_bias.x(), init_->accel_bias.y(), init_->accel_bias.z()}}};
+  if (tilt) {
+    sigma.tail<2>().setConstant(o_.gravity_tilt_sigma);
+    pb.push_back({gravity_tilt_.data(), factor::BlockKind::kEuclidean, 2, {init_->gravity_tilt.x(), init_->gravity_tilt.y()}});
+  }
+  if (o_.opt_time_offset && o_.time_offset_prior_sigma_s > 0.0) {  // offsets known from a first run
+    std::vector<double*> offsets = {&imu_time_offset_};
+    if (camera_) offsets.push_back(&camera_time_offset_);
+    for (double* x : offsets) {
+      sigma.conservativeResize(sigma.size() + 1);
+      sigma(sigma.size() - 1) = o_.time_offset_prior_sigma_s;
+      pb.push_back({x, factor::BlockKind::kEuclidean, 1, {*x}});
+    }
+  }
+  win->owned.push_back(std::make_unique<factor::PriorFactor>(pb, Eigen::MatrixXd(sigma.cwiseInverse().asDiagonal()),
+                                                             Eigen::VectorXd::Zero(sigma.size())));
+  win->fixed.push_back({win->owned.back().get(), nullptr, static_cast<factor::PriorFactor*>(win->owned.back().get())->Addresses()});
+}
+
+void Estimator::InitializeNewKnots(int64_t w, int64_t first_new, size_t num_imu, Window* win) {
+  spline::CubicTrajectory& traj = *trajectory_;
+  const double inv_dt = 1e9 / static_cast<double>(dt_ns_);
+  const Eigen::Vector3d g = Gravity();
+  Bias& bias = BiasOf(w);
   // Fig. 5: only the new control points move, under the IMU factors and the velocity that the
   // IMU integrates to at the window's end.
   const auto start = traj.PoseAt(win->begin_ns);
