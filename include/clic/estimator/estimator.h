@@ -258,6 +258,11 @@ class Estimator {
   void CheckHealth(const Window& win);
   void Diverge(int64_t t_ns, const std::string& cause, const std::string& what);
   void Solve(int64_t w);
+  /// The window's IMU samples and LiDAR points (those taken from the buffers; thinned to
+  /// max_points_per_window).
+  void CollectMeasurements(Window* win);
+  /// After a solved window: time_offsets.csv's row and the last second's estimates (settling).
+  void RecordTimeOffsets(const Window& win);
   void ExtendAndInitialize(int64_t w, Window* win);
   // Its parts, in the order their factors are added:
   void AddImuFactors(int64_t w, Window* win);  ///< one per sample

@@ -65,23 +65,7 @@ void Estimator::Solve(int64_t w) {
   if (w > 0) biases_.push_back(BiasOf(w - 1));  // the new window's bias starts at the previous one
   win.imu_time_offset_start = imu_time_offset_;
   win.camera_time_offset_start = camera_time_offset_;
-  for (const ImuSample& s : imu_) {
-    const int64_t t = ImuTime(s.t_ns);
-    if (t >= win.begin_ns && t < win.end_ns) win.imu.push_back(s);
-  }
-  for (size_t i = 0; i < features_.size(); ++i) {
-    auto& buffer = features_[i];
-    while (!buffer.empty() && buffer.front().t_ns < win.end_ns) {
-      if (buffer.front().t_ns >= win.begin_ns) win.points.emplace_back(static_cast<int>(i), buffer.front());
-      buffer.pop_front();
-    }
-  }
-  if (static_cast<int>(win.points.size()) > o_.max_points_per_window) {
-    std::vector<std::pair<int, LidarPoint>> kept;
-    const double stride = static_cast<double>(win.points.size()) / o_.max_points_per_window;
-    for (int k = 0; k < o_.max_points_per_window; ++k) kept.push_back(win.points[static_cast<size_t>(k * stride)]);
-    win.points.swap(kept);
-  }
+  CollectMeasurements(&win);
   auto t = Clock::now();
   ExtendAndInitialize(w, &win);
   win.estimates_offsets = EstimatesTimeOffset(w) && TimeOffsetInformation(win) >= kMinTimeOffsetInformation;
@@ -129,23 +113,46 @@ void Estimator::Solve(int64_t w) {
   UpdateMap(map_ns);
   timing_.stage_s["local_map"] += SecondsSince(t);
   while (!imu_.empty() && ImuTime(imu_.front().t_ns) < win.end_ns) imu_.pop_front();
-  if (o_.opt_time_offset) {
-    const bool estimated = win.estimates_offsets;
-    if (estimated && (timing_.time_offsets.empty() || !timing_.time_offsets.back().estimated)) {
-      log_.Info("time offsets are estimated from window ", w, " on (", NsToSec(win.begin_ns - t0_), " s after the start)");
-    }
-    timing_.time_offsets.push_back({win.end_ns, imu_time_offset_, camera_time_offset_, estimated});
-    // The last second of t_I estimates (ImuTimeOffsetSettled).
-    if (estimated) recent_imu_offsets_.push_back(imu_time_offset_);
-    while (recent_imu_offsets_.size() > WindowsPerSecond()) recent_imu_offsets_.pop_front();
-    if (estimated && camera_ && camera_time_aligned_ && !camera_minus_imu_) {
-      recent_camera_offsets_.push_back(camera_time_offset_);
-      while (recent_camera_offsets_.size() > WindowsPerSecond()) recent_camera_offsets_.pop_front();
-    }
-  }
+  if (o_.opt_time_offset) RecordTimeOffsets(win);
   timing_.windows++;
   timing_.lidar_factors += win.num_associated;
   timing_.imu_factors += static_cast<int64_t>(win.imu.size());
+}
+
+void Estimator::CollectMeasurements(Window* win) {
+  for (const ImuSample& s : imu_) {
+    const int64_t t = ImuTime(s.t_ns);
+    if (t >= win->begin_ns && t < win->end_ns) win->imu.push_back(s);
+  }
+  for (size_t i = 0; i < features_.size(); ++i) {
+    auto& buffer = features_[i];
+    while (!buffer.empty() && buffer.front().t_ns < win->end_ns) {
+      if (buffer.front().t_ns >= win->begin_ns) win->points.emplace_back(static_cast<int>(i), buffer.front());
+      buffer.pop_front();
+    }
+  }
+  if (static_cast<int>(win->points.size()) > o_.max_points_per_window) {
+    std::vector<std::pair<int, LidarPoint>> kept;
+    const double stride = static_cast<double>(win->points.size()) / o_.max_points_per_window;
+    for (int k = 0; k < o_.max_points_per_window; ++k) kept.push_back(win->points[static_cast<size_t>(k * stride)]);
+    win->points.swap(kept);
+  }
+}
+
+void Estimator::RecordTimeOffsets(const Window& win) {
+  const int64_t w = win.index;
+  const bool estimated = win.estimates_offsets;
+  if (estimated && (timing_.time_offsets.empty() || !timing_.time_offsets.back().estimated)) {
+    log_.Info("time offsets are estimated from window ", w, " on (", NsToSec(win.begin_ns - t0_), " s after the start)");
+  }
+  timing_.time_offsets.push_back({win.end_ns, imu_time_offset_, camera_time_offset_, estimated});
+  // The last second of t_I estimates (ImuTimeOffsetSettled).
+  if (estimated) recent_imu_offsets_.push_back(imu_time_offset_);
+  while (recent_imu_offsets_.size() > WindowsPerSecond()) recent_imu_offsets_.pop_front();
+  if (estimated && camera_ && camera_time_aligned_ && !camera_minus_imu_) {
+    recent_camera_offsets_.push_back(camera_time_offset_);
+    while (recent_camera_offsets_.size() > WindowsPerSecond()) recent_camera_offsets_.pop_front();
+  }
 }
 
 double Estimator::TimeOffsetInformation(const Window& win) const {
