@@ -256,6 +256,11 @@ class Estimator {
   void UpdateImuNoise(const Window& win);
   /// After a solve: the health checks (health.*), the silent sensors' reports, the last healthy state.
   void CheckHealth(const Window& win);
+  /// Its parts: the sensors silent in this window (logged, counted) ...
+  void ReportSilentSensors(const Window& win);
+  /// ... and the share of LiDAR points associated against the usual one: true if it is low
+  /// (bad_association_s_ counts how long).
+  bool TrackAssociation(const Window& win);
   void Diverge(int64_t t_ns, const std::string& cause, const std::string& what);
   void Solve(int64_t w);
   /// The window's IMU samples and LiDAR points (those taken from the buffers; thinned to

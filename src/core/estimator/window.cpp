@@ -192,7 +192,7 @@ void Estimator::Diverge(int64_t t_ns, const std::string& cause, const std::strin
                "timing.json lists every reset)");
 }
 
-void Estimator::CheckHealth(const Window& win) {
+void Estimator::ReportSilentSensors(const Window& win) {
   // The sensors that were silent in this window (Ready let it go on without them).
   const auto silent = [&](const std::string& key, const std::string& name, const std::string& others, int64_t last_ns,
                           int64_t* since, int64_t* count) {
@@ -223,6 +223,22 @@ void Estimator::CheckHealth(const Window& win) {
            last_image_ns_ == std::numeric_limits<int64_t>::min() ? last_image_ns_ : ImageTime(last_image_ns_),
            &camera_silent_since_, &timing_.camera_silent_windows);
   }
+}
+
+bool Estimator::TrackAssociation(const Window& win) {
+  const auto& h = o_.health;
+  if (map_->Empty() || static_cast<int>(win.points.size()) < h.min_points) return false;
+  const double ratio = static_cast<double>(win.num_associated) / static_cast<double>(win.points.size());
+  if (usual_association_ < 0.0) usual_association_ = ratio;
+  const bool bad_association = ratio < h.min_association_ratio && ratio < h.association_drop * usual_association_;
+  bad_association_s_ = bad_association ? bad_association_s_ + NsToSec(window_ns_) : 0.0;
+  // The usual fraction follows the windows that are not bad (an average over about a second).
+  if (!bad_association) usual_association_ += std::min(1.0, NsToSec(window_ns_)) * (ratio - usual_association_);
+  return bad_association;
+}
+
+void Estimator::CheckHealth(const Window& win) {
+  ReportSilentSensors(win);
   // Divergence.
   const auto& h = o_.health;
   if (!win.points.empty() || !win.visual.empty() || !win.persistent.empty()) last_extero_ns_ = win.end_ns;
@@ -231,21 +247,13 @@ void Estimator::CheckHealth(const Window& win) {
   const Bias& b = BiasOf(win.index);
   std::ostringstream what;
   std::string cause;
-  bool bad_association = false;
   failed_solves_ = win.solver_failed ? failed_solves_ + 1 : 0;
   if (win.solver_failed) {
     log_.LogOnce(LogLevel::kWarn, "solver-failed", "the solve of the window ending at " + std::to_string(NsToSec(win.end_ns)) +
                  " s failed (" + win.solver_message + "): the window keeps its initial values; " +
                  std::to_string(kMaxFailedSolves) + " in a row are a divergence (reported once)");
   }
-  if (!map_->Empty() && static_cast<int>(win.points.size()) >= h.min_points) {
-    const double ratio = static_cast<double>(win.num_associated) / static_cast<double>(win.points.size());
-    if (usual_association_ < 0.0) usual_association_ = ratio;
-    bad_association = ratio < h.min_association_ratio && ratio < h.association_drop * usual_association_;
-    bad_association_s_ = bad_association ? bad_association_s_ + NsToSec(window_ns_) : 0.0;
-    // The usual fraction follows the windows that are not bad (an average over about a second).
-    if (!bad_association) usual_association_ += std::min(1.0, NsToSec(window_ns_)) * (ratio - usual_association_);
-  }
+  const bool bad_association = TrackAssociation(win);
   if (!pose || !v || !pose->p_w_b.allFinite() || !pose->q_w_b.coeffs().allFinite() || !v->allFinite() ||
       !b.gyro.allFinite() || !b.accel.allFinite()) {
     cause = "nonfinite";
