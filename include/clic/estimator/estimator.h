@@ -282,6 +282,12 @@ class Estimator {
   void Optimize(Window* win, int max_iterations);
   /// The window's factors in a Ceres problem, with the time offsets in `held` held constant.
   void BuildProblem(const Window& win, const std::set<const double*>& held, ceres::Problem* problem);
+  /// Marginalize's parts: the oldest eta control points, the previous bias, the persistent
+  /// landmarks lost in this window ...
+  std::vector<double*> BlocksToMarginalize(const Window& win);
+  /// ... and, with smoothing, the reprojection factors on those knots in the conditional (their
+  /// landmarks, the held knots and the camera's blocks constant).
+  void HoldInConditional(const Window& win, const std::set<double*>& knots, factor::Marginalizer* m);
   void Marginalize(Window* win);
   /// The backward pass of the fixed-lag smoother over the conditionals in smoothing_.
   void Smooth();

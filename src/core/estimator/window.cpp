@@ -628,6 +628,57 @@ void Estimator::BuildProblem(const Window& win, const std::set<const double*>& h
   }
 }
 
+std::vector<double*> Estimator::BlocksToMarginalize(const Window& win) {
+  spline::CubicTrajectory& traj = *trajectory_;
+  std::vector<double*> drop;
+  for (int64_t k = win.first_knot; k < win.first_knot + o_.eta; ++k) {
+    drop.push_back(traj.RotationKnot(k).coeffs().data());
+    drop.push_back(traj.PositionKnot(k).data());
+  }
+  // Persistent landmarks lost in this window leave the state (and the prior) here; only the
+  // priors and their own factors can hold their inverse distance.
+  if (std::any_of(persistent_.begin(), persistent_.end(), [](const auto& p) { return p.second.lost; })) {
+    std::set<const double*> held;
+    for (const auto* list : {&win.fixed, &win.persistent}) {
+      for (const auto& r : *list) held.insert(r.blocks.begin(), r.blocks.end());
+    }
+    for (auto& [id, pl] : persistent_) {
+      if (pl.lost && held.count(&pl.rho)) drop.push_back(&pl.rho);
+    }
+  }
+  if (win.index > 0) {
+    drop.push_back(BiasOf(win.index - 1).gyro.data());
+    drop.push_back(BiasOf(win.index - 1).accel.data());
+  }
+  return drop;
+}
+
+void Estimator::HoldInConditional(const Window& win, const std::set<double*>& knots, factor::Marginalizer* m) {
+  spline::CubicTrajectory& traj = *trajectory_;
+  // With the camera, the conditional that moves the marginalized knots later also follows the
+  // reprojection factors that touch them (landmarks, held knots and extrinsics fixed); the prior
+  // stays LiDAR-inertial: those observations are used again with the knots held. Factors whose
+  // landmark or observation left the keyframe window since the solve (outliers, the
+  // marginalized keyframe's landmarks) are not read: their inverse distance is gone. The
+  // inverse distances of those read are held.
+  for (size_t i = 0; i < win.visual.size(); ++i) {
+    const auto& r = win.visual[i];
+    const Window::VisualObs& v = win.visual_obs[i];
+    if (!keyframes_->Has(v.id, v.frame_ns, v.anchor_ns)) continue;
+    if (std::any_of(r.blocks.begin(), r.blocks.end(), [&](double* b) { return knots.count(b) > 0; })) {
+      m->AddConditionalFactor(r.cost, r.loss, r.blocks);
+      m->SetConstant(&keyframes_->Landmarks().at(v.id).rho);
+    }
+  }
+  for (int64_t k : win.constant_knots) {
+    m->SetConstant(traj.RotationKnot(k).coeffs().data());
+    m->SetConstant(traj.PositionKnot(k).data());
+  }
+  if (camera_) {
+    for (double* b : CameraBlocksHeldInPriors()) m->SetConstant(b);
+  }
+}
+
 void Estimator::Marginalize(Window* win) {
   spline::CubicTrajectory& traj = *trajectory_;
   factor::Marginalizer m;
@@ -654,53 +705,11 @@ void Estimator::Marginalize(Window* win) {
     double residual[2];
     if (r.cost->Evaluate(r.blocks.data(), residual, nullptr)) m.AddFactor(r.cost, r.loss, r.blocks);
   }
-  std::vector<double*> drop;
-  for (int64_t k = win->first_knot; k < win->first_knot + o_.eta; ++k) {
-    drop.push_back(traj.RotationKnot(k).coeffs().data());
-    drop.push_back(traj.PositionKnot(k).data());
-  }
-  // Persistent landmarks lost in this window leave the state (and the prior) here; only the
-  // priors and their own factors can hold their inverse distance.
-  if (std::any_of(persistent_.begin(), persistent_.end(), [](const auto& p) { return p.second.lost; })) {
-    std::set<const double*> held;
-    for (const auto* list : {&win->fixed, &win->persistent}) {
-      for (const auto& r : *list) held.insert(r.blocks.begin(), r.blocks.end());
-    }
-    for (auto& [id, pl] : persistent_) {
-      if (pl.lost && held.count(&pl.rho)) drop.push_back(&pl.rho);
-    }
-  }
-  if (win->index > 0) {
-    drop.push_back(BiasOf(win->index - 1).gyro.data());
-    drop.push_back(BiasOf(win->index - 1).accel.data());
-  }
+  const std::vector<double*> drop = BlocksToMarginalize(*win);
   const std::set<double*> knots(drop.begin(), drop.begin() + 2 * o_.eta);  // the marginalized control points
   Smoothing s;
   const bool smoothing = SmoothingWindows() > 0;
-  if (smoothing) {
-    // With the camera, the conditional that moves the marginalized knots later also follows the
-    // reprojection factors that touch them (landmarks, held knots and extrinsics fixed); the prior
-    // stays LiDAR-inertial: those observations are used again with the knots held. Factors whose
-    // landmark or observation left the keyframe window since the solve (outliers, the
-    // marginalized keyframe's landmarks) are not read: their inverse distance is gone. The
-    // inverse distances of those read are held.
-    for (size_t i = 0; i < win->visual.size(); ++i) {
-      const auto& r = win->visual[i];
-      const Window::VisualObs& v = win->visual_obs[i];
-      if (!keyframes_->Has(v.id, v.frame_ns, v.anchor_ns)) continue;
-      if (std::any_of(r.blocks.begin(), r.blocks.end(), [&](double* b) { return knots.count(b) > 0; })) {
-        m.AddConditionalFactor(r.cost, r.loss, r.blocks);
-        m.SetConstant(&keyframes_->Landmarks().at(v.id).rho);
-      }
-    }
-    for (int64_t k : win->constant_knots) {
-      m.SetConstant(traj.RotationKnot(k).coeffs().data());
-      m.SetConstant(traj.PositionKnot(k).data());
-    }
-    if (camera_) {
-      for (double* b : CameraBlocksHeldInPriors()) m.SetConstant(b);
-    }
-  }
+  if (smoothing) HoldInConditional(*win, knots, &m);
   std::unique_ptr<factor::PriorFactor> prior = m.Marginalize(drop, {}, smoothing ? &s.conditional : nullptr);
   if (!prior) log_.Warn("window ", win->index, ": marginalization failed; the next window starts without a prior");
   prior_ = std::move(prior);
