@@ -36,22 +36,78 @@ std::optional<int> FindCandidate(const std::vector<Keyscan>& keyscans, int curre
   return best;
 }
 
-IcpResult VerifyLoop(const std::vector<Keyscan>& keyscans, int current, int match, const LoopOptions& o) {
-  IcpResult r;
-  const Keyscan& cur = keyscans[static_cast<size_t>(current)];
+namespace {
+
+/// The keyscans around the candidate, none of those just before the current one, as one map.
+lidar::LocalMap Submap(const std::vector<Keyscan>& keyscans, int current, int match, const LoopOptions& o) {
   lidar::LocalMapOptions mo;
   mo.radius = 1e9;  // never pruned
   mo.knn = o.knn;
   mo.max_neighbor_distance = o.max_neighbor_distance;
   mo.plane_threshold = o.plane_threshold;
   lidar::LocalMap submap(mo);
-  // The keyscans around the candidate, none of those just before the current one.
   const int lo = std::max(0, match - o.submap_half_width);
   const int hi = std::min(current - o.min_index_gap, match + o.submap_half_width);
   for (int k = lo; k <= hi; ++k) {
     const Keyscan& ks = keyscans[static_cast<size_t>(k)];
     submap.AddKeyscan(ks.t_ns, ks.T_w_i, WorldPoints(ks));
   }
+  return submap;
+}
+
+/// The sums of one point-to-plane pass over the points (at R, t).
+struct IcpPass {
+  Eigen::Matrix<double, 6, 6> H = Eigen::Matrix<double, 6, 6>::Zero();
+  Eigen::Matrix<double, 6, 1> b = Eigen::Matrix<double, 6, 1>::Zero();
+  int inliers = 0;
+  double sq = 0.0;     ///< squared residuals
+  Eigen::Matrix3d nn = Eigen::Matrix3d::Zero(), rr = Eigen::Matrix3d::Zero();  ///< normals' and rotation Jacobians' spread
+  double p_sq = 0.0;   ///< squared point ranges
+};
+
+IcpPass PointToPlanePass(const std::vector<Eigen::Vector3f>& pts, const lidar::LocalMap& submap,
+                         const Eigen::Matrix3d& R, const Eigen::Vector3d& t, const LoopOptions& o) {
+  // Point-to-plane Gauss-Newton, right perturbation of R and additive t:
+  //   r = n^T (R p + t) + d,  dr/d theta = (p x R^T n)^T,  dr/dt = n^T.
+  IcpPass s;
+  for (const Eigen::Vector3f& pf : pts) {
+    const Eigen::Vector3d p = pf.cast<double>();
+    const Eigen::Vector3d q = R * p + t;
+    const auto plane = submap.FindPlane(q);
+    if (!plane) continue;
+    const double res = plane->normal.dot(q) + plane->d;
+    if (std::abs(res) > o.icp_max_residual) continue;
+    Eigen::Matrix<double, 6, 1> J;
+    J.head<3>() = p.cross(R.transpose() * plane->normal);
+    J.tail<3>() = plane->normal;
+    s.H += J * J.transpose();
+    s.b += J * res;
+    s.sq += res * res;
+    ++s.inliers;
+    s.nn += plane->normal * plane->normal.transpose();
+    s.rr += J.head<3>() * J.head<3>().transpose();
+    s.p_sq += p.squaredNorm();
+  }
+  return s;
+}
+
+/// Why the verified loop is refused (nullptr: accepted).
+const char* RefusedBecause(const IcpResult& r, double travelled, const LoopOptions& o) {
+  if (r.inlier_ratio < o.min_inlier_ratio) return "too few points on the submap's planes";
+  if (r.constraint < o.min_constraint) return "the matched planes leave a direction unconstrained";
+  if (!(r.rms < o.fitness_threshold)) return "fitness above the threshold";
+  if (r.correction_m > o.max_correction_m + o.max_correction_per_m * travelled || r.correction_rad > o.max_correction_rad) {
+    return "a correction larger than the drift can explain";
+  }
+  return nullptr;
+}
+
+}  // namespace
+
+IcpResult VerifyLoop(const std::vector<Keyscan>& keyscans, int current, int match, const LoopOptions& o) {
+  IcpResult r;
+  const Keyscan& cur = keyscans[static_cast<size_t>(current)];
+  const lidar::LocalMap submap = Submap(keyscans, current, match, o);
   const std::vector<Eigen::Vector3f>& pts = *cur.points_i;
   if (pts.empty() || submap.Empty()) {
     r.reason = "empty keyscan or submap";
@@ -59,68 +115,30 @@ IcpResult VerifyLoop(const std::vector<Keyscan>& keyscans, int current, int matc
   }
   Eigen::Matrix3d R = cur.T_w_i.linear();
   Eigen::Vector3d t = cur.T_w_i.translation();
-  int inliers = 0;
-  double sq = 0.0;
-  Eigen::Matrix3d nn = Eigen::Matrix3d::Zero(), rr = Eigen::Matrix3d::Zero();
-  double p_sq = 0.0;
+  IcpPass pass;
   for (r.iterations = 0; r.iterations < o.icp_iterations; ++r.iterations) {
-    // Point-to-plane Gauss-Newton, right perturbation of R and additive t:
-    //   r = n^T (R p + t) + d,  dr/d theta = (p x R^T n)^T,  dr/dt = n^T.
-    Eigen::Matrix<double, 6, 6> H = Eigen::Matrix<double, 6, 6>::Zero();
-    Eigen::Matrix<double, 6, 1> b = Eigen::Matrix<double, 6, 1>::Zero();
-    inliers = 0;
-    sq = 0.0;
-    nn.setZero();
-    rr.setZero();
-    p_sq = 0.0;
-    for (const Eigen::Vector3f& pf : pts) {
-      const Eigen::Vector3d p = pf.cast<double>();
-      const Eigen::Vector3d q = R * p + t;
-      const auto plane = submap.FindPlane(q);
-      if (!plane) continue;
-      const double res = plane->normal.dot(q) + plane->d;
-      if (std::abs(res) > o.icp_max_residual) continue;
-      Eigen::Matrix<double, 6, 1> J;
-      J.head<3>() = p.cross(R.transpose() * plane->normal);
-      J.tail<3>() = plane->normal;
-      H += J * J.transpose();
-      b += J * res;
-      sq += res * res;
-      ++inliers;
-      nn += plane->normal * plane->normal.transpose();
-      rr += J.head<3>() * J.head<3>().transpose();
-      p_sq += p.squaredNorm();
-    }
-    if (inliers < 6) break;
-    const Eigen::Matrix<double, 6, 1> dx = -(H + 1e-6 * Eigen::Matrix<double, 6, 6>::Identity()).ldlt().solve(b);
+    pass = PointToPlanePass(pts, submap, R, t, o);
+    if (pass.inliers < 6) break;
+    const Eigen::Matrix<double, 6, 1> dx = -(pass.H + 1e-6 * Eigen::Matrix<double, 6, 6>::Identity()).ldlt().solve(pass.b);
     R = R * so3::Exp(Eigen::Vector3d(dx.head<3>())).toRotationMatrix();
     t += dx.tail<3>();
     if (dx.head<3>().norm() < 1e-5 && dx.tail<3>().norm() < 1e-4) break;
   }
+  const int inliers = pass.inliers;
   r.T_w_i.linear() = R;
   r.T_w_i.translation() = t;
   r.inlier_ratio = static_cast<double>(inliers) / static_cast<double>(pts.size());
-  r.rms = inliers > 0 ? std::sqrt(sq / inliers) : 0.0;
+  r.rms = inliers > 0 ? std::sqrt(pass.sq / inliers) : 0.0;
   if (inliers > 0) {
-    const double c_t = Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(nn / inliers).eigenvalues().minCoeff();
-    const double c_r = Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(rr / p_sq).eigenvalues().minCoeff();
+    const double c_t = Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(pass.nn / inliers).eigenvalues().minCoeff();
+    const double c_r = Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(pass.rr / pass.p_sq).eigenvalues().minCoeff();
     r.constraint = std::min(c_t, c_r);
   }
   r.correction_m = (t - cur.T_w_i.translation()).norm();
   r.correction_rad = Eigen::AngleAxisd(cur.T_w_i.linear().transpose() * R).angle();
-  const double travelled = cur.path_m - keyscans[static_cast<size_t>(match)].path_m;
-  if (r.inlier_ratio < o.min_inlier_ratio) {
-    r.reason = "too few points on the submap's planes";
-  } else if (r.constraint < o.min_constraint) {
-    r.reason = "the matched planes leave a direction unconstrained";
-  } else if (!(r.rms < o.fitness_threshold)) {
-    r.reason = "fitness above the threshold";
-  } else if (r.correction_m > o.max_correction_m + o.max_correction_per_m * travelled ||
-             r.correction_rad > o.max_correction_rad) {
-    r.reason = "a correction larger than the drift can explain";
-  } else {
-    r.accepted = true;
-  }
+  const char* refused = RefusedBecause(r, cur.path_m - keyscans[static_cast<size_t>(match)].path_m, o);
+  if (refused) r.reason = refused;
+  r.accepted = refused == nullptr;
   return r;
 }
 
