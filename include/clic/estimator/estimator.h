@@ -382,6 +382,7 @@ class Estimator {
   std::optional<int64_t> first_motion_ns_;
   std::optional<spline::CubicTrajectory> trajectory_;
   int64_t t0_ = 0, dt_ns_, window_ns_;
+  double InvKnotDt() const { return 1e9 / static_cast<double>(dt_ns_); }  ///< 1 / knot spacing (1/s)
   int64_t next_window_ = 0;
   std::deque<ImuSample> imu_;
   std::vector<std::deque<LidarPoint>> features_;  ///< per LiDAR, time-sorted, not yet in a window

@@ -105,7 +105,7 @@ class Session {
   std::vector<Eigen::Vector3f> LocalMapPoints() const { return run_.estimator->Map().Points(); }
   std::vector<spline::TimedPose> CorrectedPoses() const { return run_.estimator->CorrectedPoses(); }
   const std::vector<Timing::Loop>& Loops() const { return run_.estimator->Timings().loops; }
-  /// How many times a second run replaced the first (0 or 1): trajectory.tum, LastFinalPoses and
+  /// How many times a second run replaced the first (0 or 1): trajectory.tum, Update::final_poses and
   /// the global map are then the second's.
   int Restarts() const { return restarts_; }
   /// Every time the run started over (divergence, time going back), oldest first.
@@ -171,8 +171,8 @@ class Session {
   /// Once the offsets have settled: starts the second run (or stops keeping if they hardly moved).
   void MaybeStartRerun();
   /// Feeds the second run for up to budget_s of wall time (< 0: until it has every message);
-  /// true once it has replaced the first.
-  bool CatchUp(double budget_s);
+  /// true once it has replaced the first (then *poses: all of the second run's final poses).
+  bool CatchUp(double budget_s, std::vector<spline::TimedPose>* poses = nullptr);
   /// The first run's record of the offsets up to the switch, the second's after it; with the
   /// counts and stage times of the runs that ended in a reset.
   Timing MergedTimings() const;
@@ -196,7 +196,6 @@ class Session {
   std::deque<ImuSample> recent_imu_;  ///< the last samples, for the prediction past the last solved window
   std::optional<Estimator::State> predicted_;
   int64_t predicted_stamp_ns_ = -1;
-  std::vector<spline::TimedPose> last_final_;
   int64_t first_ns_ = -1, last_ns_ = -1;
   bool finished_ = false;
   bool keeping_ = false;  ///< the messages are kept for a second run

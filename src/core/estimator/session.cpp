@@ -235,7 +235,6 @@ void Session::StartOver(const std::string& cause, const std::string& what, int64
   first_run_.reset();
   predicted_.reset();
   recent_imu_.clear();
-  last_final_.clear();
   run_.estimator = std::move(next);
   run_.map_loops = 0;
   if (new_segment) {
@@ -264,17 +263,15 @@ Session::Update Session::Process() {
     StartOver(divergence.cause, divergence.what, divergence.t_ns, false);
   } else {
     if (u.windows > 0) {
-      last_final_ = final_poses;
       Repredict();
       if (keeping_) MaybeStartRerun();
     }
     if (!offsets_settled_ && u.windows > 0 && run_.estimator->TimeOffsetsSettled()) {
       u.offsets_settled = offsets_settled_ = true;  // once per session
     }
-    if (rerun_ && CatchUp(o_.rerun_slice_s > 0.0 ? o_.rerun_slice_s : -1.0)) {
+    if (rerun_ && CatchUp(o_.rerun_slice_s > 0.0 ? o_.rerun_slice_s : -1.0, &final_poses)) {
       u.windows = std::max(u.windows, 1);
       u.restarted = true;
-      final_poses = last_final_;
     }
   }
   u.final_poses = std::move(final_poses);
@@ -366,7 +363,7 @@ void Session::MaybeStartRerun() {
   if (const auto x = first.LatestState()) rerun_->run.estimator->HoldTimeOffsetsUntil(x->t_ns);
 }
 
-bool Session::CatchUp(double budget_s) {
+bool Session::CatchUp(double budget_s, std::vector<spline::TimedPose>* poses) {
   using Clock = std::chrono::steady_clock;
   const Clock::time_point t_start = Clock::now();
   Rerun& r = *rerun_;
@@ -399,7 +396,7 @@ bool Session::CatchUp(double budget_s) {
   if (run_.estimator->HasCamera()) r.run.estimator->AdoptTracker(run_.estimator->ReleaseTracker());
   pending_slots_.clear();
   run_ = std::move(r.run);  // the first run's estimator (and its front end thread) ends here
-  last_final_ = std::move(r.poses);
+  if (poses) *poses = std::move(r.poses);
   log_.Info("time offsets: the second run has caught up after ",
             SecondsSince(r.started), " s (", r.busy_s,
             " s of it catching up) and replaces the first");

@@ -341,7 +341,7 @@ void Estimator::BridgeImuGap(Window* win) {
   // At the start, the middle and the end of each segment (measured: without it, or at the middles
   // alone, the end knot of a window in a 0.3 s gap went off to 17-1000 m/s).
   spline::CubicTrajectory& traj = *trajectory_;
-  const double inv_dt = 1e9 / static_cast<double>(dt_ns_);
+  const double inv_dt = InvKnotDt();
   const Eigen::Vector3d v0 = *traj.Velocity(win->begin_ns), w0 = *traj.AngularVelocity(win->begin_ns);
   for (int64_t seg = std::max<int64_t>(0, win->first_knot); seg + 3 <= win->last_knot; ++seg) {
     const auto blocks = SegmentBlocks(traj, seg);
@@ -356,7 +356,7 @@ void Estimator::BridgeImuGap(Window* win) {
 
 void Estimator::HoldStill(Window* win) {
   spline::CubicTrajectory& traj = *trajectory_;
-  const double inv_dt = 1e9 / static_cast<double>(dt_ns_);
+  const double inv_dt = InvKnotDt();
   ++timing_.still_windows;
   for (int64_t seg = std::max<int64_t>(0, win->first_knot); seg + 3 <= win->last_knot; ++seg) {
     win->owned.push_back(std::make_unique<factor::VelocityFactor>(Eigen::Vector3d::Zero(), 0.5, inv_dt, kStillSigma));
@@ -367,7 +367,7 @@ void Estimator::HoldStill(Window* win) {
 
 void Estimator::AnchorFirstWindow(Window* win) {
   spline::CubicTrajectory& traj = *trajectory_;
-  const double inv_dt = 1e9 / static_cast<double>(dt_ns_);
+  const double inv_dt = InvKnotDt();
   Bias& bias = BiasOf(0);
   // Anchors of the first window: the initial pose (gauge: position and yaw; with the gravity
   // estimated, the world keeps the initial attitude and the gravity tilts instead), standing
@@ -412,7 +412,7 @@ void Estimator::AnchorFirstWindow(Window* win) {
 
 void Estimator::InitializeNewKnots(int64_t w, int64_t first_new, size_t num_imu, Window* win) {
   spline::CubicTrajectory& traj = *trajectory_;
-  const double inv_dt = 1e9 / static_cast<double>(dt_ns_);
+  const double inv_dt = InvKnotDt();
   const Eigen::Vector3d g = Gravity();
   Bias& bias = BiasOf(w);
   // Fig. 5: only the new control points move, under the IMU factors and the velocity that the
@@ -495,7 +495,7 @@ void Estimator::Associate(Window* win) const {
   win->lidar_owned.clear();
   win->num_associated = 0;
   if (map_->Empty()) return;
-  const double inv_dt = 1e9 / static_cast<double>(dt_ns_);
+  const double inv_dt = InvKnotDt();
   // Points grouped by (LiDAR, segment): one residual block per group.
   std::map<std::pair<int, int64_t>, std::vector<factor::LidarSegmentFactor::Point>> groups;
   for (const auto& [lidar, pt] : win->points) {
