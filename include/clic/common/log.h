@@ -10,6 +10,31 @@
 
 namespace clic {
 
+namespace log_detail {
+// One argument of a log line into the stream. The common types go through these non-template
+// functions (log.cpp): a log line's `os << a << b ...` chain would otherwise resolve operator<<
+// against every overload the translation unit has seen (Eigen's, OpenCV's, PCL's) for each argument
+// of each distinct call, most of the compile time of the estimator's files.
+void Put(std::ostream& os, const char* v);
+void Put(std::ostream& os, std::string_view v);
+void Put(std::ostream& os, const std::string& v);
+void Put(std::ostream& os, char v);
+void Put(std::ostream& os, bool v);
+void Put(std::ostream& os, int v);
+void Put(std::ostream& os, unsigned v);
+void Put(std::ostream& os, long v);
+void Put(std::ostream& os, unsigned long v);
+void Put(std::ostream& os, long long v);
+void Put(std::ostream& os, unsigned long long v);
+void Put(std::ostream& os, float v);
+void Put(std::ostream& os, double v);
+/// Any other type: its own operator<<.
+template <typename T>
+void Put(std::ostream& os, const T& v) {
+  os << v;
+}
+}  // namespace log_detail
+
 enum class LogLevel { kDebug = 0, kInfo = 1, kWarn = 2, kError = 3 };
 
 /// Name of a level ("debug", "info", "warn", "error").
@@ -57,7 +82,7 @@ class Logger {
   void LogArgs(LogLevel level, const Args&... args) const {
     if (!Enabled(level)) return;
     std::ostringstream os;
-    (os << ... << args);
+    (log_detail::Put(os, args), ...);
     Log(level, os.str());
   }
 

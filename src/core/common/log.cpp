@@ -1,8 +1,25 @@
 #include "clic/common/log.h"
 
 #include <cstdio>
+#include <ostream>
 
 namespace clic {
+
+namespace log_detail {
+void Put(std::ostream& os, const char* v) { os << v; }
+void Put(std::ostream& os, std::string_view v) { os << v; }
+void Put(std::ostream& os, const std::string& v) { os << v; }
+void Put(std::ostream& os, char v) { os << v; }
+void Put(std::ostream& os, bool v) { os << v; }
+void Put(std::ostream& os, int v) { os << v; }
+void Put(std::ostream& os, unsigned v) { os << v; }
+void Put(std::ostream& os, long v) { os << v; }
+void Put(std::ostream& os, unsigned long v) { os << v; }
+void Put(std::ostream& os, long long v) { os << v; }
+void Put(std::ostream& os, unsigned long long v) { os << v; }
+void Put(std::ostream& os, float v) { os << v; }
+void Put(std::ostream& os, double v) { os << v; }
+}  // namespace log_detail
 
 const char* LogLevelName(LogLevel level) {
   switch (level) {
