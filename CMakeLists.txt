@@ -68,7 +68,10 @@ add_library(clic_core
   src/core/factor/marginalization.cpp
   src/core/factor/pose_factors.cpp
   src/core/factor/visual_factor.cpp
+  src/core/estimator/health_monitor.cpp
+  src/core/estimator/image_front_end.cpp
   src/core/estimator/imu_initializer.cpp
+  src/core/estimator/time_offset_calibrator.cpp
   src/core/estimator/imu_residual_noise.cpp
   src/core/estimator/estimator.cpp
   src/core/estimator/visual_update.cpp
@@ -76,6 +79,7 @@ add_library(clic_core
   src/core/estimator/options_io.cpp
   src/core/estimator/output_files.cpp
   src/core/estimator/session.cpp
+  src/core/estimator/loop_closer.cpp
   src/core/estimator/loop_update.cpp
   src/core/lidar/deskew.cpp
   src/core/lidar/feature_extractor.cpp

@@ -34,8 +34,13 @@
 
 #include "clic/common/log.h"
 #include "clic/common/types.h"
+#include "clic/estimator/health_monitor.h"
+#include "clic/estimator/image_front_end.h"
 #include "clic/estimator/imu_residual_noise.h"
+#include "clic/estimator/loop_closer.h"
 #include "clic/estimator/options.h"
+#include "clic/estimator/time_offset_calibrator.h"
+#include "clic/estimator/timing.h"
 #include "clic/factor/marginalization.h"
 #include "clic/loop/loop_closure.h"
 #include "clic/spline/fit.h"
@@ -48,71 +53,6 @@ class Problem;
 }
 
 namespace clic::estimator {
-
-/// Accumulated wall time per stage (s) and counters.
-struct Timing {
-  std::map<std::string, double> stage_s;
-  int windows = 0;
-  int64_t lidar_factors = 0;
-  int64_t imu_factors = 0;
-  int64_t solves = 0, solver_iterations = 0, unconverged = 0;
-  int64_t failed_solves = 0;  ///< solves that ended in FAILURE or with an unusable solution
-  int64_t still_windows = 0;  ///< windows held still after the static initialization
-  int64_t images = 0, visual_factors = 0, visual_outliers = 0, landmarks_triangulated = 0;
-  /// Of the outliers: observations whose landmark could not be projected into their frame at the
-  /// start of a solve (behind or beside a fisheye's projectable region; see DropUnprojectable).
-  int64_t visual_unprojectable = 0;
-  int64_t landmarks_lidar_depth = 0;  ///< of those, with a depth prior from the LiDAR map
-  /// imu.adaptive_noise: the IMU factors' sigmas over the white noise, summed over the windows
-  /// (mean = sum / windows) and their largest.
-  double imu_gyro_scale_sum = 0.0, imu_accel_scale_sum = 0.0, imu_gyro_scale_max = 1.0, imu_accel_scale_max = 1.0;
-  int64_t landmarks_persistent = 0;   ///< far landmarks kept past their anchor (visual.persistent_min_depth)
-  int64_t persistent_observations = 0;
-  /// The visual front end ran on its own thread: its time overlaps the others' (not in the wall time).
-  bool frontend_thread = false;
-  /// estimator.opt_time_offset: the time offsets after each window (window end, t_I, t_C; s) and
-  /// whether they were estimated in it (after estimator.time_offset_delay_s).
-  struct TimeOffsets {
-    int64_t t_ns;
-    double imu, camera;
-    bool estimated;
-  };
-  std::vector<TimeOffsets> time_offsets;
-  /// estimator.time_offset_rerun (Session): the data time (s from the first message) at which the
-  /// run started again with the settled offsets, and the windows the first run had solved.
-  std::optional<double> restart_data_s;
-  int first_run_windows = 0;
-  /// loop.enable: every accepted loop, and how many candidates were verified and refused.
-  struct Loop {
-    int64_t t_ns = 0;                      ///< end of the window after which it was applied
-    int64_t current_ns = 0, match_ns = 0;  ///< the two keyscans' times
-    Eigen::Vector3d p_current = Eigen::Vector3d::Zero(), p_match = Eigen::Vector3d::Zero();  ///< corrected
-    double rms = 0.0, inlier_ratio = 0.0;  ///< ICP fitness
-    double correction_m = 0.0, correction_rad = 0.0;  ///< of the current keyscan's pose
-    double icp_s = 0.0, graph_s = 0.0, spline_s = 0.0, apply_s = 0.0;
-    double wall_s = 0.0;          ///< from the start of the verification to its application
-    int windows_meanwhile = 0;    ///< windows the odometry solved meanwhile
-  };
-  std::vector<Loop> loops;
-  int64_t loop_candidates = 0, loop_refusals = 0;
-  /// Faults met (each reported once in the log; counted here): IMU gaps beyond
-  /// health.max_imu_gap_s, windows a LiDAR or the camera was silent in, scans and images dropped
-  /// for a clock far off the IMU's.
-  int64_t imu_gaps = 0, lidar_silent_windows = 0, camera_silent_windows = 0, clock_skew_drops = 0;
-  /// Session: every time the run started over (a divergence, or time going back).
-  struct Reset {
-    int64_t t_ns = 0;   ///< stamp of the message that triggered it (or the diverged window's end)
-    std::string cause;  ///< "velocity", "bias", "nonfinite", "solver", "association", "imu-only", "time-jump"
-    std::string what;   ///< the log line's detail
-    bool seeded = false;  ///< re-initialized from the last healthy state (else a static initialization)
-  };
-  std::vector<Reset> resets;
-  double Total() const {
-    double t = 0.0;
-    for (const auto& [name, s] : stage_s) t += s;
-    return t;
-  }
-};
 
 class Estimator {
  public:
@@ -139,7 +79,7 @@ class Estimator {
   /// Hands the image tracker over (with its last image and its feature ids) to an estimator that
   /// goes on from here (AdoptTracker): after FinishTracking, its thread stops; no image after.
   std::unique_ptr<visual::FeatureTracker> ReleaseTracker();
-  void AdoptTracker(std::unique_ptr<visual::FeatureTracker> tracker) { tracker_ = std::move(tracker); }
+  void AdoptTracker(std::unique_ptr<visual::FeatureTracker> tracker) { front_end_->Adopt(std::move(tracker)); }
   /// Solves every window whose data is complete; returns how many were solved.
   int Process();
 
@@ -150,27 +90,16 @@ class Estimator {
   std::vector<spline::TimedPose> TakeRemainingPoses();
 
   /// The state at the end of the last solved window (for prediction past it).
-  struct State {
-    int64_t t_ns = 0;
-    Eigen::Quaterniond q_w_i = Eigen::Quaterniond::Identity();
-    Eigen::Vector3d p_w_i = Eigen::Vector3d::Zero();
-    Eigen::Vector3d v_w = Eigen::Vector3d::Zero();
-    Eigen::Vector3d gyro_bias = Eigen::Vector3d::Zero();
-    Eigen::Vector3d accel_bias = Eigen::Vector3d::Zero();
-    Eigen::Vector2d gravity_tilt = Eigen::Vector2d::Zero();
-  };
+  using State = WindowState;
   std::optional<State> LatestState() const;
   /// Divergence (health.*): a window's state beyond physical bounds, its solve failed, the map
   /// alignment lost or the IMU alone for too long. The estimator then solves no more windows and
   /// emits no more poses (those final before the diverged window are still taken); the Session
   /// starts a new one. cause: see Timing::Reset.
-  struct Divergence {
-    int64_t t_ns = 0;  ///< end of the window it was detected in
-    std::string cause, what;
-  };
-  const std::optional<Divergence>& Diverged() const { return divergence_; }
+  using Divergence = estimator::Divergence;
+  const std::optional<Divergence>& Diverged() const { return health_.Diverged(); }
   /// The state at the end of the last window that passed every health check (nullopt: none yet).
-  const std::optional<State>& LastHealthyState() const { return healthy_; }
+  const std::optional<State>& LastHealthyState() const { return health_.LastHealthy(); }
   /// Starts the trajectory from this state instead of a static initialization (a re-initialization
   /// after a divergence); call before any measurement.
   void Seed(const InitialState& state);
@@ -196,7 +125,7 @@ class Estimator {
   const lidar::LocalMap& Map() const;
   bool HasCamera() const { return camera_ != nullptr; }
   /// The features of the last tracked image (empty without a camera).
-  const visual::TrackedFrame& LastTrackedFrame() const { return last_tracked_; }
+  const visual::TrackedFrame& LastTrackedFrame() const;
   /// World positions of the triangulated landmarks of the keyframe window.
   std::vector<Eigen::Vector3d> Landmarks() const;
   /// The current biases (of the last solved window).
@@ -212,19 +141,16 @@ class Estimator {
   /// estimator.opt_time_offset: t_I moved by less than 0.5 ms over the last second of windows that
   /// estimated it, and t_C (with a camera) has been aligned by rotation and still follows t_I or,
   /// since it stopped, moved by less than that too.
-  bool TimeOffsetsSettled() const;
+  bool TimeOffsetsSettled() const { return offsets_.Settled(); }
   /// estimator.time_offset_rerun (Session): the configured offsets are what the data up to t_ns
   /// (LiDAR clock) settled on. They are held over it (estimated again from the same data they
   /// would only take the first motion's pull again) and estimated after it; t_C is not aligned
   /// by rotation again.
-  void HoldTimeOffsetsUntil(int64_t t_ns) {
-    hold_offsets_until_ns_ = t_ns;
-    camera_time_aligned_ = true;
-  }
+  void HoldTimeOffsetsUntil(int64_t t_ns) { offsets_.HoldUntil(t_ns); }
   /// Every pose emitted so far, again from the current trajectory (after loop corrections).
   std::vector<spline::TimedPose> CorrectedPoses() const;
   /// loop.enable: every keyscan's time and IMU pose, as corrected by the loops so far (oldest first).
-  std::vector<std::pair<int64_t, Eigen::Isometry3d>> KeyscanPoses() const;
+  std::vector<std::pair<int64_t, Eigen::Isometry3d>> KeyscanPoses() const { return loops_.KeyscanPoses(); }
   /// loop.enable: waits for a loop correction in progress and applies it.
   void FinishLoops();
   /// Whether the gravity's tilt is a state (estimator.gravity_tilt_sigma > 0) or held at zero.
@@ -241,12 +167,7 @@ class Estimator {
     std::vector<LidarPoint> points;
   };
   struct Window;  // the factors of one window (defined in window.h)
-  struct Frame {  ///< a tracked image waiting for its window
-    int64_t t_ns;  ///< stamp (camera clock)
-    std::vector<uint64_t> ids;
-    std::vector<Eigen::Vector2d> uv;
-    std::vector<Eigen::Vector3d> bearings;
-  };
+  using Frame = ImageFrontEnd::Frame;  ///< a tracked image waiting for its window
 
   int64_t WindowStart(int64_t w) const { return t0_ + w * window_ns_; }
   bool Ready(int64_t w) const;
@@ -254,20 +175,12 @@ class Estimator {
   void StartAt(const InitialState& init);
   /// After a solve: the IMU factors' residuals update the noise of the next window's.
   void UpdateImuNoise(const Window& win);
-  /// After a solve: the health checks (health.*), the silent sensors' reports, the last healthy state.
+  /// After a solve: the health checks (HealthMonitor) on what the window tells them.
   void CheckHealth(const Window& win);
-  /// Its parts: the sensors silent in this window (logged, counted) ...
-  void ReportSilentSensors(const Window& win);
-  /// ... and the share of LiDAR points associated against the usual one: true if it is low
-  /// (bad_association_s_ counts how long).
-  bool TrackAssociation(const Window& win);
-  void Diverge(int64_t t_ns, const std::string& cause, const std::string& what);
   void Solve(int64_t w);
   /// The window's IMU samples and LiDAR points (those taken from the buffers; thinned to
   /// max_points_per_window).
   void CollectMeasurements(Window* win);
-  /// After a solved window: time_offsets.csv's row and the last second's estimates (settling).
-  void RecordTimeOffsets(const Window& win);
   void ExtendAndInitialize(int64_t w, Window* win);
   // Its parts, in the order their factors are added:
   void AddImuFactors(int64_t w, Window* win);  ///< one per sample
@@ -296,15 +209,9 @@ class Estimator {
   // visual_update.cpp
   /// Whether an image stamp is newer than the last one (logs and counts the drop otherwise).
   bool NewerImage(int64_t t_ns);
-  /// Decodes a compressed image and checks its size against the camera's (either thread); false
-  /// with a log key and the reason if it must be dropped.
-  bool DecodeAndCheck(Image* image, std::string* key, std::string* error) const;
-  bool SizeFits(const Image& image, std::string* error) const;  ///< of a decoded image
   void DropImage(const std::string& key, const std::string& error);
   /// Takes the features of an accepted image into the frames waiting for their window.
   void AddFrame(visual::TrackedFrame tracked);
-  /// The front-end thread: tracks the queued images in order.
-  void TrackerLoop();
   /// Adds the frames the thread has tracked; waits until every queued image exposed before
   /// end_ns is among them (end_ns = min: no waiting).
   void AwaitFrames(int64_t end_ns);
@@ -354,15 +261,8 @@ class Estimator {
   /// (visual::AlignCameraTime), which moves t_C there if it finds a clear minimum. What it finds
   /// is t_C relative to t_I: until t_I has settled, t_C follows it (held in the solves).
   void AlignCameraTimeOffset(Window* win);
-  /// Whether t_I was estimated over the last second and moved by less than 0.5 ms in it.
-  bool ImuTimeOffsetSettled() const;
-  size_t WindowsPerSecond() const { return static_cast<size_t>(std::ceil(1.0 / NsToSec(window_ns_))); }
-  /// Keeps the rays tracked from the previous image for AlignCameraTimeOffset.
-  void CollectRayPair(const Frame& f);
   /// An IMU sample's time on the LiDAR's clock (its stamp + t_I).
   int64_t ImuTime(int64_t stamp_ns) const { return stamp_ns + SecToNs(imu_time_offset_); }
-  /// Whether t_I is a state in window w (estimator.opt_time_offset, after its delay).
-  bool EstimatesTimeOffset(int64_t w) const;
   /// The information the window's IMU factors hold on t_I at its initial state (s^-2: sum of the
   /// whitened residuals' squared derivatives). Standing still, or turning at a constant rate, it
   /// is ~0: the offsets are held in such a window instead of wandering with the prior's walk.
@@ -377,9 +277,6 @@ class Estimator {
   ImuResidualNoise imu_noise_;  ///< the IMU factors' noise (imu.adaptive_noise)
   std::optional<InitialState> init_;
   bool still_ = true;  ///< no motion since the static initialization (init.motion_sigmas)
-  /// Start of the window the first motion was seen in (a seeded start: its start); the time
-  /// offsets are estimated from estimator.time_offset_delay_s after it.
-  std::optional<int64_t> first_motion_ns_;
   std::optional<spline::CubicTrajectory> trajectory_;
   int64_t t0_ = 0, dt_ns_, window_ns_;
   double InvKnotDt() const { return 1e9 / static_cast<double>(dt_ns_); }  ///< 1 / knot spacing (1/s)
@@ -410,28 +307,20 @@ class Estimator {
   int64_t final_ns_ = 0;
   Timing timing_;
   int64_t dropped_imu_ = 0, dropped_scans_ = 0;
-  // Health (CheckHealth).
-  std::optional<Divergence> divergence_;
-  std::optional<State> healthy_;
+  HealthMonitor health_;
+  TimeOffsetCalibrator offsets_;  ///< when t_I and t_C are states, their settling, t_C's alignment
   bool have_extero_ = false;        ///< a LiDAR scan or an image has been accepted
-  int64_t last_extero_ns_ = 0;      ///< end of the last window with LiDAR points or visual factors
-  double bad_association_s_ = 0.0;  ///< windows in a row with too few associations (s)
-  double usual_association_ = -1.0;  ///< the associated fraction of the windows before (~1 s average; < 0: none yet)
-  int failed_solves_ = 0;           ///< windows in a row whose solve failed
-  std::vector<int64_t> lidar_silent_since_;  ///< per LiDAR: start of its silence (-1: delivering)
-  int64_t camera_silent_since_ = -1;
   std::vector<NewKeyscan> new_keyscans_;
   std::vector<Eigen::Vector3d> last_scan_w_;
   int64_t last_scan_end_ns_ = 0;
   // camera
   std::shared_ptr<const visual::CameraModel> camera_;
-  std::unique_ptr<visual::FeatureTracker> tracker_;
+  std::unique_ptr<ImageFrontEnd> front_end_;  ///< with a camera
   std::unique_ptr<visual::KeyframeWindow> keyframes_;
   std::unique_ptr<ceres::LossFunction> visual_loss_;  ///< of every reprojection factor (null: none)
   Eigen::Quaterniond q_ic_ = Eigen::Quaterniond::Identity();
   Eigen::Vector3d t_ic_ = Eigen::Vector3d::Zero();
   double camera_time_offset_ = 0.0;
-  std::deque<Frame> frames_;          ///< tracked, not yet in a window
   /// Landmarks kept past their anchor keyframe (visual.persistent_min_depth): the anchor's camera
   /// pose held, the inverse distance a state (in the prior between windows).
   struct PersistentLandmark {
@@ -444,53 +333,12 @@ class Estimator {
   std::map<uint64_t, PersistentLandmark> persistent_;  ///< node-stable: rho's address is a block
   std::deque<ImuSample> recent_gyro_;  ///< the last second of IMU samples (feature prediction)
   int64_t last_image_ns_ = std::numeric_limits<int64_t>::min();  ///< stamp of the newest image
-  visual::TrackedFrame last_tracked_;
-  // The coarse camera time alignment (estimator.opt_time_offset): the rays tracked between
-  // consecutive images until it is done, and when it was last tried.
-  static constexpr double kRayPairSpanS = 4.0;  ///< the rays of the last this many seconds
-  std::deque<visual::RayPair> ray_pairs_;
-  std::optional<Frame> ray_prev_;
-  bool camera_time_aligned_ = false;
-  int64_t hold_offsets_until_ns_ = std::numeric_limits<int64_t>::min();  ///< HoldTimeOffsetsUntil
-  std::optional<double> camera_minus_imu_;  ///< t_C - t_I found by the alignment while t_C follows t_I
-  std::deque<double> recent_imu_offsets_;   ///< t_I after each of the last second's windows that estimated it
-  std::deque<double> recent_camera_offsets_;  ///< t_C likewise, since it stopped following t_I
-  int64_t camera_time_align_tried_ns_ = std::numeric_limits<int64_t>::min();
-  int64_t dropped_images_ = 0;
-  bool record_frames_ = false;                     ///< RecordTrackedFrames
-  std::vector<visual::TrackedFrame> recorded_frames_;
   // Loop closure (loop.enable; loop_update.cpp).
-  struct LoopJob;
-  std::vector<loop::Keyscan> keyscans_;
-  double path_m_ = 0.0;
-  std::unique_ptr<LoopJob> loop_job_;
-  std::optional<int64_t> loop_tried_ns_;  ///< when a candidate was last verified
+  LoopCloser loops_;
   int64_t first_output_ns_ = -1;
-  /// Records a keyscan for loop detection.
-  void AddLoopKeyscan(int64_t t_ns, const Eigen::Isometry3d& T_w_i, const std::vector<Eigen::Vector3d>& points_w);
   /// After each window: applies a finished correction, or starts the verification of a candidate.
   void UpdateLoop(int64_t now_ns);
   void ApplyLoop(const loop::LoopCorrection& c, int64_t now_ns);
-  // The front-end thread (camera.frontend_thread). The main thread queues (image, predicted
-  // rotation) jobs and takes the tracked frames in order; track_queued_ (main thread only) holds
-  // the stamps queued and not yet taken.
-  struct TrackJob {
-    Image image;
-    std::optional<Eigen::Quaterniond> R_prev_cur;
-  };
-  std::thread tracker_thread_;
-  std::mutex track_mu_;
-  std::condition_variable track_cv_;
-  std::deque<TrackJob> track_jobs_;              ///< guarded by track_mu_
-  struct TrackResult {
-    visual::TrackedFrame frame;
-    std::string key, error;  ///< a dropped image: why (logged once per key by the main thread)
-  };
-  std::deque<TrackResult> track_done_;           ///< guarded by track_mu_
-  std::optional<Eigen::Quaterniond> carried_rotation_;  ///< tracker thread only: of a dropped image
-  double track_seconds_ = 0.0;                   ///< tracking time not yet in timing_ (track_mu_)
-  bool track_stop_ = false;                      ///< guarded by track_mu_
-  std::deque<int64_t> track_queued_;
 };
 
 }  // namespace clic::estimator

@@ -8,7 +8,6 @@
 #include <chrono>
 #include <stdexcept>
 
-#include "loop_job.h"
 #include "window.h"
 #include "clic/factor/so3_manifold.h"
 #include "clic/lidar/deskew.h"
@@ -27,9 +26,13 @@ Estimator::Estimator(const EstimatorOptions& options, Logger logger)
       features_(options.lidars.size()),
       lidar_end_ns_(options.lidars.size(), std::numeric_limits<int64_t>::min()),
       map_(std::make_unique<lidar::LocalMap>(options.map)),
-      so3_(std::make_unique<So3Manifold>()) {
+      so3_(std::make_unique<So3Manifold>()),
+      health_(options.health, options.lidars.size(), window_ns_, log_),
+      offsets_({options.opt_time_offset, options.camera.has_value(), options.time_offset_delay_s,
+                options.camera ? options.camera->time_offset_search_s : 0.0, window_ns_},
+               log_),
+      loops_(options.loop) {
   imu_time_offset_ = o_.imu.time_offset;
-  lidar_silent_since_.assign(o_.lidars.size(), -1);
   for (const LidarSensorOptions& l : o_.lidars) {
     q_il_.emplace_back(l.T_imu_lidar.linear());
     t_il_.push_back(l.T_imu_lidar.translation());
@@ -38,7 +41,7 @@ Estimator::Estimator(const EstimatorOptions& options, Logger logger)
     std::string error;
     camera_ = visual::MakeCameraModel(o_.camera->Params(), &error);
     if (!camera_) throw std::invalid_argument("camera: " + error);
-    tracker_ = std::make_unique<visual::FeatureTracker>(o_.camera->tracker, camera_);
+    front_end_ = std::make_unique<ImageFrontEnd>(o_.camera->tracker, camera_);
     keyframes_ = std::make_unique<visual::KeyframeWindow>(o_.camera->keyframes);
     q_ic_ = Eigen::Quaterniond(o_.camera->T_imu_cam.linear()).normalized();
     t_ic_ = o_.camera->T_imu_cam.translation();
@@ -49,38 +52,24 @@ Estimator::Estimator(const EstimatorOptions& options, Logger logger)
   }
 }
 
-Estimator::~Estimator() {
-  if (!tracker_thread_.joinable()) return;
-  {
-    std::lock_guard<std::mutex> lock(track_mu_);
-    track_stop_ = true;
-  }
-  track_cv_.notify_all();
-  tracker_thread_.join();
-}
+Estimator::~Estimator() = default;
 
 std::unique_ptr<visual::FeatureTracker> Estimator::ReleaseTracker() {
   FinishTracking();
-  if (tracker_thread_.joinable()) {
-    {
-      std::lock_guard<std::mutex> lock(track_mu_);
-      track_stop_ = true;
-    }
-    track_cv_.notify_all();
-    tracker_thread_.join();
-  }
-  return std::move(tracker_);
+  return front_end_->Release();
 }
 
 void Estimator::RecordTrackedFrames(bool on) {
-  record_frames_ = on;
-  if (!on) std::vector<visual::TrackedFrame>().swap(recorded_frames_);
+  if (front_end_) front_end_->Record(on);
 }
 
 std::vector<visual::TrackedFrame> Estimator::TakeTrackedFrames() {
-  std::vector<visual::TrackedFrame> out;
-  out.swap(recorded_frames_);
-  return out;
+  return front_end_ ? front_end_->TakeRecorded() : std::vector<visual::TrackedFrame>{};
+}
+
+const visual::TrackedFrame& Estimator::LastTrackedFrame() const {
+  static const visual::TrackedFrame kNone;
+  return front_end_ ? front_end_->LastTracked() : kNone;
 }
 
 const lidar::LocalMap& Estimator::Map() const { return *map_; }
@@ -134,7 +123,7 @@ void Estimator::AddImu(const ImuSample& s) {
     recent_gyro_.push_back(s);
     // A second for the tracker's prediction; with the camera's time offset to align, the span its
     // rays are collected over and the offsets searched.
-    const double keep_s = o_.opt_time_offset && !camera_time_aligned_ ? kRayPairSpanS + 3.0 : 1.0;
+    const double keep_s = o_.opt_time_offset && !offsets_.CameraAligned() ? TimeOffsetCalibrator::kRayPairSpanS + 3.0 : 1.0;
     while (recent_gyro_.front().t_ns < s.t_ns - SecToNs(keep_s)) recent_gyro_.pop_front();
   }
   if (init_ && next_window_ == 0 && !have_extero_ && s.t_ns - t0_ > SecToNs(5.0)) {
@@ -156,7 +145,10 @@ void Estimator::AddImu(const ImuSample& s) {
       while (!f.empty() && f.front().t_ns < keep_from) f.pop_front();
     }
     while (!pending_.empty() && pending_.front().end_ns < keep_from - SecToNs(1.0)) pending_.pop_front();
-    while (!frames_.empty() && ImageTime(frames_.front().t_ns) < keep_from) frames_.pop_front();
+    if (front_end_) {
+      std::deque<Frame>& frames = front_end_->Waiting();
+      while (!frames.empty() && ImageTime(frames.front().t_ns) < keep_from) frames.pop_front();
+    }
     return;
   }
   StartAt(*init_);
@@ -179,10 +171,10 @@ void Estimator::StartAt(const InitialState& init) {
   gravity_tilt_ = init.gravity_tilt;
   still_ = !init.seeded;
   // Without a stillness test (init.motion_sigmas 0) the motion is taken to start at once.
-  if (init.seeded || !(o_.init.motion_sigmas > 0.0)) first_motion_ns_ = t0_;
+  if (init.seeded || !(o_.init.motion_sigmas > 0.0)) offsets_.MotionStarted(t0_);
   next_output_ns_ = t0_;
   final_ns_ = t0_;
-  last_extero_ns_ = t0_;
+  health_.Start(t0_);
   while (!imu_.empty() && imu_.front().t_ns < t0_) imu_.pop_front();
 }
 
@@ -237,11 +229,6 @@ void Estimator::AddPlanarScan(lidar::PlanarScan scan) {
   timing_.stage_s["others"] += std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
 }
 
-bool Estimator::EstimatesTimeOffset(int64_t w) const {
-  return o_.opt_time_offset && first_motion_ns_ && WindowStart(w) - *first_motion_ns_ >= SecToNs(o_.time_offset_delay_s) &&
-         WindowStart(w) >= hold_offsets_until_ns_;
-}
-
 bool Estimator::Ready(int64_t w) const {
   if (!trajectory_ || imu_.empty()) return false;
   const int64_t end = WindowStart(w + 1);
@@ -265,7 +252,7 @@ bool Estimator::Ready(int64_t w) const {
 int Estimator::Process() {
   int solved = 0;
   AwaitFrames(std::numeric_limits<int64_t>::min());  // what the front-end thread has done so far
-  while (!divergence_ && Ready(next_window_)) {
+  while (!health_.Diverged() && Ready(next_window_)) {
     AwaitFrames(WindowStart(next_window_ + 1));
     Solve(next_window_++);
     ++solved;
@@ -287,9 +274,9 @@ void Estimator::UpdateMap(int64_t final_ns) {
       last_scan_end_ns_ = scan.end_ns;
       // Not while the association is failing (health.min_association_ratio): a scan that does
       // not match the map would enter it where the estimate is wrong and hide the failure.
-      if (bad_association_s_ == 0.0 && map_->IsKeyscan(scan.end_ns, T_w_i, scan.lidar)) {
+      if (health_.AssociationOk() && map_->IsKeyscan(scan.end_ns, T_w_i, scan.lidar)) {
         map_->AddKeyscan(scan.end_ns, T_w_i, last_scan_w_, scan.lidar);
-        if (o_.loop.enable) AddLoopKeyscan(scan.end_ns, T_w_i, last_scan_w_);
+        if (o_.loop.enable) loops_.AddKeyscan(scan.end_ns, T_w_i, last_scan_w_);
         map_->Prune(T_w_i.translation());
         if (new_keyscans_.size() < 64) new_keyscans_.push_back({scan.end_ns, T_w_i, last_scan_w_});  // bounded if nobody takes them
       }
@@ -337,7 +324,7 @@ std::vector<spline::TimedPose> Estimator::TakeFinalPoses() {
 
 std::vector<spline::TimedPose> Estimator::TakeRemainingPoses() {
   std::vector<spline::TimedPose> out;
-  if (divergence_) return TakeFinalPoses();  // nothing of the diverged window
+  if (health_.Diverged()) return TakeFinalPoses();  // nothing of the diverged window
   if (trajectory_ && next_window_ > 0) EmitPoses(WindowStart(next_window_) + 1, &out);
   return out;
 }

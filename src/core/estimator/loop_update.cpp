@@ -1,13 +1,12 @@
-// Loop closure in the estimator (loop.enable): keyscans recorded for detection, a candidate's
-// correction started on copies (loop::CloseLoop) and applied between windows: the control points,
-// the keyscans, a prior re-anchored at the corrected states and the local map rebuilt.
+// Loop closure in the estimator (loop.enable): after each window, a verification finished by the
+// LoopCloser is applied (the control points, the keyscans, a prior re-anchored at the corrected
+// states and the local map rebuilt) or a candidate's is started.
 #include <Eigen/Eigenvalues>
 
 #include <algorithm>
 #include <chrono>
 
-#include "clic/lidar/voxel.h"
-#include "loop_job.h"
+#include "clic/estimator/estimator.h"
 
 namespace clic::estimator {
 namespace {
@@ -23,28 +22,18 @@ void Correct(const Eigen::Isometry3d& delta, Eigen::Quaterniond* q, Eigen::Vecto
 
 }  // namespace
 
-void Estimator::AddLoopKeyscan(int64_t t_ns, const Eigen::Isometry3d& T_w_i, const std::vector<Eigen::Vector3d>& points_w) {
-  if (!keyscans_.empty()) path_m_ += (T_w_i.translation() - keyscans_.back().T_w_i.translation()).norm();
-  loop::Keyscan k;
-  k.t_ns = t_ns;
-  k.T_w_i = T_w_i;
-  k.points_i = std::make_shared<const std::vector<Eigen::Vector3f>>(lidar::PointsInFrame(points_w, T_w_i, o_.loop.keyscan_voxel));
-  k.path_m = path_m_;
-  keyscans_.push_back(std::move(k));
-}
-
 void Estimator::UpdateLoop(int64_t now_ns) {
-  if (loop_job_) {
-    // (a deferred job -- loop.async false -- runs here, in line)
-    if (loop_job_->result.wait_for(std::chrono::seconds(0)) == std::future_status::timeout) return;
-    const loop::LoopCorrection c = loop_job_->result.get();
-    const auto wall_start = loop_job_->wall_start;
-    const int64_t windows = timing_.windows - loop_job_->windows_at_start;
-    loop_job_.reset();
+  if (loops_.Busy()) {
+    auto finished = loops_.Poll();
+    if (!finished) return;
+    const loop::LoopCorrection& c = finished->correction;
+    const auto wall_start = finished->wall_start;
+    const int64_t windows = timing_.windows - finished->windows_at_start;
+    const std::vector<loop::Keyscan>& keyscans = loops_.Keyscans();
     if (!c.accepted) {
       ++timing_.loop_refusals;
-      log_.Info("loop candidate refused: keyscan ", c.current, " (", NsToSec(keyscans_[c.current].t_ns - t0_),
-                " s) against ", c.match, " (", NsToSec(keyscans_[c.match].t_ns - t0_), " s): ", c.icp.reason,
+      log_.Info("loop candidate refused: keyscan ", c.current, " (", NsToSec(keyscans[c.current].t_ns - t0_),
+                " s) against ", c.match, " (", NsToSec(keyscans[c.match].t_ns - t0_), " s): ", c.icp.reason,
                 " (rms ", c.icp.rms, " m, ", c.icp.inlier_ratio * 100.0, " % on planes, correction ", c.icp.correction_m,
                 " m, ", c.icp.correction_rad, " rad)");
       return;
@@ -53,10 +42,10 @@ void Estimator::UpdateLoop(int64_t now_ns) {
     ApplyLoop(c, now_ns);
     Timing::Loop e;
     e.t_ns = now_ns;
-    e.current_ns = keyscans_[c.current].t_ns;
-    e.match_ns = keyscans_[c.match].t_ns;
-    e.p_current = keyscans_[c.current].T_w_i.translation();
-    e.p_match = keyscans_[c.match].T_w_i.translation();
+    e.current_ns = keyscans[c.current].t_ns;
+    e.match_ns = keyscans[c.match].t_ns;
+    e.p_current = keyscans[c.current].T_w_i.translation();
+    e.p_match = keyscans[c.match].T_w_i.translation();
     e.rms = c.icp.rms;
     e.inlier_ratio = c.icp.inlier_ratio;
     e.correction_m = c.icp.correction_m;
@@ -69,26 +58,14 @@ void Estimator::UpdateLoop(int64_t now_ns) {
     e.windows_meanwhile = static_cast<int>(windows);
     timing_.loops.push_back(e);
     log_.Info("loop closed: keyscan ", c.current, " (", NsToSec(e.current_ns - t0_), " s) with ", c.match, " (",
-              NsToSec(e.match_ns - t0_), " s, ", keyscans_[c.current].path_m - keyscans_[c.match].path_m,
+              NsToSec(e.match_ns - t0_), " s, ", keyscans[c.current].path_m - keyscans[c.match].path_m,
               " m before): corrected by ", e.correction_m, " m, ", e.correction_rad, " rad (ICP rms ", e.rms, " m, ",
               e.inlier_ratio * 100.0, " % on planes); ICP ", e.icp_s, " s, pose graph ", e.graph_s, " s, spline ",
               e.spline_s, " s, applied in ", e.apply_s, " s; ", e.windows_meanwhile, " windows solved meanwhile");
     return;
   }
-  if (keyscans_.empty() || (loop_tried_ns_ && now_ns - *loop_tried_ns_ < SecToNs(o_.loop.min_interval_s))) return;
-  const int current = static_cast<int>(keyscans_.size()) - 1;
-  const auto match = loop::FindCandidate(keyscans_, current, o_.loop);
-  if (!match) return;
-  loop_tried_ns_ = now_ns;
+  if (!loops_.Start(now_ns, *trajectory_, timing_.windows)) return;
   ++timing_.loop_candidates;
-  loop_job_ = std::make_unique<LoopJob>();
-  loop_job_->wall_start = Clock::now();
-  loop_job_->windows_at_start = timing_.windows;
-  // Copies: the odometry goes on changing both while the correction is computed.
-  auto job = [keyscans = keyscans_, traj = *trajectory_, current, m = *match, o = o_.loop]() {
-    return loop::CloseLoop(keyscans, current, m, traj, o);
-  };
-  loop_job_->result = std::async(o_.loop.async ? std::launch::async : std::launch::deferred, std::move(job));
   if (!o_.loop.async) UpdateLoop(now_ns);  // deferred: computed and applied now
 }
 
@@ -102,9 +79,7 @@ void Estimator::ApplyLoop(const loop::LoopCorrection& c, int64_t now_ns) {
   for (int64_t k = c.last_knot + 1; k < static_cast<int64_t>(traj.NumKnots()); ++k) {
     Correct(c.delta, &traj.RotationKnot(k), &traj.PositionKnot(k));
   }
-  // The keyscans: the pose graph's nodes corrected, the later ones by the current's correction.
-  for (size_t i = 0; i < c.keyscan_poses.size(); ++i) keyscans_[c.graph_first + i].T_w_i = c.keyscan_poses[i];
-  for (size_t k = static_cast<size_t>(c.current) + 1; k < keyscans_.size(); ++k) keyscans_[k].T_w_i = c.delta * keyscans_[k].T_w_i;
+  loops_.Correct(c);  // the keyscans
   // The prior was linearized at the old states: dropped. The blocks it held (the control points
   // the next window shares with the past, the biases, the offsets) keep an anchor: uncorrelated,
   // at their corrected values, with the prior's marginal standard deviations.
@@ -129,22 +104,15 @@ void Estimator::ApplyLoop(const loop::LoopCorrection& c, int64_t now_ns) {
   const auto now_pose = traj.PoseAt(std::min(now_ns, traj.MaxTimeNs()));
   map_ = std::make_unique<lidar::LocalMap>(o_.map);
   const double r_sq = o_.map.radius * o_.map.radius;
-  for (const loop::Keyscan& k : keyscans_) {
+  for (const loop::Keyscan& k : loops_.Keyscans()) {
     if (now_pose && (k.T_w_i.translation() - now_pose->p_w_b).squaredNorm() > r_sq) continue;
     map_->AddKeyscan(k.t_ns, k.T_w_i, loop::WorldPoints(k));
   }
 }
 
-std::vector<std::pair<int64_t, Eigen::Isometry3d>> Estimator::KeyscanPoses() const {
-  std::vector<std::pair<int64_t, Eigen::Isometry3d>> out;
-  out.reserve(keyscans_.size());
-  for (const loop::Keyscan& k : keyscans_) out.emplace_back(k.t_ns, k.T_w_i);
-  return out;
-}
-
 void Estimator::FinishLoops() {
-  if (!loop_job_ || !trajectory_) return;
-  loop_job_->result.wait();
+  if (!loops_.Busy() || !trajectory_) return;
+  loops_.Wait();
   UpdateLoop(WindowStart(next_window_));
 }
 

@@ -21,13 +21,6 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
-/// A full second of estimates (one per window) that moved by less than 0.5 ms over it.
-bool MovedLittle(const std::deque<double>& recent, size_t windows_per_second) {
-  if (recent.size() < windows_per_second) return false;
-  const auto [lo, hi] = std::minmax_element(recent.begin(), recent.end());
-  return *hi - *lo < 5e-4;
-}
-
 }  // namespace
 
 int64_t Estimator::ImageTime(int64_t stamp_ns) const { return stamp_ns + SecToNs(camera_time_offset_); }
@@ -56,37 +49,13 @@ std::optional<Eigen::Quaterniond> Estimator::GyroRotation(int64_t from_ns, int64
 bool Estimator::NewerImage(int64_t t_ns) {
   if (t_ns > last_image_ns_) return true;
   log_.LogOnce(LogLevel::kWarn, "image-order", "an image not newer than the previous one was dropped");
-  ++dropped_images_;
+  front_end_->CountDropped();
   return false;
-}
-
-bool Estimator::SizeFits(const Image& image, std::string* error) const {
-  if (image.width == camera_->Width() && image.height == camera_->Height() &&
-      image.data.size() == static_cast<size_t>(image.width) * static_cast<size_t>(image.height)) {
-    return true;
-  }
-  *error = "an image of " + std::to_string(image.width) + "x" + std::to_string(image.height) +
-           " but camera.width/height say " + std::to_string(camera_->Width()) + "x" +
-           std::to_string(camera_->Height()) + ": images of another size are dropped";
-  return false;
-}
-
-bool Estimator::DecodeAndCheck(Image* image, std::string* key, std::string* error) const {
-  if (!visual::DecodeImage(image, error)) {
-    *key = "image-decode";
-    *error += ": such images are dropped";
-    return false;
-  }
-  if (!SizeFits(*image, error)) {
-    *key = "image-size";
-    return false;
-  }
-  return true;
 }
 
 void Estimator::DropImage(const std::string& key, const std::string& error) {
   log_.LogOnce(LogLevel::kError, key, error);
-  ++dropped_images_;
+  front_end_->CountDropped();
 }
 
 void Estimator::AddImage(const Image& image) {
@@ -98,7 +67,7 @@ void Estimator::AddImage(const Image& image) {
                  " s arrived when the newest IMU sample was at " + std::to_string(NsToSec(imu_.back().t_ns)) +
                  " s: its clock is off the IMU's by more than health.max_clock_skew_s: such images are dropped (check "
                  "the driver's time source; reported once)");
-    ++dropped_images_;
+    front_end_->CountDropped();
     return;
   }
   if (!NewerImage(image.t_ns)) return;
@@ -109,7 +78,7 @@ void Estimator::AddImage(const Image& image) {
   if (!deferred) {
     std::string key = "image-size", error;
     if (!image.compressed.empty()) decoded = image;
-    const bool ok = decoded ? DecodeAndCheck(&*decoded, &key, &error) : SizeFits(image, &error);
+    const bool ok = decoded ? front_end_->DecodeAndCheck(&*decoded, &key, &error) : front_end_->SizeFits(image, &error);
     if (!ok) return DropImage(key, error);
   }
   // The gyro predicts the features' motion between the images (the KLT's start, the RANSAC's
@@ -118,72 +87,27 @@ void Estimator::AddImage(const Image& image) {
   // tracks; the tracker then goes without (its tracks, independent of the offsets, serve a second
   // run as they are).
   std::optional<Eigen::Quaterniond> R_prev_cur;
-  if (last_image_ns_ != std::numeric_limits<int64_t>::min() && (!o_.opt_time_offset || camera_time_aligned_)) {
+  if (last_image_ns_ != std::numeric_limits<int64_t>::min() && (!o_.opt_time_offset || offsets_.CameraAligned())) {
     const auto R_imu = GyroRotation(ImageTime(last_image_ns_), ImageTime(image.t_ns));
     if (R_imu) R_prev_cur = q_ic_.conjugate() * *R_imu * q_ic_;
   }
   if (o_.camera->frontend_thread) {
-    if (!tracker_thread_.joinable()) {
-      tracker_thread_ = std::thread([this] { TrackerLoop(); });
-      timing_.frontend_thread = true;
-    }
+    if (front_end_->Queue(decoded ? std::move(*decoded) : image, R_prev_cur)) timing_.frontend_thread = true;
     last_image_ns_ = image.t_ns;
-    track_queued_.push_back(image.t_ns);
-    {
-      std::lock_guard<std::mutex> lock(track_mu_);
-      track_jobs_.push_back({decoded ? std::move(*decoded) : image, R_prev_cur});
-    }
-    track_cv_.notify_all();
     return;  // the thread's tracking time is counted when its frames are taken
   }
-  AddFrame(tracker_->Track(decoded ? *decoded : image, R_prev_cur));
+  AddFrame(front_end_->Track(decoded ? *decoded : image, R_prev_cur));
   timing_.stage_s["visual_frontend"] += SecondsSince(t_start);
 }
 
-void Estimator::TrackerLoop() {
-  std::unique_lock<std::mutex> lock(track_mu_);
-  while (true) {
-    track_cv_.wait(lock, [this] { return track_stop_ || !track_jobs_.empty(); });
-    if (track_stop_) return;
-    TrackJob job = std::move(track_jobs_.front());
-    track_jobs_.pop_front();
-    lock.unlock();
-    const auto t = Clock::now();
-    TrackResult result;
-    result.frame.t_ns = job.image.t_ns;
-    if (DecodeAndCheck(&job.image, &result.key, &result.error)) {
-      // After a dropped image, the predicted rotation runs from the last image tracked.
-      std::optional<Eigen::Quaterniond> R = job.R_prev_cur;
-      if (R && carried_rotation_) R = (*carried_rotation_ * *R).normalized();
-      carried_rotation_.reset();
-      result.frame = tracker_->Track(job.image, R);
-    } else {
-      carried_rotation_ = job.R_prev_cur;
-    }
-    const double seconds = SecondsSince(t);
-    lock.lock();
-    track_done_.push_back(std::move(result));
-    track_seconds_ += seconds;
-    track_cv_.notify_all();
-  }
-}
-
 void Estimator::AwaitFrames(int64_t end_ns) {
-  if (!tracker_thread_.joinable()) return;
-  std::unique_lock<std::mutex> lock(track_mu_);
-  while (true) {
-    while (!track_done_.empty()) {  // in queue order
-      TrackResult& r = track_done_.front();
-      if (r.error.empty()) AddFrame(std::move(r.frame));
-      else DropImage(r.key, r.error);
-      track_done_.pop_front();
-      track_queued_.pop_front();
-    }
-    timing_.stage_s["visual_frontend"] += track_seconds_;
-    track_seconds_ = 0.0;
-    if (track_queued_.empty() || ImageTime(track_queued_.front()) >= end_ns) return;
-    track_cv_.wait(lock, [this] { return !track_done_.empty(); });
-  }
+  if (!front_end_ || !front_end_->Threaded()) return;
+  const double seconds = front_end_->Await([&](int64_t stamp_ns) { return ImageTime(stamp_ns) < end_ns; },
+                                           [&](ImageFrontEnd::Result&& r) {
+                                             if (r.error.empty()) AddFrame(std::move(r.frame));
+                                             else DropImage(r.key, r.error);
+                                           });
+  timing_.stage_s["visual_frontend"] += seconds;
 }
 
 void Estimator::AddTrackedFrame(const visual::TrackedFrame& frame) {
@@ -192,99 +116,21 @@ void Estimator::AddTrackedFrame(const visual::TrackedFrame& frame) {
 
 void Estimator::AddFrame(visual::TrackedFrame tracked) {
   last_image_ns_ = std::max(last_image_ns_, tracked.t_ns);  // a queued image may be newer
-  if (record_frames_) recorded_frames_.push_back(tracked);
   have_extero_ = true;
-  last_tracked_ = std::move(tracked);
   ++timing_.images;
-  Frame f;
-  f.t_ns = last_tracked_.t_ns;
-  for (const visual::Feature& feature : last_tracked_.features) {
-    Eigen::Vector3d bearing;
-    if (!camera_->Lift(feature.uv, &bearing)) continue;
-    f.ids.push_back(feature.id);
-    f.uv.push_back(feature.uv);
-    f.bearings.push_back(bearing);
-  }
-  if (o_.opt_time_offset && !camera_time_aligned_) CollectRayPair(f);
-  frames_.push_back(std::move(f));
-  while (frames_.size() > 400) frames_.pop_front();  // bounded before the initialization
-}
-
-void Estimator::CollectRayPair(const Frame& f) {
-  if (ray_prev_) {
-    visual::RayPair p;
-    p.prev_ns = ray_prev_->t_ns;
-    p.cur_ns = f.t_ns;
-    std::unordered_map<uint64_t, size_t> prev;
-    for (size_t i = 0; i < ray_prev_->ids.size(); ++i) prev[ray_prev_->ids[i]] = i;
-    for (size_t i = 0; i < f.ids.size() && p.cur.size() < 80; ++i) {
-      const auto it = prev.find(f.ids[i]);
-      if (it == prev.end()) continue;
-      p.prev.push_back(ray_prev_->bearings[it->second]);
-      p.cur.push_back(f.bearings[i]);
-    }
-    if (!p.cur.empty()) ray_pairs_.push_back(std::move(p));
-    // Bounded by the newest frame; the alignment takes those of the span before its window's end
-    // (the frames taken ahead of the window depend on the front end thread's progress).
-    while (!ray_pairs_.empty() && ray_pairs_.front().cur_ns < f.t_ns - SecToNs(kRayPairSpanS + 2.0)) ray_pairs_.pop_front();
-  }
-  ray_prev_ = f;
+  const Frame& f = front_end_->Accept(std::move(tracked));
+  if (o_.opt_time_offset && !offsets_.CameraAligned()) offsets_.AddFrame(f.t_ns, f.ids, f.bearings);
 }
 
 void Estimator::AlignCameraTimeOffset(Window* win) {
-  if (camera_minus_imu_) {
-    // The alignment found t_C relative to the IMU's clock: t_C follows t_I until that has settled.
-    if (ImuTimeOffsetSettled()) {
-      log_.Info("camera time offset: t_I has settled (", imu_time_offset_ * 1e3, " ms); t_C (",
-                camera_time_offset_ * 1e3, " ms) is estimated from window ", win->index, " on");
-      camera_minus_imu_.reset();
-    } else {
-      camera_time_offset_ = imu_time_offset_ + *camera_minus_imu_;
-      win->camera_time_offset_start = camera_time_offset_;
-    }
-    return;
-  }
-  if (camera_time_aligned_ || !EstimatesTimeOffset(win->index)) return;
-  if (camera_time_align_tried_ns_ > win->begin_ns - SecToNs(1.0)) return;  // once a second at most
-  camera_time_align_tried_ns_ = win->begin_ns;
-  std::vector<visual::RayPair> pairs;
-  for (const visual::RayPair& p : ray_pairs_) {
-    const int64_t t = ImageTime(p.cur_ns);
-    if (t < win->end_ns && t >= win->end_ns - SecToNs(kRayPairSpanS)) pairs.push_back(p);
-  }
-  visual::TimeAlignmentOptions options;
-  options.range_s = o_.camera->time_offset_search_s;
-  const visual::TimeAlignment a = AlignCameraTime(
-      pairs, [this](int64_t from, int64_t to) { return GyroRotation(from, to); }, q_ic_, camera_time_offset_, options);
-  if (!a.ok) {
-    log_.Info("camera time offset: no clear alignment by rotation over ", a.pairs, " image pairs (cost ", a.cost_min,
-              " vs ", a.cost_ends, " at +-", options.range_s * 1e3, " ms); tried again in a second");
-    return;
-  }
-  // What the rotations measure is the camera's offset against the gyro's clock: t_C - t_I.
-  log_.Info("camera time offset aligned by rotation over ", a.pairs, " image pairs: t_C - t_I = ",
-            (a.t_c - imu_time_offset_) * 1e3, " ms (was ", (camera_time_offset_ - imu_time_offset_) * 1e3,
-            "; cost ", a.cost_min, " vs ", a.cost_ends, " at +-", options.range_s * 1e3, " ms), so t_C ",
-            camera_time_offset_ * 1e3, " -> ", a.t_c * 1e3, " ms at t_I = ", imu_time_offset_ * 1e3,
-            " ms", ImuTimeOffsetSettled() ? "" : " (t_C follows t_I until that has settled)");
-  camera_time_offset_ = a.t_c;
-  win->camera_time_offset_start = a.t_c;
+  const auto step = offsets_.AlignCamera(
+      win->index, win->begin_ns, win->end_ns, imu_time_offset_, &camera_time_offset_,
+      [this](int64_t stamp_ns) { return ImageTime(stamp_ns); },
+      [this](int64_t from, int64_t to) { return GyroRotation(from, to); }, q_ic_);
+  if (step == TimeOffsetCalibrator::CameraStep::kNone) return;
+  win->camera_time_offset_start = camera_time_offset_;
   // What the prior knew of t_C was linearized far from there: forgotten.
-  if (prior_) prior_->Diffuse(&camera_time_offset_, 1.0);
-  camera_time_aligned_ = true;
-  // The rotations were the gyro's at the current t_I: what was found is t_C - t_I.
-  if (!ImuTimeOffsetSettled()) camera_minus_imu_ = a.t_c - imu_time_offset_;
-  ray_pairs_.clear();
-  ray_prev_.reset();
-}
-
-bool Estimator::ImuTimeOffsetSettled() const { return MovedLittle(recent_imu_offsets_, WindowsPerSecond()); }
-
-bool Estimator::TimeOffsetsSettled() const {
-  if (!o_.opt_time_offset || !ImuTimeOffsetSettled()) return false;
-  // t_C, once aligned by rotation, follows t_I until that has settled: it is as settled as t_I
-  // then (what the smoother makes of it on its own is left to a run with these offsets).
-  return !camera_ || (camera_time_aligned_ && (camera_minus_imu_ || MovedLittle(recent_camera_offsets_, WindowsPerSecond())));
+  if (step == TimeOffsetCalibrator::CameraStep::kAligned && prior_) prior_->Diffuse(&camera_time_offset_, 1.0);
 }
 
 std::optional<double> Estimator::TransferAnchor(const visual::Landmark& l) const {
@@ -300,9 +146,10 @@ std::optional<double> Estimator::TransferAnchor(const visual::Landmark& l) const
 void Estimator::UpdateVisualWindow(Window* win) {
   const auto transfer = [this](const visual::Landmark& l) { return TransferAnchor(l); };
   std::optional<std::set<uint64_t>> seen_last;  // persistent landmarks in the window's last frame
-  while (!frames_.empty() && ImageTime(frames_.front().t_ns) < win->end_ns) {
-    Frame f = std::move(frames_.front());
-    frames_.pop_front();
+  std::deque<Frame>& frames = front_end_->Waiting();
+  while (!frames.empty() && ImageTime(frames.front().t_ns) < win->end_ns) {
+    Frame f = std::move(frames.front());
+    frames.pop_front();
     const auto T_w_c = CameraPose(f.t_ns);
     if (!T_w_c) continue;  // before the initialization
     if (!persistent_.empty()) {  // their features are no new landmarks of the keyframe window

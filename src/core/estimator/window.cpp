@@ -30,7 +30,6 @@ constexpr double kSeedGyroBiasSigma = 0.005;  // rad/s
 constexpr double kGapVelocitySigma = 0.3;
 constexpr double kGapRateSigma = 0.3;
 /// Windows in a row whose solve failed: diverged.
-constexpr int kMaxFailedSolves = 3;
 /// A window estimates the time offsets only if its IMU factors tell t_I to 0.3 ms or better
 /// (information 1e7 s^-2). Measured per window: standing still 1e5-2e6 (the spline fitting the
 /// IMU's noise, whatever its density), a hand-held walk 1e7-1e9, our smooth drone and vehicle
@@ -68,11 +67,16 @@ void Estimator::Solve(int64_t w) {
   CollectMeasurements(&win);
   auto t = Clock::now();
   ExtendAndInitialize(w, &win);
-  win.estimates_offsets = EstimatesTimeOffset(w) && TimeOffsetInformation(win) >= kMinTimeOffsetInformation;
+  win.estimates_offsets = offsets_.Estimates(win.begin_ns) && TimeOffsetInformation(win) >= kMinTimeOffsetInformation;
   timing_.stage_s["trajectory_update"] += SecondsSince(t);
   if (camera_) {
     t = Clock::now();
-    if (o_.opt_time_offset) AlignCameraTimeOffset(&win);
+    if (o_.opt_time_offset) {
+      AlignCameraTimeOffset(&win);
+      // t_C may have moved: every frame now before the window's end must be in, on the front
+      // end's thread too (else the frames the window takes depend on the thread's progress).
+      AwaitFrames(win.end_ns);
+    }
     UpdateVisualWindow(&win);
     timing_.stage_s["visual_update"] += SecondsSince(t);
   }
@@ -80,7 +84,7 @@ void Estimator::Solve(int64_t w) {
   // second round after the first solve (measured from 20 ms off: below 1 ms after 1.8 s instead of
   // 2.8 s), only until it has settled.
   int rounds = std::max(1, o_.solver.association_rounds);
-  if (win.estimates_offsets && !ImuTimeOffsetSettled()) rounds = std::max(rounds, 2);
+  if (win.estimates_offsets && !offsets_.ImuSettled()) rounds = std::max(rounds, 2);
   for (int round = 0; round < rounds; ++round) {
     t = Clock::now();
     Associate(&win);
@@ -92,7 +96,7 @@ void Estimator::Solve(int64_t w) {
   // A diverged window changes nothing more: no smoothing of the knots before it, no prior, no
   // map, no poses (the Session starts over).
   CheckHealth(win);
-  if (divergence_) return;
+  if (health_.Diverged()) return;
   UpdateImuNoise(win);
   t = Clock::now();
   Smooth();
@@ -113,7 +117,10 @@ void Estimator::Solve(int64_t w) {
   UpdateMap(map_ns);
   timing_.stage_s["local_map"] += SecondsSince(t);
   while (!imu_.empty() && ImuTime(imu_.front().t_ns) < win.end_ns) imu_.pop_front();
-  if (o_.opt_time_offset) RecordTimeOffsets(win);
+  if (o_.opt_time_offset) {
+    offsets_.Record(win.index, win.begin_ns, win.end_ns, t0_, win.estimates_offsets, imu_time_offset_,
+                    camera_time_offset_, &timing_);
+  }
   timing_.windows++;
   timing_.lidar_factors += win.num_associated;
   timing_.imu_factors += static_cast<int64_t>(win.imu.size());
@@ -136,22 +143,6 @@ void Estimator::CollectMeasurements(Window* win) {
     const double stride = static_cast<double>(win->points.size()) / o_.max_points_per_window;
     for (int k = 0; k < o_.max_points_per_window; ++k) kept.push_back(win->points[static_cast<size_t>(k * stride)]);
     win->points.swap(kept);
-  }
-}
-
-void Estimator::RecordTimeOffsets(const Window& win) {
-  const int64_t w = win.index;
-  const bool estimated = win.estimates_offsets;
-  if (estimated && (timing_.time_offsets.empty() || !timing_.time_offsets.back().estimated)) {
-    log_.Info("time offsets are estimated from window ", w, " on (", NsToSec(win.begin_ns - t0_), " s after the start)");
-  }
-  timing_.time_offsets.push_back({win.end_ns, imu_time_offset_, camera_time_offset_, estimated});
-  // The last second of t_I estimates (ImuTimeOffsetSettled).
-  if (estimated) recent_imu_offsets_.push_back(imu_time_offset_);
-  while (recent_imu_offsets_.size() > WindowsPerSecond()) recent_imu_offsets_.pop_front();
-  if (estimated && camera_ && camera_time_aligned_ && !camera_minus_imu_) {
-    recent_camera_offsets_.push_back(camera_time_offset_);
-    while (recent_camera_offsets_.size() > WindowsPerSecond()) recent_camera_offsets_.pop_front();
   }
 }
 
@@ -185,110 +176,35 @@ void Estimator::UpdateImuNoise(const Window& win) {
   timing_.imu_accel_scale_max = std::max(timing_.imu_accel_scale_max, imu_noise_.AccelScale());
 }
 
-void Estimator::Diverge(int64_t t_ns, const std::string& cause, const std::string& what) {
-  divergence_ = Divergence{t_ns, cause, what};
-  log_.LogOnce(LogLevel::kWarn, "diverged-" + cause, "diverged in the window ending at " + std::to_string(NsToSec(t_ns)) +
-               " s: " + what + "; nothing of it is published and the run starts over (reported once per cause; "
-               "timing.json lists every reset)");
-}
-
-void Estimator::ReportSilentSensors(const Window& win) {
-  // The sensors that were silent in this window (Ready let it go on without them).
-  const auto silent = [&](const std::string& key, const std::string& name, const std::string& others, int64_t last_ns,
-                          int64_t* since, int64_t* count) {
-    if (last_ns < win.end_ns) {
-      ++*count;
-      if (*since >= 0) return;
-      *since = win.begin_ns;
-      log_.LogOnce(LogLevel::kWarn, key + "-silent",
-                   name + (last_ns == std::numeric_limits<int64_t>::min() ? " has delivered nothing"
-                                                                          : " silent after " + std::to_string(NsToSec(last_ns)) + " s") +
-                       ": the windows go on without it, with " + others +
-                       " (at most health.max_imu_only_s with the IMU alone); its silent windows are counted in "
-                       "timing.json (reported once)");
-    } else if (*since >= 0) {
-      log_.LogOnce(LogLevel::kInfo, key + "-back", name + " delivers again after " +
-                   std::to_string(NsToSec(win.begin_ns - *since)) + " s of silence: its data is used again (reported once)");
-      *since = -1;
-    }
-  };
-  const std::string lidar_others =
-      camera_ ? "the camera and the IMU" : lidar_end_ns_.size() > 1 ? "the other LiDAR and the IMU" : "the IMU alone";
-  for (size_t i = 0; i < lidar_end_ns_.size(); ++i) {
-    silent("lidar-" + std::to_string(i), "LiDAR " + std::to_string(i), lidar_others, lidar_end_ns_[i],
-           &lidar_silent_since_[i], &timing_.lidar_silent_windows);
-  }
-  if (camera_) {
-    silent("camera", "camera", lidar_end_ns_.size() > 1 ? "the LiDARs and the IMU" : "the LiDAR and the IMU",
-           last_image_ns_ == std::numeric_limits<int64_t>::min() ? last_image_ns_ : ImageTime(last_image_ns_),
-           &camera_silent_since_, &timing_.camera_silent_windows);
-  }
-}
-
-bool Estimator::TrackAssociation(const Window& win) {
-  const auto& h = o_.health;
-  if (map_->Empty() || static_cast<int>(win.points.size()) < h.min_points) return false;
-  const double ratio = static_cast<double>(win.num_associated) / static_cast<double>(win.points.size());
-  if (usual_association_ < 0.0) usual_association_ = ratio;
-  const bool bad_association = ratio < h.min_association_ratio && ratio < h.association_drop * usual_association_;
-  bad_association_s_ = bad_association ? bad_association_s_ + NsToSec(window_ns_) : 0.0;
-  // The usual fraction follows the windows that are not bad (an average over about a second).
-  if (!bad_association) usual_association_ += std::min(1.0, NsToSec(window_ns_)) * (ratio - usual_association_);
-  return bad_association;
-}
-
 void Estimator::CheckHealth(const Window& win) {
-  ReportSilentSensors(win);
-  // Divergence.
-  const auto& h = o_.health;
-  if (!win.points.empty() || !win.visual.empty() || !win.persistent.empty()) last_extero_ns_ = win.end_ns;
+  HealthMonitor::WindowReport r;
+  r.begin_ns = win.begin_ns;
+  r.end_ns = win.end_ns;
+  r.solver_failed = win.solver_failed;
+  r.solver_message = win.solver_message;
+  r.exteroceptive = !win.points.empty() || !win.visual.empty() || !win.persistent.empty();
+  r.map_empty = map_->Empty();
+  r.num_points = win.points.size();
+  r.num_associated = win.num_associated;
   const auto pose = trajectory_->PoseAt(win.end_ns);
   const auto v = trajectory_->Velocity(win.end_ns);
-  const Bias& b = BiasOf(win.index);
-  std::ostringstream what;
-  std::string cause;
-  failed_solves_ = win.solver_failed ? failed_solves_ + 1 : 0;
-  if (win.solver_failed) {
-    log_.LogOnce(LogLevel::kWarn, "solver-failed", "the solve of the window ending at " + std::to_string(NsToSec(win.end_ns)) +
-                 " s failed (" + win.solver_message + "): the window keeps its initial values; " +
-                 std::to_string(kMaxFailedSolves) + " in a row are a divergence (reported once)");
-  }
-  const bool bad_association = TrackAssociation(win);
-  if (!pose || !v || !pose->p_w_b.allFinite() || !pose->q_w_b.coeffs().allFinite() || !v->allFinite() ||
-      !b.gyro.allFinite() || !b.accel.allFinite()) {
-    cause = "nonfinite";
-    what << "a NaN or infinite state";
-  } else if (v->norm() > h.max_velocity) {
-    cause = "velocity";
-    what << "speed " << v->norm() << " m/s beyond health.max_velocity = " << h.max_velocity;
-  } else if (b.gyro.norm() > h.max_gyro_bias || b.accel.norm() > h.max_accel_bias) {
-    cause = "bias";
-    what << "biases " << b.gyro.norm() << " rad/s, " << b.accel.norm() << " m/s^2 beyond health.max_gyro_bias = "
-         << h.max_gyro_bias << " / max_accel_bias = " << h.max_accel_bias;
-  } else if (failed_solves_ >= kMaxFailedSolves) {
-    cause = "solver";
-    what << "the solve failed in " << failed_solves_ << " windows in a row (" << win.solver_message << ")";
-  } else if (bad_association_s_ >= h.max_bad_association_s - 1e-9) {
-    cause = "association";
-    what << "for " << bad_association_s_ << " s fewer than health.min_association_ratio = " << h.min_association_ratio
-         << " of the LiDAR points found a plane in the local map (" << win.num_associated << " of " << win.points.size()
-         << " in the last window, against " << usual_association_ * 100.0 << " % before): the map alignment is lost";
-  } else if (win.end_ns - last_extero_ns_ > SecToNs(h.max_imu_only_s)) {
-    cause = "imu-only";
-    what << "no LiDAR point or image for " << NsToSec(win.end_ns - last_extero_ns_)
-         << " s (health.max_imu_only_s = " << h.max_imu_only_s << "): the IMU alone is not trusted longer";
-  }
-  if (!cause.empty()) return Diverge(win.end_ns, cause, what.str());
-  if (bad_association) return;  // not diverged yet, not healthy either
-  State s;
+  r.finite_state = pose && v && pose->p_w_b.allFinite() && pose->q_w_b.coeffs().allFinite() && v->allFinite();
+  WindowState& s = r.state;
   s.t_ns = win.end_ns;
-  s.q_w_i = pose->q_w_b;
-  s.p_w_i = pose->p_w_b;
-  s.v_w = *v;
+  if (pose) {
+    s.q_w_i = pose->q_w_b;
+    s.p_w_i = pose->p_w_b;
+  }
+  if (v) s.v_w = *v;
+  const Bias& b = BiasOf(win.index);
   s.gyro_bias = b.gyro;
   s.accel_bias = b.accel;
   s.gravity_tilt = gravity_tilt_;
-  healthy_ = s;
+  r.lidar_last_ns = lidar_end_ns_;
+  if (camera_) {
+    r.camera_last_ns = last_image_ns_ == std::numeric_limits<int64_t>::min() ? last_image_ns_ : ImageTime(last_image_ns_);
+  }
+  health_.Check(r, &timing_);
 }
 
 void Estimator::ExtendAndInitialize(int64_t w, Window* win) {
@@ -483,7 +399,7 @@ bool Estimator::StillStanding(const Window& win) {
   const Eigen::Array3d sg = init_->gyro_std.array().max(1e-4), sa = init_->accel_std.array().max(1e-3);
   if ((dg > k * sg).any() || (da > k * sa).any()) {
     still_ = false;
-    first_motion_ns_ = win.begin_ns;
+    offsets_.MotionStarted(win.begin_ns);
     log_.Info("first motion at ", NsToSec(win.begin_ns - t0_), " s after the initialization");
   }
   return still_;
@@ -619,7 +535,7 @@ void Estimator::BuildProblem(const Window& win, const std::set<const double*>& h
     // t_C: held until the rotation alignment has found it (AlignCameraTimeOffset), then following
     // t_I until that has settled.
     const bool hold = !win.estimates_offsets ||
-                      (offset == &camera_time_offset_ && (camera_minus_imu_ || !camera_time_aligned_)) ||
+                      (offset == &camera_time_offset_ && (offsets_.CameraFollowsImu() || !offsets_.CameraAligned())) ||
                       held.count(offset) > 0;
     if (problem->HasParameterBlock(offset) && hold) problem->SetParameterBlockConstant(offset);
   }
@@ -717,7 +633,7 @@ void Estimator::Marginalize(Window* win) {
     // The offsets drift (random walk): what older windows said of them, linearized where the
     // estimate was then, fades instead of holding the estimate there for good.
     const double window_s = NsToSec(window_ns_);
-    const double walk = TimeOffsetsSettled() ? o_.imu_time_offset_settled_walk : o_.imu_time_offset_walk;
+    const double walk = offsets_.Settled() ? o_.imu_time_offset_settled_walk : o_.imu_time_offset_walk;
     prior_->Diffuse(&imu_time_offset_, walk * walk * window_s);
     prior_->Diffuse(&camera_time_offset_, o_.camera_time_offset_walk * o_.camera_time_offset_walk * window_s);
   }
