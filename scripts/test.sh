@@ -16,21 +16,30 @@ for a in "$@"; do
 done
 set --
 t0=$SECONDS
+phases=()
+# phase NAME: the time since the previous phase, for the summary line.
+t_phase=$SECONDS
+phase() { phases+=("$1 $((SECONDS - t_phase)) s"); t_phase=$SECONDS; }
 [ "${CLIC_SKIP_SETUP:-0}" = 1 ] || bash "$here/setup.sh"
-build_args=()
-# The quick mode builds the test binaries only (no tools' end-to-end runs, no benchmarks).
+phase setup
+# Everything the tests use (not the benchmarks); the quick mode only the unit tests' binaries.
+build_args=(--target all)
 [ "$quick" = 1 ] && build_args=(--target clic_unit_tests)
-bash "$here/build.sh" ${build_args[@]+"${build_args[@]}"}
+bash "$here/build.sh" "${build_args[@]}"
+phase build
 source "$here/env.sh"
 cd "$CLIC_BUILD_DIR"
 ctest_rc=0 sanitize_rc=0
 [ "$quick" = 1 ] && ctest_args=(-L '^unit$' ${ctest_args[@]+"${ctest_args[@]}"})
 ctest --output-on-failure -j"${CLIC_JOBS:-$(nproc)}" ${ctest_args[@]+"${ctest_args[@]}"} || ctest_rc=$?
+phase ctest
 if [ "$quick" = 0 ] && [ "${CLIC_SKIP_SANITIZE:-0}" != 1 ]; then
   bash "$here/sanitize.sh" || sanitize_rc=$?
+  phase sanitize
 fi
+times=$(printf '%s, ' "${phases[@]}")
 if [ "$ctest_rc" != 0 ] || [ "$sanitize_rc" != 0 ]; then
-  echo "test.sh: FAILED after $((SECONDS - t0)) s (ctest exit $ctest_rc, sanitize.sh exit $sanitize_rc)" >&2
+  echo "test.sh: FAILED after $((SECONDS - t0)) s (${times%, }; ctest exit $ctest_rc, sanitize.sh exit $sanitize_rc)" >&2
   exit 1
 fi
-echo "test.sh: passed in $((SECONDS - t0)) s"
+echo "test.sh: passed in $((SECONDS - t0)) s (${times%, })"
