@@ -71,6 +71,9 @@ add_library(clic_core
   src/core/estimator/health_monitor.cpp
   src/core/estimator/image_front_end.cpp
   src/core/estimator/imu_initializer.cpp
+  src/core/estimator/lidar_buffer.cpp
+  src/core/estimator/pose_output.cpp
+  src/core/estimator/scan_mapper.cpp
   src/core/estimator/time_offset_calibrator.cpp
   src/core/estimator/imu_residual_noise.cpp
   src/core/estimator/estimator.cpp

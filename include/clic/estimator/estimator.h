@@ -37,8 +37,11 @@
 #include "clic/estimator/health_monitor.h"
 #include "clic/estimator/image_front_end.h"
 #include "clic/estimator/imu_residual_noise.h"
+#include "clic/estimator/lidar_buffer.h"
 #include "clic/estimator/loop_closer.h"
 #include "clic/estimator/options.h"
+#include "clic/estimator/pose_output.h"
+#include "clic/estimator/scan_mapper.h"
 #include "clic/estimator/time_offset_calibrator.h"
 #include "clic/estimator/timing.h"
 #include "clic/factor/marginalization.h"
@@ -103,18 +106,13 @@ class Estimator {
   /// Starts the trajectory from this state instead of a static initialization (a re-initialization
   /// after a divergence); call before any measurement.
   void Seed(const InitialState& state);
-  /// A keyscan that entered the local map: its end time, the IMU pose then, its world points.
-  struct NewKeyscan {
-    int64_t t_ns = 0;
-    Eigen::Isometry3d T_w_i = Eigen::Isometry3d::Identity();
-    std::vector<Eigen::Vector3d> points_w;
-  };
+  using NewKeyscan = estimator::NewKeyscan;
   /// The keyscans that entered the local map since the last call.
-  std::vector<NewKeyscan> TakeNewKeyscans();
+  std::vector<NewKeyscan> TakeNewKeyscans() { return mapper_.TakeNewKeyscans(); }
   /// The most recent scan with final poses, deskewed into the world frame (each point with the
   /// pose at its own time), and its end time.
-  const std::vector<Eigen::Vector3d>& LastScanWorld() const { return last_scan_w_; }
-  int64_t LastScanEndNs() const { return last_scan_end_ns_; }
+  const std::vector<Eigen::Vector3d>& LastScanWorld() const { return mapper_.LastScanWorld(); }
+  int64_t LastScanEndNs() const { return mapper_.LastScanEndNs(); }
 
   bool Initialized() const { return trajectory_.has_value(); }
   /// For a run that solved no window: why (the IMU initialization's status, or no LiDAR scan or
@@ -161,11 +159,6 @@ class Estimator {
     Eigen::Vector3d gyro = Eigen::Vector3d::Zero();
     Eigen::Vector3d accel = Eigen::Vector3d::Zero();
   };
-  struct Pending {  ///< a scan waiting for final poses to enter the map
-    int lidar;
-    int64_t end_ns;
-    std::vector<LidarPoint> points;
-  };
   struct Window;  // the factors of one window (defined in window.h)
   using Frame = ImageFrontEnd::Frame;  ///< a tracked image waiting for its window
 
@@ -204,8 +197,8 @@ class Estimator {
   void Marginalize(Window* win);
   /// The backward pass of the fixed-lag smoother over the conditionals in smoothing_.
   void Smooth();
+  /// The scans whose poses are final before final_ns into the world and the local map.
   void UpdateMap(int64_t final_ns);
-  void EmitPoses(int64_t until_ns, std::vector<spline::TimedPose>* out);
   // visual_update.cpp
   /// Whether an image stamp is newer than the last one (logs and counts the drop otherwise).
   bool NewerImage(int64_t t_ns);
@@ -282,9 +275,7 @@ class Estimator {
   double InvKnotDt() const { return 1e9 / static_cast<double>(dt_ns_); }  ///< 1 / knot spacing (1/s)
   int64_t next_window_ = 0;
   std::deque<ImuSample> imu_;
-  std::vector<std::deque<LidarPoint>> features_;  ///< per LiDAR, time-sorted, not yet in a window
-  std::vector<int64_t> lidar_end_ns_;             ///< per LiDAR: end of the last scan
-  std::deque<Pending> pending_;
+  LidarBuffer lidar_;  ///< the LiDARs' points until their window
   std::deque<Bias> biases_;
   int64_t bias_base_ = 0;
   std::unique_ptr<factor::PriorFactor> prior_;
@@ -301,18 +292,14 @@ class Estimator {
   double imu_time_offset_ = 0.0;
   /// Tilt of the gravity from the world's -z (rad, about x and y; see factor::TiltedGravity).
   Eigen::Vector2d gravity_tilt_ = Eigen::Vector2d::Zero();
-  std::unique_ptr<lidar::LocalMap> map_;
+  ScanMapper mapper_;  ///< the scans with final poses into the local map
   std::unique_ptr<ceres::Manifold> so3_;
-  int64_t next_output_ns_ = 0;
-  int64_t final_ns_ = 0;
+  PoseOutput output_;  ///< the final poses at the output rate
   Timing timing_;
-  int64_t dropped_imu_ = 0, dropped_scans_ = 0;
+  int64_t dropped_imu_ = 0;
   HealthMonitor health_;
   TimeOffsetCalibrator offsets_;  ///< when t_I and t_C are states, their settling, t_C's alignment
   bool have_extero_ = false;        ///< a LiDAR scan or an image has been accepted
-  std::vector<NewKeyscan> new_keyscans_;
-  std::vector<Eigen::Vector3d> last_scan_w_;
-  int64_t last_scan_end_ns_ = 0;
   // camera
   std::shared_ptr<const visual::CameraModel> camera_;
   std::unique_ptr<ImageFrontEnd> front_end_;  ///< with a camera
@@ -335,7 +322,6 @@ class Estimator {
   int64_t last_image_ns_ = std::numeric_limits<int64_t>::min();  ///< stamp of the newest image
   // Loop closure (loop.enable; loop_update.cpp).
   LoopCloser loops_;
-  int64_t first_output_ns_ = -1;
   /// After each window: applies a finished correction, or starts the verification of a candidate.
   void UpdateLoop(int64_t now_ns);
   void ApplyLoop(const loop::LoopCorrection& c, int64_t now_ns);

@@ -1,4 +1,4 @@
-// Estimator: buffering, window scheduling, the local map and the output poses.
+// Estimator: the IMU and LiDAR input's checks, window scheduling, the output.
 // The per-window problem (initialization of new knots, association, solve, marginalization) is in
 // window.cpp.
 #include "clic/estimator/estimator.h"
@@ -14,6 +14,15 @@
 #include "clic/lidar/feature_extractor.h"
 
 namespace clic::estimator {
+namespace {
+
+std::vector<Eigen::Isometry3d> LidarExtrinsics(const EstimatorOptions& options) {
+  std::vector<Eigen::Isometry3d> T_imu_lidar;
+  for (const LidarSensorOptions& l : options.lidars) T_imu_lidar.push_back(l.T_imu_lidar);
+  return T_imu_lidar;
+}
+
+}  // namespace
 
 Estimator::Estimator(const EstimatorOptions& options, Logger logger)
     : o_(options),
@@ -23,10 +32,10 @@ Estimator::Estimator(const EstimatorOptions& options, Logger logger)
                  options.imu.adaptive_noise, options.imu.adaptive_noise_memory_s, options.imu.max_noise_scale),
       dt_ns_(SecToNs(options.knot_dt)),
       window_ns_(SecToNs(options.knot_dt) * options.eta),
-      features_(options.lidars.size()),
-      lidar_end_ns_(options.lidars.size(), std::numeric_limits<int64_t>::min()),
-      map_(std::make_unique<lidar::LocalMap>(options.map)),
+      lidar_(options.lidars.size()),
+      mapper_(options.map, LidarExtrinsics(options)),
       so3_(std::make_unique<So3Manifold>()),
+      output_(options.output_rate_hz),
       health_(options.health, options.lidars.size(), window_ns_, log_),
       offsets_({options.opt_time_offset, options.camera.has_value(), options.time_offset_delay_s,
                 options.camera ? options.camera->time_offset_search_s : 0.0, window_ns_},
@@ -72,7 +81,7 @@ const visual::TrackedFrame& Estimator::LastTrackedFrame() const {
   return front_end_ ? front_end_->LastTracked() : kNone;
 }
 
-const lidar::LocalMap& Estimator::Map() const { return *map_; }
+const lidar::LocalMap& Estimator::Map() const { return mapper_.Map(); }
 
 Eigen::Vector3d Estimator::Gravity() const {
   return factor::TiltedGravity(Eigen::Vector3d(0.0, 0.0, -o_.imu.gravity), gravity_tilt_.data());
@@ -141,10 +150,8 @@ void Estimator::AddImu(const ImuSample& s) {
     // Until the initialization succeeds keep only the recent past (bounded memory).
     const int64_t keep_from = s.t_ns - SecToNs(std::max(2.0, 2.0 * o_.init.window_s));
     while (!imu_.empty() && imu_.front().t_ns < keep_from) imu_.pop_front();
-    for (auto& f : features_) {
-      while (!f.empty() && f.front().t_ns < keep_from) f.pop_front();
-    }
-    while (!pending_.empty() && pending_.front().end_ns < keep_from - SecToNs(1.0)) pending_.pop_front();
+    lidar_.DropBefore(keep_from);
+    mapper_.DropBefore(keep_from - SecToNs(1.0));
     if (front_end_) {
       std::deque<Frame>& frames = front_end_->Waiting();
       while (!frames.empty() && ImageTime(frames.front().t_ns) < keep_from) frames.pop_front();
@@ -172,8 +179,7 @@ void Estimator::StartAt(const InitialState& init) {
   still_ = !init.seeded;
   // Without a stillness test (init.motion_sigmas 0) the motion is taken to start at once.
   if (init.seeded || !(o_.init.motion_sigmas > 0.0)) offsets_.MotionStarted(t0_);
-  next_output_ns_ = t0_;
-  final_ns_ = t0_;
+  output_.Start(t0_);
   health_.Start(t0_);
   while (!imu_.empty() && imu_.front().t_ns < t0_) imu_.pop_front();
 }
@@ -195,7 +201,6 @@ void Estimator::AddScan(const LidarScan& scan) {
 void Estimator::AddPlanarScan(lidar::PlanarScan scan) {
   const auto t_start = std::chrono::steady_clock::now();
   if (scan.lidar < 0 || scan.lidar >= static_cast<int>(o_.lidars.size())) {
-    ++dropped_scans_;
     log_.LogOnce(LogLevel::kError, "scan-unknown-lidar", "a scan of LiDAR " + std::to_string(scan.lidar) + " but only " +
                  std::to_string(o_.lidars.size()) + " are configured: such scans are dropped (reported once)");
     return;
@@ -210,12 +215,11 @@ void Estimator::AddPlanarScan(lidar::PlanarScan scan) {
                  "source; reported once)");
     return;
   }
-  if (scan.end_ns <= lidar_end_ns_[scan.lidar]) {
+  if (!lidar_.Accept(scan.lidar, scan.end_ns)) {
     log_.LogOnce(LogLevel::kWarn, "scan-order-" + std::to_string(scan.lidar),
                  "LiDAR " + std::to_string(scan.lidar) + ": a scan not newer than the previous one was dropped");
     return;
   }
-  lidar_end_ns_[scan.lidar] = scan.end_ns;
   have_extero_ = true;
   std::vector<LidarPoint> planar = std::move(scan.points);
   if (init_ && init_->seeded && scan.start_ns < t0_) {
@@ -224,8 +228,8 @@ void Estimator::AddPlanarScan(lidar::PlanarScan scan) {
     planar.erase(std::remove_if(planar.begin(), planar.end(), [&](const LidarPoint& p) { return p.t_ns < t0_; }),
                  planar.end());
   }
-  for (const LidarPoint& p : planar) features_[scan.lidar].push_back(p);
-  pending_.push_back({scan.lidar, scan.end_ns, std::move(planar)});
+  lidar_.Add(scan.lidar, planar);
+  mapper_.Add(scan.lidar, scan.end_ns, std::move(planar));
   timing_.stage_s["others"] += std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
 }
 
@@ -237,7 +241,7 @@ bool Estimator::Ready(int64_t w) const {
   // lidar_wait_s ahead: a silent LiDAR must not stall the estimator (its window goes without it).
   // Not before any scan or image came: the first window needs one.
   const bool waited = have_extero_ && ImuTime(imu_.back().t_ns) >= end + SecToNs(o_.lidar_wait_s);
-  for (int64_t e : lidar_end_ns_) {
+  for (int64_t e : lidar_.LastEnds()) {
     if (e < end && !waited) return false;
   }
   // The camera too: the frames exposed before the end should be in (again unless it is silent).
@@ -262,33 +266,15 @@ int Estimator::Process() {
 }
 
 void Estimator::UpdateMap(int64_t final_ns) {
-  // Scans whose every point has its final pose enter the map (if they are keyscans).
-  while (!pending_.empty() && pending_.front().end_ns < final_ns) {
-    const Pending& scan = pending_.front();
-    const auto end_pose = trajectory_->PoseAt(std::max(scan.end_ns, t0_));
-    if (end_pose) {
-      const Eigen::Isometry3d T_w_i = Eigen::Translation3d(end_pose->p_w_b) * end_pose->q_w_b;
-      // Each point with the pose at its own time (before t0 the sensor stands still: the pose at t0).
-      const Eigen::Isometry3d T_i_l = Eigen::Translation3d(t_il_[scan.lidar]) * q_il_[scan.lidar];
-      last_scan_w_ = lidar::ToWorld(scan.points, *trajectory_, T_i_l);
-      last_scan_end_ns_ = scan.end_ns;
-      // Not while the association is failing (health.min_association_ratio): a scan that does
-      // not match the map would enter it where the estimate is wrong and hide the failure.
-      if (health_.AssociationOk() && map_->IsKeyscan(scan.end_ns, T_w_i, scan.lidar)) {
-        map_->AddKeyscan(scan.end_ns, T_w_i, last_scan_w_, scan.lidar);
-        if (o_.loop.enable) loops_.AddKeyscan(scan.end_ns, T_w_i, last_scan_w_);
-        map_->Prune(T_w_i.translation());
-        if (new_keyscans_.size() < 64) new_keyscans_.push_back({scan.end_ns, T_w_i, last_scan_w_});  // bounded if nobody takes them
-      }
-    }
-    pending_.pop_front();
+  // Not while the association is failing (health.min_association_ratio): a scan that does not
+  // match the map would enter it where the estimate is wrong and hide the failure.
+  ScanMapper::KeyscanCallback to_loops;
+  if (o_.loop.enable) {
+    to_loops = [this](int64_t t_ns, const Eigen::Isometry3d& T_w_i, const std::vector<Eigen::Vector3d>& points_w) {
+      loops_.AddKeyscan(t_ns, T_w_i, points_w);
+    };
   }
-}
-
-std::vector<Estimator::NewKeyscan> Estimator::TakeNewKeyscans() {
-  std::vector<NewKeyscan> out;
-  out.swap(new_keyscans_);
-  return out;
+  mapper_.Update(final_ns, *trajectory_, t0_, health_.AssociationOk(), to_loops);
 }
 
 std::optional<Estimator::State> Estimator::LatestState() const {
@@ -306,26 +292,16 @@ std::optional<Estimator::State> Estimator::LatestState() const {
   return s;
 }
 
-void Estimator::EmitPoses(int64_t until_ns, std::vector<spline::TimedPose>* out) {
-  const int64_t step = SecToNs(1.0 / o_.output_rate_hz);
-  for (; next_output_ns_ < until_ns; next_output_ns_ += step) {
-    const auto pose = trajectory_->PoseAt(next_output_ns_);
-    if (!pose) break;
-    if (first_output_ns_ < 0) first_output_ns_ = next_output_ns_;
-    out->push_back({next_output_ns_, pose->q_w_b, pose->p_w_b});
-  }
-}
-
 std::vector<spline::TimedPose> Estimator::TakeFinalPoses() {
   std::vector<spline::TimedPose> out;
-  if (trajectory_) EmitPoses(final_ns_, &out);
+  if (trajectory_) output_.EmitFinal(*trajectory_, &out);
   return out;
 }
 
 std::vector<spline::TimedPose> Estimator::TakeRemainingPoses() {
   std::vector<spline::TimedPose> out;
   if (health_.Diverged()) return TakeFinalPoses();  // nothing of the diverged window
-  if (trajectory_ && next_window_ > 0) EmitPoses(WindowStart(next_window_) + 1, &out);
+  if (trajectory_ && next_window_ > 0) output_.Emit(*trajectory_, WindowStart(next_window_) + 1, &out);
   return out;
 }
 

@@ -102,11 +102,11 @@ void Estimator::ApplyLoop(const loop::LoopCorrection& c, int64_t now_ns) {
   for (auto& [id, l] : persistent_) l.T_w_ca = c.delta * l.T_w_ca;  // held anchors of far landmarks
   // The local map again, from the corrected keyscans around the current position.
   const auto now_pose = traj.PoseAt(std::min(now_ns, traj.MaxTimeNs()));
-  map_ = std::make_unique<lidar::LocalMap>(o_.map);
+  lidar::LocalMap& map = mapper_.ResetMap();
   const double r_sq = o_.map.radius * o_.map.radius;
   for (const loop::Keyscan& k : loops_.Keyscans()) {
     if (now_pose && (k.T_w_i.translation() - now_pose->p_w_b).squaredNorm() > r_sq) continue;
-    map_->AddKeyscan(k.t_ns, k.T_w_i, loop::WorldPoints(k));
+    map.AddKeyscan(k.t_ns, k.T_w_i, loop::WorldPoints(k));
   }
 }
 
@@ -117,14 +117,7 @@ void Estimator::FinishLoops() {
 }
 
 std::vector<spline::TimedPose> Estimator::CorrectedPoses() const {
-  std::vector<spline::TimedPose> out;
-  if (!trajectory_ || first_output_ns_ < 0) return out;
-  const int64_t step = SecToNs(1.0 / o_.output_rate_hz);
-  for (int64_t t = first_output_ns_; t < next_output_ns_; t += step) {
-    const auto pose = trajectory_->PoseAt(t);
-    if (pose) out.push_back({t, pose->q_w_b, pose->p_w_b});
-  }
-  return out;
+  return trajectory_ ? output_.Again(*trajectory_) : std::vector<spline::TimedPose>{};
 }
 
 }  // namespace clic::estimator

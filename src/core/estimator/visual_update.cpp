@@ -210,7 +210,7 @@ void Estimator::Triangulate() {
     l.rho = 1.0 / depth;
     l.triangulated = true;
     ++timing_.landmarks_triangulated;
-    if (c.lidar_depth_sigma > 0.0 && map_ && !map_->Empty()) {
+    if (c.lidar_depth_sigma > 0.0 && !mapper_.Map().Empty()) {
       LidarDepth(poses[0], bearings[0], *p_w, &l);
       timing_.landmarks_lidar_depth += l.rho_lidar > 0.0;
     }
@@ -226,7 +226,7 @@ void Estimator::LidarDepth(const Eigen::Isometry3d& T_w_c, const Eigen::Vector3d
   Eigen::Vector3d x = p_w;
   double s = 0.0, cos_incidence = 0.0;
   for (int round = 0; round < 2; ++round) {  // the plane near the triangulated point, then near the ray's hit
-    const auto plane = map_->FindPlane(x);
+    const auto plane = mapper_.Map().FindPlane(x);
     if (!plane) return;
     cos_incidence = plane->normal.dot(ray);
     if (std::abs(cos_incidence) < kMinCosIncidence) return;

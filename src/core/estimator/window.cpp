@@ -113,7 +113,7 @@ void Estimator::Solve(int64_t w) {
   t = Clock::now();
   // Knots marginalized before the oldest conditional no longer move: segments up to there are final.
   const int64_t map_ns = t0_ + ((w + 1) * o_.eta - 3) * dt_ns_;
-  final_ns_ = std::max(final_ns_, map_ns - static_cast<int64_t>(smoothing_.size()) * o_.eta * dt_ns_);
+  output_.MarkFinal(map_ns - static_cast<int64_t>(smoothing_.size()) * o_.eta * dt_ns_);
   UpdateMap(map_ns);
   timing_.stage_s["local_map"] += SecondsSince(t);
   while (!imu_.empty() && ImuTime(imu_.front().t_ns) < win.end_ns) imu_.pop_front();
@@ -131,13 +131,7 @@ void Estimator::CollectMeasurements(Window* win) {
     const int64_t t = ImuTime(s.t_ns);
     if (t >= win->begin_ns && t < win->end_ns) win->imu.push_back(s);
   }
-  for (size_t i = 0; i < features_.size(); ++i) {
-    auto& buffer = features_[i];
-    while (!buffer.empty() && buffer.front().t_ns < win->end_ns) {
-      if (buffer.front().t_ns >= win->begin_ns) win->points.emplace_back(static_cast<int>(i), buffer.front());
-      buffer.pop_front();
-    }
-  }
+  lidar_.Take(win->begin_ns, win->end_ns, &win->points);
   if (static_cast<int>(win->points.size()) > o_.max_points_per_window) {
     std::vector<std::pair<int, LidarPoint>> kept;
     const double stride = static_cast<double>(win->points.size()) / o_.max_points_per_window;
@@ -183,7 +177,7 @@ void Estimator::CheckHealth(const Window& win) {
   r.solver_failed = win.solver_failed;
   r.solver_message = win.solver_message;
   r.exteroceptive = !win.points.empty() || !win.visual.empty() || !win.persistent.empty();
-  r.map_empty = map_->Empty();
+  r.map_empty = mapper_.Map().Empty();
   r.num_points = win.points.size();
   r.num_associated = win.num_associated;
   const auto pose = trajectory_->PoseAt(win.end_ns);
@@ -200,7 +194,7 @@ void Estimator::CheckHealth(const Window& win) {
   s.gyro_bias = b.gyro;
   s.accel_bias = b.accel;
   s.gravity_tilt = gravity_tilt_;
-  r.lidar_last_ns = lidar_end_ns_;
+  r.lidar_last_ns = lidar_.LastEnds();
   if (camera_) {
     r.camera_last_ns = last_image_ns_ == std::numeric_limits<int64_t>::min() ? last_image_ns_ : ImageTime(last_image_ns_);
   }
@@ -410,7 +404,8 @@ void Estimator::Associate(Window* win) const {
   win->lidar.clear();
   win->lidar_owned.clear();
   win->num_associated = 0;
-  if (map_->Empty()) return;
+  const lidar::LocalMap& map = mapper_.Map();
+  if (map.Empty()) return;
   const double inv_dt = InvKnotDt();
   // Points grouped by (LiDAR, segment): one residual block per group.
   std::map<std::pair<int, int64_t>, std::vector<factor::LidarSegmentFactor::Point>> groups;
@@ -421,7 +416,7 @@ void Estimator::Associate(Window* win) const {
     const Eigen::Vector3d p = traj.PositionSegment(*sp).Position();
     const Eigen::Vector3d p_l = pt.p.cast<double>();
     const Eigen::Vector3d p_w = p + q * (q_il_[lidar] * p_l + t_il_[lidar]);
-    const auto plane = map_->FindPlane(p_w);
+    const auto plane = map.FindPlane(p_w);
     if (!plane) continue;
     groups[{lidar, sp->segment}].push_back({p_l, plane->normal, plane->d, sp->u});
     ++win->num_associated;
