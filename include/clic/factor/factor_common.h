@@ -9,6 +9,8 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 #include <algorithm>
+#include <cstdint>
+#include <initializer_list>
 #include <vector>
 
 #include "clic/lie/so3.h"
@@ -16,6 +18,8 @@
 namespace clic::factor {
 
 constexpr int kOrder = 4;  ///< spline order of every factor (cubic)
+/// The last knot of a segment: segment s spans the knots s .. s + kOrder - 1.
+constexpr int64_t LastKnot(int64_t segment) { return segment + kOrder - 1; }
 
 /// PlusJacobian of So3Manifold at q (4x3, rows x y z w).
 inline Eigen::Matrix<double, 4, 3> QuatPlusJacobian(const Eigen::Quaterniond& q) {
@@ -37,6 +41,42 @@ template <int R, int C>
 void SetJacobian(const Eigen::Matrix<double, R, C>& J_in, double* out) {
   Eigen::Map<Eigen::Matrix<double, R, C, (C == 1 && R > 1) ? Eigen::ColMajor : Eigen::RowMajor>> J(out);
   J = J_in;
+}
+
+/// The parameter blocks of control points, in the order every spline factor takes them: the
+/// rotation knots (x y z w), then the position knots. `Spline`: anything with RotationKnot(i) and
+/// PositionKnot(i) returning its knots by reference (spline::CubicTrajectory).
+template <typename Spline>
+std::vector<double*> RotationBlocks(Spline& spline, int64_t segment) {
+  std::vector<double*> blocks;
+  for (int m = 0; m < kOrder; ++m) blocks.push_back(spline.RotationKnot(segment + m).coeffs().data());
+  return blocks;
+}
+template <typename Spline>
+std::vector<double*> PositionBlocks(Spline& spline, int64_t segment) {
+  std::vector<double*> blocks;
+  for (int m = 0; m < kOrder; ++m) blocks.push_back(spline.PositionKnot(segment + m).data());
+  return blocks;
+}
+/// A segment's kOrder rotation knots, then its kOrder position knots.
+template <typename Spline>
+std::vector<double*> SegmentBlocks(Spline& spline, int64_t segment) {
+  std::vector<double*> blocks = RotationBlocks(spline, segment);
+  for (double* p : PositionBlocks(spline, segment)) blocks.push_back(p);
+  return blocks;
+}
+/// The rotation knots of a list of knot indices (KnotUnion::Knots), then their position knots.
+template <typename Spline>
+std::vector<double*> KnotListBlocks(Spline& spline, const std::vector<int64_t>& knots) {
+  std::vector<double*> blocks;
+  for (int64_t k : knots) blocks.push_back(spline.RotationKnot(k).coeffs().data());
+  for (int64_t k : knots) blocks.push_back(spline.PositionKnot(k).data());
+  return blocks;
+}
+/// `blocks` followed by `more`.
+inline std::vector<double*> Append(std::vector<double*> blocks, std::initializer_list<double*> more) {
+  blocks.insert(blocks.end(), more);
+  return blocks;
 }
 
 /// The knots that a factor touches, as a sorted list of distinct global knot indices; each time

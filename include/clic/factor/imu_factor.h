@@ -41,6 +41,15 @@ class ImuFactor final : public ceres::SizedCostFunction<6, 4, 4, 4, 4, 3, 3, 3, 
   ImuFactor(const SplineTime& time, double dt_ns, const Eigen::Vector3d& gyro, const Eigen::Vector3d& accel,
             const Eigen::Vector3d& gravity_w, const ImuNoise& noise);
   bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override;
+  /// Its blocks after the segment's 2 kOrder knots: b_g, b_a, t_I, theta.
+  static constexpr int kGyroBiasBlock = 2 * kOrder, kAccelBiasBlock = kGyroBiasBlock + 1,
+                       kTimeOffsetBlock = kGyroBiasBlock + 2, kTiltBlock = kGyroBiasBlock + 3, kNumBlocks = kTiltBlock + 1;
+  /// Its parameter blocks: the knots of `segment` (the time's), b_g, b_a, t_I, theta.
+  template <typename Spline>
+  static std::vector<double*> Blocks(Spline& spline, int64_t segment, double* b_g, double* b_a, double* t_i,
+                                     double* tilt) {
+    return Append(SegmentBlocks(spline, segment), {b_g, b_a, t_i, tilt});
+  }
 
  private:
   SplineTime time_;
@@ -57,6 +66,9 @@ class BiasRandomWalkFactor final : public ceres::SizedCostFunction<6, 3, 3, 3, 3
   /// gyro_walk, accel_walk: continuous random-walk densities; dt_s: time between the two biases.
   BiasRandomWalkFactor(double gyro_walk, double accel_walk, double dt_s);
   bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override;
+  static std::vector<double*> Blocks(double* b_g_prev, double* b_a_prev, double* b_g, double* b_a) {
+    return {b_g_prev, b_a_prev, b_g, b_a};
+  }
 
  private:
   double w_g_, w_a_;

@@ -28,6 +28,11 @@ class LidarPlaneFactor final : public ceres::SizedCostFunction<1, 4, 4, 4, 4, 3,
   LidarPlaneFactor(const Eigen::Vector3d& p_l, const Eigen::Vector3d& normal_w, double d_w, double u, double inv_dt,
                    double sigma);
   bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override;
+  /// Its parameter blocks: the knots of the point's segment, q_IL, t_IL.
+  template <typename Spline>
+  static std::vector<double*> Blocks(Spline& spline, int64_t segment, double* q_il, double* t_il) {
+    return Append(SegmentBlocks(spline, segment), {q_il, t_il});
+  }
 
  private:
   Eigen::Vector3d p_l_, n_;
@@ -51,6 +56,11 @@ class LidarSegmentFactor final : public ceres::CostFunction {
   LidarSegmentFactor(std::vector<Point> points, double inv_dt, double sigma, const LossOptions& loss);
   bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override;
   size_t NumPoints() const { return points_.size(); }
+  /// Its parameter blocks: those of LidarPlaneFactor.
+  template <typename Spline>
+  static std::vector<double*> Blocks(Spline& spline, int64_t segment, double* q_il, double* t_il) {
+    return LidarPlaneFactor::Blocks(spline, segment, q_il, t_il);
+  }
 
  private:
   std::vector<Point> points_;

@@ -41,6 +41,11 @@ class VelocityFactor final : public ceres::SizedCostFunction<3, 3, 3, 3, 3> {
  public:
   VelocityFactor(const Eigen::Vector3d& v_w, double u, double inv_dt, double sigma);
   bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override;
+  /// Its parameter blocks: the position knots of the segment.
+  template <typename Spline>
+  static std::vector<double*> Blocks(Spline& spline, int64_t segment) {
+    return PositionBlocks(spline, segment);
+  }
 
  private:
   Eigen::Vector3d v_;
@@ -54,6 +59,11 @@ class AbsolutePoseFactor final : public ceres::SizedCostFunction<6, 4, 4, 4, 4, 
   AbsolutePoseFactor(const Eigen::Quaterniond& q_w_b, const Eigen::Vector3d& p_w_b, double u, double inv_dt,
                      const Matrix6d& sqrt_info);
   bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override;
+  /// Its parameter blocks: the knots of the segment.
+  template <typename Spline>
+  static std::vector<double*> Blocks(Spline& spline, int64_t segment) {
+    return SegmentBlocks(spline, segment);
+  }
 
  private:
   Eigen::Quaterniond q_;
@@ -70,6 +80,11 @@ class RelativePoseFactor final : public ceres::CostFunction {
   bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override;
   /// The global knot indices of the rotation blocks (and, in the same order, of the position blocks).
   const std::vector<int64_t>& Knots() const { return knots_.Knots(); }
+  /// Its parameter blocks: the rotation knots of Knots(), then their position knots.
+  template <typename Spline>
+  std::vector<double*> Blocks(Spline& spline) const {
+    return KnotListBlocks(spline, Knots());
+  }
 
  private:
   KnotUnion knots_;
@@ -86,6 +101,11 @@ class AngularVelocityFactor final : public ceres::SizedCostFunction<3, 4, 4, 4, 
  public:
   AngularVelocityFactor(const Eigen::Vector3d& w_b, double u, double inv_dt, double sigma);
   bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override;
+  /// Its parameter blocks: the rotation knots of the segment.
+  template <typename Spline>
+  static std::vector<double*> Blocks(Spline& spline, int64_t segment) {
+    return RotationBlocks(spline, segment);
+  }
 
  private:
   Eigen::Vector3d w_;
@@ -97,6 +117,11 @@ class BodyVelocityFactor final : public ceres::SizedCostFunction<3, 4, 4, 4, 4, 
  public:
   BodyVelocityFactor(const Eigen::Vector3d& v_b, double u, double inv_dt, double sigma);
   bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override;
+  /// Its parameter blocks: the knots of the segment.
+  template <typename Spline>
+  static std::vector<double*> Blocks(Spline& spline, int64_t segment) {
+    return SegmentBlocks(spline, segment);
+  }
 
  private:
   Eigen::Vector3d v_;
@@ -108,6 +133,7 @@ class PoseGraphEdgeFactor final : public ceres::SizedCostFunction<6, 4, 3, 4, 3>
  public:
   PoseGraphEdgeFactor(const Eigen::Quaterniond& dq_i_j, const Eigen::Vector3d& dp_i_j, const Matrix6d& sqrt_info);
   bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override;
+  static std::vector<double*> Blocks(double* q_i, double* p_i, double* q_j, double* p_j) { return {q_i, p_i, q_j, p_j}; }
 
  private:
   Eigen::Quaterniond dq_;

@@ -36,6 +36,11 @@ class ReprojectionFactor final : public ceres::CostFunction {
                      std::shared_ptr<const visual::CameraModel> camera, double sigma_px);
   bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override;
   const std::vector<int64_t>& Knots() const { return knots_.Knots(); }
+  /// Its parameter blocks: the rotation knots of Knots(), their position knots, q_IC, t_IC, rho, t_C.
+  template <typename Spline>
+  std::vector<double*> Blocks(Spline& spline, double* q_ic, double* t_ic, double* rho, double* t_c) const {
+    return Append(KnotListBlocks(spline, Knots()), {q_ic, t_ic, rho, t_c});
+  }
 
  private:
   SplineTime time_[2];
@@ -58,6 +63,7 @@ class HeldFramesReprojectionFactor final : public ceres::SizedCostFunction<2, 1>
                                const Eigen::Vector2d& uv_b, std::shared_ptr<const visual::CameraModel> camera,
                                double sigma_px);
   bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override;
+  static std::vector<double*> Blocks(double* rho) { return {rho}; }
 
  private:
   Eigen::Matrix3d R_ba_;
@@ -83,6 +89,11 @@ class HeldAnchorReprojectionFactor final : public ceres::CostFunction {
   bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override;
   /// The target's knots (first_knot .. first_knot + 3): the first 8 blocks, rotations then positions.
   int64_t FirstKnot() const { return target_.segment; }
+  /// Its parameter blocks: the target segment's knots, rho, t_C.
+  template <typename Spline>
+  std::vector<double*> Blocks(Spline& spline, double* rho, double* t_c) const {
+    return Append(SegmentBlocks(spline, target_.segment), {rho, t_c});
+  }
 
  private:
   Eigen::Matrix3d R_w_ca_, R_ic_;
@@ -104,6 +115,7 @@ class InverseDistancePriorFactor final : public ceres::SizedCostFunction<1, 1> {
     if (jacobians && jacobians[0]) jacobians[0][0] = w_;
     return true;
   }
+  static std::vector<double*> Blocks(double* rho) { return {rho}; }
 
  private:
   double rho_0_, w_;

@@ -254,13 +254,13 @@ std::optional<factor::SplineTime> FrameTime(const spline::CubicTrajectory& traj,
 /// mostly held pose move the active ones through a small B-spline weight (an amplified, unstable
 /// pull on the velocity): only frames entirely held or entirely active are used.
 bool Unmixed(const factor::SplineTime& t, int64_t first_knot, int64_t last_knot) {
-  return t.segment + 3 < first_knot || (t.segment >= first_knot && t.segment + 3 <= last_knot);
+  return factor::LastKnot(t.segment) < first_knot || (t.segment >= first_knot && factor::LastKnot(t.segment) <= last_knot);
 }
 
 /// A frame entirely before the window: its pose is held (and so are the extrinsic and t_C, which
 /// are not estimated yet). Both frames held: the residual depends on rho alone; the anchor held:
 /// on the target's knots and rho.
-bool Held(const factor::SplineTime& t, int64_t first_knot) { return t.segment + 3 < first_knot; }
+bool Held(const factor::SplineTime& t, int64_t first_knot) { return factor::LastKnot(t.segment) < first_knot; }
 
 }  // namespace
 
@@ -273,7 +273,7 @@ Estimator::VisualResidual Estimator::MakeVisualResidual(visual::Landmark& l, siz
     if (T_a && T_b) {
       out.cost = std::make_unique<factor::HeldFramesReprojectionFactor>(T_b->inverse() * *T_a, l.obs[0].bearing,
                                                                         l.obs[k].uv, camera_, ObsSigma(l.obs[0].frame_ns, l.obs[k].frame_ns));
-      out.blocks = {&l.rho};
+      out.blocks = factor::HeldFramesReprojectionFactor::Blocks(&l.rho);
       return out;
     }
   }
@@ -281,21 +281,18 @@ Estimator::VisualResidual Estimator::MakeVisualResidual(visual::Landmark& l, siz
   if (Held(times[0], first_knot)) {
     if (const auto T_a = CameraPose(l.obs[0].frame_ns)) {
       const Eigen::Isometry3d T_i_c = Eigen::Translation3d(t_ic_) * q_ic_;
-      out.cost = std::make_unique<factor::HeldAnchorReprojectionFactor>(
+      auto cost = std::make_unique<factor::HeldAnchorReprojectionFactor>(
           *T_a, times[k], static_cast<double>(dt_ns_), T_i_c, l.obs[0].bearing, l.obs[k].uv,
           camera_, ObsSigma(l.obs[0].frame_ns, l.obs[k].frame_ns));
-      for (int m = 0; m < factor::kOrder; ++m) out.blocks.push_back(traj.RotationKnot(times[k].segment + m).coeffs().data());
-      for (int m = 0; m < factor::kOrder; ++m) out.blocks.push_back(traj.PositionKnot(times[k].segment + m).data());
-      out.blocks.insert(out.blocks.end(), {&l.rho, &camera_time_offset_});
+      out.blocks = cost->Blocks(traj, &l.rho, &camera_time_offset_);
       for (int m = 0; m < factor::kOrder; ++m) out.knots.push_back(times[k].segment + m);
+      out.cost = std::move(cost);
       return out;
     }
   }
   auto cost = std::make_unique<factor::ReprojectionFactor>(times[0], times[k], static_cast<double>(dt_ns_),
                                                            l.obs[0].bearing, l.obs[k].uv, camera_, ObsSigma(l.obs[0].frame_ns, l.obs[k].frame_ns));
-  for (int64_t knot : cost->Knots()) out.blocks.push_back(traj.RotationKnot(knot).coeffs().data());
-  for (int64_t knot : cost->Knots()) out.blocks.push_back(traj.PositionKnot(knot).data());
-  out.blocks.insert(out.blocks.end(), {q_ic_.coeffs().data(), t_ic_.data(), &l.rho, &camera_time_offset_});
+  out.blocks = cost->Blocks(traj, q_ic_.coeffs().data(), t_ic_.data(), &l.rho, &camera_time_offset_);
   out.knots = cost->Knots();
   out.cost = std::move(cost);
   return out;
@@ -309,7 +306,7 @@ bool Estimator::ObservationTimes(const visual::Landmark& l, int64_t first_knot,
     const auto t = FrameTime(*trajectory_, ob.frame_ns, ImageTime(ob.frame_ns));
     if (!t) return false;
     times->push_back(*t);
-    active = active || t->segment + 3 >= first_knot;
+    active = active || factor::LastKnot(t->segment) >= first_knot;
   }
   return active;
 }
@@ -339,7 +336,7 @@ void Estimator::AddVisualFactors(Window* win) {
       win->rho_blocks.push_back(&l.rho);
       if (l.rho_lidar > 0.0) {
         win->visual_owned.push_back(std::make_unique<factor::InverseDistancePriorFactor>(l.rho_lidar, l.rho_lidar_sigma));
-        win->depth.push_back({win->visual_owned.back().get(), nullptr, {&l.rho}});
+        win->depth.push_back({win->visual_owned.back().get(), nullptr, factor::InverseDistancePriorFactor::Blocks(&l.rho)});
       }
     }
   }
@@ -364,15 +361,12 @@ void Estimator::AddPersistentFactors(Window* win) {
   for (const Window::PersistentObs& ob : win->persistent_obs) {
     PersistentLandmark& pl = persistent_.at(ob.id);
     const auto t = FrameTime(traj, ob.frame_ns, ImageTime(ob.frame_ns));
-    if (!t || !(t->segment >= win->first_knot && t->segment + 3 <= win->last_knot)) continue;
-    win->visual_owned.push_back(std::make_unique<factor::HeldAnchorReprojectionFactor>(
+    if (!t || !(t->segment >= win->first_knot && factor::LastKnot(t->segment) <= win->last_knot)) continue;
+    auto cost = std::make_unique<factor::HeldAnchorReprojectionFactor>(
         pl.T_w_ca, *t, static_cast<double>(dt_ns_), T_i_c, pl.bearing, ob.uv, camera_,
-        ObsSigma(pl.anchor_ns, ob.frame_ns)));
-    std::vector<double*> blocks;
-    for (int m = 0; m < factor::kOrder; ++m) blocks.push_back(traj.RotationKnot(t->segment + m).coeffs().data());
-    for (int m = 0; m < factor::kOrder; ++m) blocks.push_back(traj.PositionKnot(t->segment + m).data());
-    blocks.insert(blocks.end(), {&pl.rho, &camera_time_offset_});
-    win->persistent.push_back({win->visual_owned.back().get(), visual_loss_.get(), std::move(blocks)});
+        ObsSigma(pl.anchor_ns, ob.frame_ns));
+    win->persistent.push_back({cost.get(), visual_loss_.get(), cost->Blocks(traj, &pl.rho, &camera_time_offset_)});
+    win->visual_owned.push_back(std::move(cost));
     win->persistent_factor_obs.push_back(ob);
   }
   timing_.persistent_observations += static_cast<int64_t>(win->persistent.size());
@@ -431,7 +425,7 @@ void Estimator::MarginalizeOldestKeyframe(Window* win) {
     }
     if (l.rho_lidar > 0.0) {
       costs.push_back(std::make_unique<factor::InverseDistancePriorFactor>(l.rho_lidar, l.rho_lidar_sigma));
-      m.AddFactor(costs.back().get(), nullptr, {rho});
+      m.AddFactor(costs.back().get(), nullptr, factor::InverseDistancePriorFactor::Blocks(rho));
     }
     if (rho == &l.rho) drop.push_back(rho);
     kept = kept || rho != &l.rho;

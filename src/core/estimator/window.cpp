@@ -44,14 +44,6 @@ ceres::LinearSolverType ParseSolver(const std::string& name) {
   return ceres::DENSE_NORMAL_CHOLESKY;
 }
 
-/// Pointers of the 4 rotation and 4 position knots of a segment.
-std::vector<double*> SegmentBlocks(spline::CubicTrajectory& traj, int64_t segment) {
-  std::vector<double*> blocks;
-  for (int m = 0; m < factor::kOrder; ++m) blocks.push_back(traj.RotationKnot(segment + m).coeffs().data());
-  for (int m = 0; m < factor::kOrder; ++m) blocks.push_back(traj.PositionKnot(segment + m).data());
-  return blocks;
-}
-
 }  // namespace
 
 void Estimator::Solve(int64_t w) {
@@ -60,7 +52,7 @@ void Estimator::Solve(int64_t w) {
   win.begin_ns = WindowStart(w);
   win.end_ns = WindowStart(w + 1);
   win.first_knot = w * o_.eta;
-  win.last_knot = w * o_.eta + o_.eta + 2;
+  win.last_knot = w * o_.eta + o_.eta + factor::kOrder - 2;  // eta + k - 1 control points (Eq. 26)
   if (w > 0) biases_.push_back(BiasOf(w - 1));  // the new window's bias starts at the previous one
   win.imu_time_offset_start = imu_time_offset_;
   win.camera_time_offset_start = camera_time_offset_;
@@ -112,7 +104,7 @@ void Estimator::Solve(int64_t w) {
   timing_.stage_s["prior_update"] += SecondsSince(t);
   t = Clock::now();
   // Knots marginalized before the oldest conditional no longer move: segments up to there are final.
-  const int64_t map_ns = t0_ + ((w + 1) * o_.eta - 3) * dt_ns_;
+  const int64_t map_ns = t0_ + ((w + 1) * o_.eta - (factor::kOrder - 1)) * dt_ns_;
   output_.MarkFinal(map_ns - static_cast<int64_t>(smoothing_.size()) * o_.eta * dt_ns_);
   UpdateMap(map_ns);
   timing_.stage_s["local_map"] += SecondsSince(t);
@@ -142,12 +134,11 @@ void Estimator::CollectMeasurements(Window* win) {
 
 double Estimator::TimeOffsetInformation(const Window& win) const {
   double info = 0.0;
-  constexpr int kTimeOffsetBlock = 2 * factor::kOrder + 2;  // ImuFactor: knots, b_g, b_a, t_I, tilt
   for (size_t i = 0; i < win.num_imu_factors; ++i) {
     const auto& r = win.fixed[i];
     double residual[6], d_t[6];
-    double* jacobians[2 * factor::kOrder + 4] = {};
-    jacobians[kTimeOffsetBlock] = d_t;
+    double* jacobians[factor::ImuFactor::kNumBlocks] = {};
+    jacobians[factor::ImuFactor::kTimeOffsetBlock] = d_t;
     if (!r.cost->Evaluate(r.blocks.data(), residual, jacobians)) continue;
     for (double d : d_t) info += d * d;
   }
@@ -219,7 +210,9 @@ void Estimator::ExtendAndInitialize(int64_t w, Window* win) {
     Bias& prev = BiasOf(w - 1);
     win->owned.push_back(std::make_unique<factor::BiasRandomWalkFactor>(o_.imu.gyro_walk, o_.imu.accel_walk,
                                                                         NsToSec(window_ns_)));
-    win->fixed.push_back({win->owned.back().get(), nullptr, {prev.gyro.data(), prev.accel.data(), bias.gyro.data(), bias.accel.data()}});
+    win->fixed.push_back({win->owned.back().get(), nullptr,
+                          factor::BiasRandomWalkFactor::Blocks(prev.gyro.data(), prev.accel.data(), bias.gyro.data(),
+                                                               bias.accel.data())});
   } else {
     AnchorFirstWindow(win);
   }
@@ -240,9 +233,9 @@ void Estimator::AddImuFactors(int64_t w, Window* win) {
     const auto sp = traj.Locate(ImuTime(s.t_ns));
     const factor::SplineTime time{sp->segment, static_cast<double>(s.t_ns - traj.KnotTimeNs(sp->segment))};
     win->owned.push_back(std::make_unique<factor::ImuFactor>(time, dt, s.gyro, s.accel, g0, noise));
-    std::vector<double*> blocks = SegmentBlocks(traj, sp->segment);
-    blocks.insert(blocks.end(), {bias.gyro.data(), bias.accel.data(), &imu_time_offset_, gravity_tilt_.data()});
-    win->fixed.push_back({win->owned.back().get(), nullptr, blocks});
+    win->fixed.push_back({win->owned.back().get(), nullptr,
+                          factor::ImuFactor::Blocks(traj, sp->segment, bias.gyro.data(), bias.accel.data(),
+                                                    &imu_time_offset_, gravity_tilt_.data())});
   }
   win->num_imu_factors = win->fixed.size();
 }
@@ -253,13 +246,12 @@ void Estimator::BridgeImuGap(Window* win) {
   spline::CubicTrajectory& traj = *trajectory_;
   const double inv_dt = InvKnotDt();
   const Eigen::Vector3d v0 = *traj.Velocity(win->begin_ns), w0 = *traj.AngularVelocity(win->begin_ns);
-  for (int64_t seg = std::max<int64_t>(0, win->first_knot); seg + 3 <= win->last_knot; ++seg) {
-    const auto blocks = SegmentBlocks(traj, seg);
+  for (int64_t seg = std::max<int64_t>(0, win->first_knot); factor::LastKnot(seg) <= win->last_knot; ++seg) {
     for (const double u : {0.0, 0.5, 1.0}) {  // also at the end: only the last knot holds it
       win->owned.push_back(std::make_unique<factor::VelocityFactor>(v0, u, inv_dt, kGapVelocitySigma));
-      win->fixed.push_back({win->owned.back().get(), nullptr, std::vector<double*>(blocks.begin() + 4, blocks.end())});
+      win->fixed.push_back({win->owned.back().get(), nullptr, factor::VelocityFactor::Blocks(traj, seg)});
       win->owned.push_back(std::make_unique<factor::AngularVelocityFactor>(w0, u, inv_dt, kGapRateSigma));
-      win->fixed.push_back({win->owned.back().get(), nullptr, std::vector<double*>(blocks.begin(), blocks.begin() + 4)});
+      win->fixed.push_back({win->owned.back().get(), nullptr, factor::AngularVelocityFactor::Blocks(traj, seg)});
     }
   }
 }
@@ -268,10 +260,9 @@ void Estimator::HoldStill(Window* win) {
   spline::CubicTrajectory& traj = *trajectory_;
   const double inv_dt = InvKnotDt();
   ++timing_.still_windows;
-  for (int64_t seg = std::max<int64_t>(0, win->first_knot); seg + 3 <= win->last_knot; ++seg) {
+  for (int64_t seg = std::max<int64_t>(0, win->first_knot); factor::LastKnot(seg) <= win->last_knot; ++seg) {
     win->owned.push_back(std::make_unique<factor::VelocityFactor>(Eigen::Vector3d::Zero(), 0.5, inv_dt, kStillSigma));
-    const auto blocks = SegmentBlocks(traj, seg);
-    win->fixed.push_back({win->owned.back().get(), nullptr, std::vector<double*>(blocks.begin() + 4, blocks.end())});
+    win->fixed.push_back({win->owned.back().get(), nullptr, factor::VelocityFactor::Blocks(traj, seg)});
   }
 }
 
@@ -286,11 +277,10 @@ void Estimator::AnchorFirstWindow(Window* win) {
   // its gyro bias to kSeedGyroBiasSigma (the last healthy estimates, propagated).
   win->owned.push_back(std::make_unique<factor::AbsolutePoseFactor>(init_->q_w_i, init_->p_w_i, 0.0, inv_dt,
                                                                     1e3 * factor::Matrix6d::Identity()));
-  win->fixed.push_back({win->owned.back().get(), nullptr, SegmentBlocks(traj, 0)});
+  win->fixed.push_back({win->owned.back().get(), nullptr, factor::AbsolutePoseFactor::Blocks(traj, 0)});
   win->owned.push_back(std::make_unique<factor::VelocityFactor>(init_->v_w, 0.0, inv_dt,
                                                                 init_->seeded ? kSeedVelocitySigma : 0.01));
-  const auto blocks = SegmentBlocks(traj, 0);
-  win->fixed.push_back({win->owned.back().get(), nullptr, std::vector<double*>(blocks.begin() + 4, blocks.end())});
+  win->fixed.push_back({win->owned.back().get(), nullptr, factor::VelocityFactor::Blocks(traj, 0)});
   const bool tilt = EstimatesGravity();
   Eigen::VectorXd sigma(tilt ? 8 : 6);
   // The gyro bias is the static period's mean rate, known to its standard error (floored: an
@@ -335,15 +325,14 @@ void Estimator::InitializeNewKnots(int64_t w, int64_t first_new, size_t num_imu,
   x.v_w = v_start;
   IntegrateImu(win->imu, win->end_ns, ImuBiases{bias.gyro, bias.accel}, g, SecToNs(imu_time_offset_), &x, true);
   const Eigen::Vector3d v_end = x.v_w;
-  const int64_t last_segment = win->last_knot - 3;
+  const int64_t last_segment = win->last_knot - (factor::kOrder - 1);
   win->owned.push_back(std::make_unique<factor::VelocityFactor>(v_end, 1.0, inv_dt, o_.init_velocity_sigma));
-  const auto blocks = SegmentBlocks(traj, last_segment);
   Window init;
   init.first_knot = win->first_knot;
   init.last_knot = win->last_knot;
   init.fixed.assign(win->fixed.begin(), win->fixed.begin() + static_cast<long>(num_imu));
   if (w == 0) init.fixed.insert(init.fixed.end(), win->fixed.begin() + static_cast<long>(num_imu), win->fixed.end());
-  init.fixed.push_back({win->owned.back().get(), nullptr, std::vector<double*>(blocks.begin() + 4, blocks.end())});
+  init.fixed.push_back({win->owned.back().get(), nullptr, factor::VelocityFactor::Blocks(traj, last_segment)});
   ceres::Problem::Options po;
   po.cost_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
   po.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
@@ -425,10 +414,10 @@ void Estimator::Associate(Window* win) const {
     const auto [lidar, segment] = key;
     win->lidar_owned.push_back(std::make_unique<factor::LidarSegmentFactor>(std::move(points), inv_dt, o_.point_sigma,
                                                                             o_.lidar_loss));
-    std::vector<double*> blocks = SegmentBlocks(const_cast<spline::CubicTrajectory&>(traj), segment);
-    blocks.push_back(const_cast<double*>(q_il_[lidar].coeffs().data()));
-    blocks.push_back(const_cast<double*>(t_il_[lidar].data()));
-    win->lidar.push_back({win->lidar_owned.back().get(), nullptr, blocks});  // the loss is inside
+    win->lidar.push_back({win->lidar_owned.back().get(), nullptr,  // the loss is inside
+                          factor::LidarSegmentFactor::Blocks(const_cast<spline::CubicTrajectory&>(traj), segment,
+                                                             const_cast<double*>(q_il_[lidar].coeffs().data()),
+                                                             const_cast<double*>(t_il_[lidar].data()))});
   }
 }
 

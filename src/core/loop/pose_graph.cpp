@@ -52,7 +52,8 @@ bool OptimizePoseGraph(std::vector<spline::Pose>* poses, const std::vector<PoseG
     spline::Pose& a = work[static_cast<size_t>(e.i)];
     spline::Pose& b = work[static_cast<size_t>(e.j)];
     problem.AddResidualBlock(new factor::PoseGraphEdgeFactor(e.dq, e.dp, e.sqrt_info), e.is_loop ? loop_loss.get() : nullptr,
-                             a.q_w_b.coeffs().data(), a.p_w_b.data(), b.q_w_b.coeffs().data(), b.p_w_b.data());
+                             factor::PoseGraphEdgeFactor::Blocks(a.q_w_b.coeffs().data(), a.p_w_b.data(),
+                                                                 b.q_w_b.coeffs().data(), b.p_w_b.data()));
   }
   for (spline::Pose& pose : work) {
     if (problem.HasParameterBlock(pose.q_w_b.coeffs().data())) problem.SetManifold(pose.q_w_b.coeffs().data(), so3.get());

@@ -108,13 +108,6 @@ std::vector<ShapeSample> SampleShape(const spline::CubicTrajectory& traj, Segmen
 }
 
 /// Pointers of the 4 rotation knots then the 4 position knots of a segment.
-std::vector<double*> SegmentBlocks(spline::CubicTrajectory* traj, int64_t segment) {
-  std::vector<double*> blocks;
-  for (int m = 0; m < kN; ++m) blocks.push_back(traj->RotationKnot(segment + m).coeffs().data());
-  for (int m = 0; m < kN; ++m) blocks.push_back(traj->PositionKnot(segment + m).data());
-  return blocks;
-}
-
 void AddResiduals(spline::CubicTrajectory* traj, const std::vector<LocatedTarget>& targets,
                   const std::vector<ShapeSample>& samples, const SplineCorrectionOptions& o, ceres::Problem* problem) {
   const double inv_dt = 1.0 / traj->Dt();
@@ -125,13 +118,13 @@ void AddResiduals(spline::CubicTrajectory* traj, const std::vector<LocatedTarget
   sqrt_info.diagonal() << Eigen::Vector3d::Constant(1.0 / o.rotation_sigma), Eigen::Vector3d::Constant(1.0 / o.position_sigma);
   for (const LocatedTarget& t : targets) {
     problem->AddResidualBlock(new factor::AbsolutePoseFactor(t.pose.q_w_b, t.pose.p_w_b, t.sp.u, inv_dt, sqrt_info), nullptr,
-                              SegmentBlocks(traj, t.sp.segment));
+                              factor::AbsolutePoseFactor::Blocks(*traj, t.sp.segment));
   }
   for (const ShapeSample& s : samples) {
-    const std::vector<double*> blocks = SegmentBlocks(traj, s.sp.segment);
     problem->AddResidualBlock(new factor::AngularVelocityFactor(s.w_b, s.sp.u, inv_dt, sigma_w), nullptr,
-                              std::vector<double*>(blocks.begin(), blocks.begin() + kN));
-    problem->AddResidualBlock(new factor::BodyVelocityFactor(s.v_b, s.sp.u, inv_dt, sigma_v), nullptr, blocks);
+                              factor::AngularVelocityFactor::Blocks(*traj, s.sp.segment));
+    problem->AddResidualBlock(new factor::BodyVelocityFactor(s.v_b, s.sp.u, inv_dt, sigma_v), nullptr,
+                              factor::BodyVelocityFactor::Blocks(*traj, s.sp.segment));
   }
 }
 
