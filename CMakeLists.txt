@@ -78,6 +78,7 @@ add_library(clic_core
   src/core/estimator/imu_residual_noise.cpp
   src/core/estimator/estimator.cpp
   src/core/estimator/visual_update.cpp
+  src/core/estimator/visual_back_end.cpp
   src/core/estimator/window.cpp
   src/core/estimator/options_io.cpp
   src/core/estimator/output_files.cpp

@@ -44,6 +44,7 @@
 #include "clic/estimator/scan_mapper.h"
 #include "clic/estimator/time_offset_calibrator.h"
 #include "clic/estimator/timing.h"
+#include "clic/estimator/visual_back_end.h"
 #include "clic/factor/marginalization.h"
 #include "clic/loop/loop_closure.h"
 #include "clic/spline/fit.h"
@@ -135,7 +136,7 @@ class Estimator {
   int64_t DroppedImu() const { return dropped_imu_; }
   /// The current time offsets t_I and t_C (s; the configured ones until they are estimated).
   double ImuTimeOffset() const { return imu_time_offset_; }
-  double CameraTimeOffset() const { return camera_time_offset_; }
+  double CameraTimeOffset() const { return cam_.time_offset; }
   /// estimator.opt_time_offset: t_I moved by less than 0.5 ms over the last second of windows that
   /// estimated it, and t_C (with a camera) has been aligned by rotation and still follows t_I or,
   /// since it stopped, moved by less than that too.
@@ -159,7 +160,6 @@ class Estimator {
     Eigen::Vector3d gyro = Eigen::Vector3d::Zero();
     Eigen::Vector3d accel = Eigen::Vector3d::Zero();
   };
-  struct Window;  // the factors of one window (defined in window.h)
   using Frame = ImageFrontEnd::Frame;  ///< a tracked image waiting for its window
 
   int64_t WindowStart(int64_t w) const { return t0_ + w * window_ns_; }
@@ -208,46 +208,6 @@ class Estimator {
   /// Adds the frames the thread has tracked; waits until every queued image exposed before
   /// end_ns is among them (end_ns = min: no waiting).
   void AwaitFrames(int64_t end_ns);
-  /// The camera's calibration blocks, held in every problem: q_IC, t_IC, t_C.
-  /// The camera's calibration blocks the priors hold: the extrinsic, and t_C unless
-  /// estimator.opt_time_offset (then t_C is in the priors from the start, see Marginalize).
-  std::vector<double*> CameraBlocksHeldInPriors() {
-    std::vector<double*> held = {q_ic_.coeffs().data(), t_ic_.data()};
-    if (!o_.opt_time_offset) held.push_back(&camera_time_offset_);
-    return held;
-  }
-  void UpdateVisualWindow(Window* win);
-  void MarginalizeOldestKeyframe(Window* win);
-  void Triangulate();
-  /// visual.lidar_depth_sigma: the prior on a new landmark's inverse distance from the local map.
-  void LidarDepth(const Eigen::Isometry3d& T_w_c, const Eigen::Vector3d& bearing, const Eigen::Vector3d& p_w,
-                  visual::Landmark* l) const;
-  void AddVisualFactors(Window* win);
-  /// visual.persistent_min_depth: a far landmark of the oldest keyframe becomes persistent (true)
-  /// instead of being marginalized; the observations of later frames; their outliers and losses.
-  bool MakePersistent(uint64_t id, const visual::Landmark& l, int64_t newest_ns);
-  void AddPersistentFactors(Window* win);
-  void CheckPersistent(Window* win);
-  /// The reprojection residual of a landmark's observation k, in the held-frames form when both
-  /// frames lie before the window; knots: the spline knots it touches (none when held).
-  struct VisualResidual {
-    std::unique_ptr<ceres::CostFunction> cost;
-    std::vector<double*> blocks;
-    std::vector<int64_t> knots;
-  };
-  /// The observations' times on the knot grid; false if one is off the spline or none touches an
-  /// active control point (first_knot on).
-  bool ObservationTimes(const visual::Landmark& l, int64_t first_knot, std::vector<factor::SplineTime>* times) const;
-  VisualResidual MakeVisualResidual(visual::Landmark& l, size_t k, const std::vector<factor::SplineTime>& times,
-                                    int64_t first_knot);
-  void RemoveVisualOutliers(Window* win);
-  /// Drops the reprojection factors that do not evaluate at the current state (the landmark
-  /// outside its frame's projectable region: an outlier track), and their observations; before
-  /// every solve, whose initial state must evaluate.
-  void DropUnprojectable(Window* win);
-  void SlideVisualWindow(Window* win);
-  std::optional<Eigen::Isometry3d> CameraPose(int64_t stamp_ns) const;
-  std::optional<double> TransferAnchor(const visual::Landmark& l) const;
   std::optional<Eigen::Quaterniond> GyroRotation(int64_t from_ns, int64_t to_ns) const;
   int64_t ImageTime(int64_t stamp_ns) const;
   /// Before the first window that estimates t_C: the coarse alignment by rotation
@@ -260,8 +220,6 @@ class Estimator {
   /// whitened residuals' squared derivatives). Standing still, or turning at a constant rate, it
   /// is ~0: the offsets are held in such a window instead of wandering with the prior's walk.
   double TimeOffsetInformation(const Window& win) const;
-  /// The pixel noise of an observation made this long after its anchor's (visual.track_drift_px).
-  double ObsSigma(int64_t anchor_ns, int64_t frame_ns) const;
   Bias& BiasOf(int64_t w) { return biases_[static_cast<size_t>(w - bias_base_)]; }
 
   EstimatorOptions o_;
@@ -303,21 +261,8 @@ class Estimator {
   // camera
   std::shared_ptr<const visual::CameraModel> camera_;
   std::unique_ptr<ImageFrontEnd> front_end_;  ///< with a camera
-  std::unique_ptr<visual::KeyframeWindow> keyframes_;
-  std::unique_ptr<ceres::LossFunction> visual_loss_;  ///< of every reprojection factor (null: none)
-  Eigen::Quaterniond q_ic_ = Eigen::Quaterniond::Identity();
-  Eigen::Vector3d t_ic_ = Eigen::Vector3d::Zero();
-  double camera_time_offset_ = 0.0;
-  /// Landmarks kept past their anchor keyframe (visual.persistent_min_depth): the anchor's camera
-  /// pose held, the inverse distance a state (in the prior between windows).
-  struct PersistentLandmark {
-    Eigen::Isometry3d T_w_ca;
-    Eigen::Vector3d bearing;
-    double rho = 0.0;
-    int64_t anchor_ns = 0;
-    bool lost = false;  ///< not tracked any more (or an outlier): marginalized with the window
-  };
-  std::map<uint64_t, PersistentLandmark> persistent_;  ///< node-stable: rho's address is a block
+  CameraCalibration cam_;                ///< the camera's blocks: q_IC, t_IC, t_C
+  std::unique_ptr<VisualBackEnd> visual_;  ///< with a camera: keyframes, landmarks, their factors
   std::deque<ImuSample> recent_gyro_;  ///< the last second of IMU samples (feature prediction)
   int64_t last_image_ns_ = std::numeric_limits<int64_t>::min();  ///< stamp of the newest image
   // Loop closure (loop.enable; loop_update.cpp).

@@ -51,13 +51,11 @@ Estimator::Estimator(const EstimatorOptions& options, Logger logger)
     camera_ = visual::MakeCameraModel(o_.camera->Params(), &error);
     if (!camera_) throw std::invalid_argument("camera: " + error);
     front_end_ = std::make_unique<ImageFrontEnd>(o_.camera->tracker, camera_);
-    keyframes_ = std::make_unique<visual::KeyframeWindow>(o_.camera->keyframes);
-    q_ic_ = Eigen::Quaterniond(o_.camera->T_imu_cam.linear()).normalized();
-    t_ic_ = o_.camera->T_imu_cam.translation();
-    camera_time_offset_ = o_.camera->time_offset;
-    ceres::LossFunction* loss = nullptr;
-    if (!factor::MakeLoss(o_.camera->visual.loss, &loss, &error)) throw std::invalid_argument("visual.loss: " + error);
-    visual_loss_.reset(loss);  // null for "none"
+    cam_.q_ic = Eigen::Quaterniond(o_.camera->T_imu_cam.linear()).normalized();
+    cam_.t_ic = o_.camera->T_imu_cam.translation();
+    cam_.time_offset = o_.camera->time_offset;
+    visual_ = std::make_unique<VisualBackEnd>(*o_.camera, camera_, o_.opt_time_offset, trajectory_, cam_, mapper_,
+                                              timing_, log_);
   }
 }
 

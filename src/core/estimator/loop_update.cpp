@@ -99,7 +99,7 @@ void Estimator::ApplyLoop(const loop::LoopCorrection& c, int64_t now_ns) {
                                                    Eigen::VectorXd::Zero(w.size()));
   }
   smoothing_.clear();  // their linearization points moved too
-  for (auto& [id, l] : persistent_) l.T_w_ca = c.delta * l.T_w_ca;  // held anchors of far landmarks
+  if (visual_) visual_->MoveAnchors(c.delta);  // held anchors of far landmarks
   // The local map again, from the corrected keyscans around the current position.
   const auto now_pose = traj.PoseAt(std::min(now_ns, traj.MaxTimeNs()));
   lidar::LocalMap& map = mapper_.ResetMap();

@@ -55,7 +55,7 @@ void Estimator::Solve(int64_t w) {
   win.last_knot = w * o_.eta + o_.eta + factor::kOrder - 2;  // eta + k - 1 control points (Eq. 26)
   if (w > 0) biases_.push_back(BiasOf(w - 1));  // the new window's bias starts at the previous one
   win.imu_time_offset_start = imu_time_offset_;
-  win.camera_time_offset_start = camera_time_offset_;
+  win.camera_time_offset_start = cam_.time_offset;
   CollectMeasurements(&win);
   auto t = Clock::now();
   ExtendAndInitialize(w, &win);
@@ -69,7 +69,7 @@ void Estimator::Solve(int64_t w) {
       // end's thread too (else the frames the window takes depend on the thread's progress).
       AwaitFrames(win.end_ns);
     }
-    UpdateVisualWindow(&win);
+    visual_->AddToWindow(&front_end_->Waiting(), &win);
     timing_.stage_s["visual_update"] += SecondsSince(t);
   }
   // While t_I converges, the associations made on the trajectory of the old offset hold it back: a
@@ -95,8 +95,7 @@ void Estimator::Solve(int64_t w) {
   timing_.stage_s["prior_update"] += SecondsSince(t);
   if (camera_) {
     t = Clock::now();
-    RemoveVisualOutliers(&win);
-    SlideVisualWindow(&win);
+    visual_->RemoveOutliersAndSlide(&win);
     timing_.stage_s["visual_update"] += SecondsSince(t);
   }
   t = Clock::now();
@@ -111,7 +110,7 @@ void Estimator::Solve(int64_t w) {
   while (!imu_.empty() && ImuTime(imu_.front().t_ns) < win.end_ns) imu_.pop_front();
   if (o_.opt_time_offset) {
     offsets_.Record(win.index, win.begin_ns, win.end_ns, t0_, win.estimates_offsets, imu_time_offset_,
-                    camera_time_offset_, &timing_);
+                    cam_.time_offset, &timing_);
   }
   timing_.windows++;
   timing_.lidar_factors += win.num_associated;
@@ -298,7 +297,7 @@ void Estimator::AnchorFirstWindow(Window* win) {
   }
   if (o_.opt_time_offset && o_.time_offset_prior_sigma_s > 0.0) {  // offsets known from a first run
     std::vector<double*> offsets = {&imu_time_offset_};
-    if (camera_) offsets.push_back(&camera_time_offset_);
+    if (camera_) offsets.push_back(&cam_.time_offset);
     for (double* x : offsets) {
       sigma.conservativeResize(sigma.size() + 1);
       sigma(sigma.size() - 1) = o_.time_offset_prior_sigma_s;
@@ -427,7 +426,7 @@ void Estimator::Optimize(Window* win, int max_iterations) {
   for (int attempt = 0; attempt < 2; ++attempt) {
     // Ceres fails a solve whose initial state does not evaluate: a reprojection factor whose
     // landmark cannot be projected into its frame there is dropped first (DropUnprojectable).
-    if (camera_) DropUnprojectable(win);
+    if (camera_) visual_->DropUnprojectable(win);
     ceres::Problem::Options po;
     po.cost_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
     po.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
@@ -465,7 +464,7 @@ void Estimator::Optimize(Window* win, int max_iterations) {
     if (attempt > 0 || !win->estimates_offsets) return;
     bool clamped = false;
     for (auto [offset, start] : {std::pair{&imu_time_offset_, win->imu_time_offset_start},
-                                 std::pair{&camera_time_offset_, win->camera_time_offset_start}}) {
+                                 std::pair{&cam_.time_offset, win->camera_time_offset_start}}) {
       if (!problem.HasParameterBlock(offset)) continue;
       const double limited = std::clamp(*offset, start - o_.time_offset_max_step_s, start + o_.time_offset_max_step_s);
       if (limited == *offset) continue;
@@ -496,30 +495,28 @@ void Estimator::BuildProblem(const Window& win, const std::set<const double*>& h
     problem->SetParameterBlockConstant(q);
     problem->SetParameterBlockConstant(traj.PositionKnot(k).data());
   }
-  if (camera_ && problem->HasParameterBlock(q_ic_.coeffs().data())) {
-    problem->SetManifold(q_ic_.coeffs().data(), so3_.get());
-    problem->SetParameterBlockConstant(q_ic_.coeffs().data());
-    problem->SetParameterBlockConstant(t_ic_.data());
+  if (camera_ && problem->HasParameterBlock(cam_.q_ic.coeffs().data())) {
+    problem->SetManifold(cam_.q_ic.coeffs().data(), so3_.get());
+    problem->SetParameterBlockConstant(cam_.q_ic.coeffs().data());
+    problem->SetParameterBlockConstant(cam_.t_ic.data());
   }
   // Also when every factor of the window holds the camera's frames (no q_ic in the problem): a
   // step past zero puts the landmark behind the camera, which fails the evaluation of the step.
   for (double* rho : win.rho_blocks) {
     if (problem->HasParameterBlock(rho)) problem->SetParameterLowerBound(rho, 0, 1e-4);
   }
-  for (auto& [id, pl] : persistent_) {
-    if (problem->HasParameterBlock(&pl.rho)) problem->SetParameterLowerBound(&pl.rho, 0, 1e-4);
-  }
+  if (visual_) visual_->BoundPersistent(problem);
   for (size_t i = 0; i < q_il_.size(); ++i) {
     if (!problem->HasParameterBlock(q_il_[i].coeffs().data())) continue;
     problem->SetManifold(q_il_[i].coeffs().data(), so3_.get());
     problem->SetParameterBlockConstant(q_il_[i].coeffs().data());
     problem->SetParameterBlockConstant(t_il_[i].data());
   }
-  for (double* offset : {&imu_time_offset_, &camera_time_offset_}) {
+  for (double* offset : {&imu_time_offset_, &cam_.time_offset}) {
     // t_C: held until the rotation alignment has found it (AlignCameraTimeOffset), then following
     // t_I until that has settled.
     const bool hold = !win.estimates_offsets ||
-                      (offset == &camera_time_offset_ && (offsets_.CameraFollowsImu() || !offsets_.CameraAligned())) ||
+                      (offset == &cam_.time_offset && (offsets_.CameraFollowsImu() || !offsets_.CameraAligned())) ||
                       held.count(offset) > 0;
     if (problem->HasParameterBlock(offset) && hold) problem->SetParameterBlockConstant(offset);
   }
@@ -535,17 +532,8 @@ std::vector<double*> Estimator::BlocksToMarginalize(const Window& win) {
     drop.push_back(traj.RotationKnot(k).coeffs().data());
     drop.push_back(traj.PositionKnot(k).data());
   }
-  // Persistent landmarks lost in this window leave the state (and the prior) here; only the
-  // priors and their own factors can hold their inverse distance.
-  if (std::any_of(persistent_.begin(), persistent_.end(), [](const auto& p) { return p.second.lost; })) {
-    std::set<const double*> held;
-    for (const auto* list : {&win.fixed, &win.persistent}) {
-      for (const auto& r : *list) held.insert(r.blocks.begin(), r.blocks.end());
-    }
-    for (auto& [id, pl] : persistent_) {
-      if (pl.lost && held.count(&pl.rho)) drop.push_back(&pl.rho);
-    }
-  }
+  // Persistent landmarks lost in this window leave the state (and the prior) here.
+  if (visual_) visual_->AddLostPersistent(win, &drop);
   if (win.index > 0) {
     drop.push_back(BiasOf(win.index - 1).gyro.data());
     drop.push_back(BiasOf(win.index - 1).accel.data());
@@ -561,21 +549,13 @@ void Estimator::HoldInConditional(const Window& win, const std::set<double*>& kn
   // landmark or observation left the keyframe window since the solve (outliers, the
   // marginalized keyframe's landmarks) are not read: their inverse distance is gone. The
   // inverse distances of those read are held.
-  for (size_t i = 0; i < win.visual.size(); ++i) {
-    const auto& r = win.visual[i];
-    const Window::VisualObs& v = win.visual_obs[i];
-    if (!keyframes_->Has(v.id, v.frame_ns, v.anchor_ns)) continue;
-    if (std::any_of(r.blocks.begin(), r.blocks.end(), [&](double* b) { return knots.count(b) > 0; })) {
-      m->AddConditionalFactor(r.cost, r.loss, r.blocks);
-      m->SetConstant(&keyframes_->Landmarks().at(v.id).rho);
-    }
-  }
+  if (visual_) visual_->HoldInConditional(win, knots, m);
   for (int64_t k : win.constant_knots) {
     m->SetConstant(traj.RotationKnot(k).coeffs().data());
     m->SetConstant(traj.PositionKnot(k).data());
   }
   if (camera_) {
-    for (double* b : CameraBlocksHeldInPriors()) m->SetConstant(b);
+    for (double* b : visual_->BlocksHeldInPriors()) m->SetConstant(b);
   }
 }
 
@@ -595,7 +575,7 @@ void Estimator::Marginalize(Window* win) {
   // the random walk below, either way the estimate crept for a minute).
   if (!o_.opt_time_offset) {
     m.SetConstant(&imu_time_offset_);
-    m.SetConstant(&camera_time_offset_);
+    m.SetConstant(&cam_.time_offset);
   }
   if (!EstimatesGravity()) m.SetConstant(gravity_tilt_.data());
   for (const auto* list : {&win->fixed, &win->lidar}) {
@@ -619,9 +599,9 @@ void Estimator::Marginalize(Window* win) {
     const double window_s = NsToSec(window_ns_);
     const double walk = offsets_.Settled() ? o_.imu_time_offset_settled_walk : o_.imu_time_offset_walk;
     prior_->Diffuse(&imu_time_offset_, walk * walk * window_s);
-    prior_->Diffuse(&camera_time_offset_, o_.camera_time_offset_walk * o_.camera_time_offset_walk * window_s);
+    prior_->Diffuse(&cam_.time_offset, o_.camera_time_offset_walk * o_.camera_time_offset_walk * window_s);
   }
-  for (auto it = persistent_.begin(); it != persistent_.end();) it = it->second.lost ? persistent_.erase(it) : std::next(it);
+  if (visual_) visual_->ForgetLost();
   if (prior_ && smoothing && !s.conditional.gone.empty()) {
     for (const factor::PriorBlock& b : s.conditional.gone) s.write.push_back(knots.count(b.address) > 0);
     smoothing_.push_back(std::move(s));

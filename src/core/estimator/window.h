@@ -1,5 +1,5 @@
 #pragma once
-// Internal: the factors of one window (see Estimator).
+// Internal: the factors of one window (see Estimator, VisualBackEnd).
 #include <ceres/cost_function.h>
 #include <ceres/loss_function.h>
 
@@ -12,7 +12,7 @@
 
 namespace clic::estimator {
 
-struct Estimator::Window {
+struct Window {
   int64_t index = 0;
   int64_t begin_ns = 0, end_ns = 0;
   int64_t first_knot = 0, last_knot = 0;  ///< active control points (inclusive)
