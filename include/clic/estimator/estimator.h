@@ -34,6 +34,7 @@
 
 #include "clic/common/log.h"
 #include "clic/common/types.h"
+#include "clic/estimator/bias_history.h"
 #include "clic/estimator/health_monitor.h"
 #include "clic/estimator/image_front_end.h"
 #include "clic/estimator/imu_residual_noise.h"
@@ -156,10 +157,7 @@ class Estimator {
   bool EstimatesGravity() const { return o_.gravity_tilt_sigma > 0.0; }
 
  private:
-  struct Bias {
-    Eigen::Vector3d gyro = Eigen::Vector3d::Zero();
-    Eigen::Vector3d accel = Eigen::Vector3d::Zero();
-  };
+  using Bias = ImuBias;
   using Frame = ImageFrontEnd::Frame;  ///< a tracked image waiting for its window
 
   int64_t WindowStart(int64_t w) const { return t0_ + w * window_ns_; }
@@ -220,7 +218,7 @@ class Estimator {
   /// whitened residuals' squared derivatives). Standing still, or turning at a constant rate, it
   /// is ~0: the offsets are held in such a window instead of wandering with the prior's walk.
   double TimeOffsetInformation(const Window& win) const;
-  Bias& BiasOf(int64_t w) { return biases_[static_cast<size_t>(w - bias_base_)]; }
+  Bias& BiasOf(int64_t w) { return biases_.Of(w); }
 
   EstimatorOptions o_;
   Logger log_;
@@ -234,8 +232,7 @@ class Estimator {
   int64_t next_window_ = 0;
   std::deque<ImuSample> imu_;
   LidarBuffer lidar_;  ///< the LiDARs' points until their window
-  std::deque<Bias> biases_;
-  int64_t bias_base_ = 0;
+  BiasHistory biases_;  ///< each window's IMU bias
   std::unique_ptr<factor::PriorFactor> prior_;
   /// The conditionals of the last marginalizations within the smoothing lag, oldest first, and
   /// which of their marginalized blocks are control points (written back; biases are not).

@@ -85,9 +85,9 @@ Eigen::Vector3d Estimator::Gravity() const {
   return factor::TiltedGravity(Eigen::Vector3d(0.0, 0.0, -o_.imu.gravity), gravity_tilt_.data());
 }
 
-Eigen::Vector3d Estimator::GyroBias() const { return biases_.empty() ? Eigen::Vector3d::Zero() : biases_.back().gyro; }
+Eigen::Vector3d Estimator::GyroBias() const { return biases_.Empty() ? Eigen::Vector3d::Zero() : biases_.Newest().gyro; }
 Eigen::Vector3d Estimator::AccelBias() const {
-  return biases_.empty() ? Eigen::Vector3d::Zero() : biases_.back().accel;
+  return biases_.Empty() ? Eigen::Vector3d::Zero() : biases_.Newest().accel;
 }
 
 void Estimator::AddImu(const ImuSample& s) {
@@ -140,7 +140,7 @@ void Estimator::AddImu(const ImuSample& s) {
                  "no window is solved without one; the initialization starts again (reported once)");
     init_.reset();
     trajectory_.reset();
-    biases_.clear();
+    biases_.Clear();
   }
   if (init_) return;
   init_ = initializer_.Add(s);
@@ -170,9 +170,7 @@ void Estimator::StartAt(const InitialState& init) {
   init_ = init;
   t0_ = init.t_ns;
   trajectory_.emplace(dt_ns_, t0_);
-  biases_.clear();
-  biases_.push_back({init.gyro_bias, init.accel_bias});
-  bias_base_ = 0;
+  biases_.Start({init.gyro_bias, init.accel_bias});
   gravity_tilt_ = init.gravity_tilt;
   still_ = !init.seeded;
   // Without a stillness test (init.motion_sigmas 0) the motion is taken to start at once.

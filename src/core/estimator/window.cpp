@@ -53,7 +53,7 @@ void Estimator::Solve(int64_t w) {
   win.end_ns = WindowStart(w + 1);
   win.first_knot = w * o_.eta;
   win.last_knot = w * o_.eta + o_.eta + factor::kOrder - 2;  // eta + k - 1 control points (Eq. 26)
-  if (w > 0) biases_.push_back(BiasOf(w - 1));  // the new window's bias starts at the previous one
+  if (w > 0) biases_.AddNext();  // the new window's bias starts at the previous one
   win.imu_time_offset_start = imu_time_offset_;
   win.camera_time_offset_start = cam_.time_offset;
   CollectMeasurements(&win);
@@ -609,10 +609,7 @@ void Estimator::Marginalize(Window* win) {
   } else {
     smoothing_.clear();  // a broken chain: nothing older can be moved consistently
   }
-  if (win->index > 0) {
-    biases_.pop_front();
-    ++bias_base_;
-  }
+  if (win->index > 0) biases_.DropOldest();
 }
 
 int Estimator::SmoothingWindows() const {
