@@ -70,6 +70,7 @@ add_library(clic_core
   src/core/factor/visual_factor.cpp
   src/core/estimator/health_monitor.cpp
   src/core/estimator/image_front_end.cpp
+  src/core/estimator/imu_buffer.cpp
   src/core/estimator/imu_initializer.cpp
   src/core/estimator/lidar_buffer.cpp
   src/core/estimator/pose_output.cpp

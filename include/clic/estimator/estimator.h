@@ -37,6 +37,7 @@
 #include "clic/estimator/bias_history.h"
 #include "clic/estimator/health_monitor.h"
 #include "clic/estimator/image_front_end.h"
+#include "clic/estimator/imu_buffer.h"
 #include "clic/estimator/imu_residual_noise.h"
 #include "clic/estimator/lidar_buffer.h"
 #include "clic/estimator/loop_closer.h"
@@ -46,6 +47,7 @@
 #include "clic/estimator/time_offset_calibrator.h"
 #include "clic/estimator/timing.h"
 #include "clic/estimator/visual_back_end.h"
+#include "clic/estimator/window_grid.h"
 #include "clic/factor/marginalization.h"
 #include "clic/loop/loop_closure.h"
 #include "clic/spline/fit.h"
@@ -134,7 +136,7 @@ class Estimator {
   /// Gravity in the world frame (m/s^2): -z tilted by the estimated tilt.
   Eigen::Vector3d Gravity() const;
   /// IMU samples dropped: not finite, unstamped, saturated, or not newer than the previous one.
-  int64_t DroppedImu() const { return dropped_imu_; }
+  int64_t DroppedImu() const { return imu_.Dropped(); }
   /// The current time offsets t_I and t_C (s; the configured ones until they are estimated).
   double ImuTimeOffset() const { return imu_time_offset_; }
   double CameraTimeOffset() const { return cam_.time_offset; }
@@ -160,7 +162,7 @@ class Estimator {
   using Bias = ImuBias;
   using Frame = ImageFrontEnd::Frame;  ///< a tracked image waiting for its window
 
-  int64_t WindowStart(int64_t w) const { return t0_ + w * window_ns_; }
+  int64_t WindowStart(int64_t w) const { return grid_.WindowStart(w); }
   bool Ready(int64_t w) const;
   /// The trajectory starts at this initial state (static initialization or Seed).
   void StartAt(const InitialState& init);
@@ -227,10 +229,10 @@ class Estimator {
   std::optional<InitialState> init_;
   bool still_ = true;  ///< no motion since the static initialization (init.motion_sigmas)
   std::optional<spline::CubicTrajectory> trajectory_;
-  int64_t t0_ = 0, dt_ns_, window_ns_;
-  double InvKnotDt() const { return 1e9 / static_cast<double>(dt_ns_); }  ///< 1 / knot spacing (1/s)
+  WindowGrid grid_;  ///< the knots' and windows' times
+  double InvKnotDt() const { return grid_.InvKnotDt(); }  ///< 1 / knot spacing (1/s)
   int64_t next_window_ = 0;
-  std::deque<ImuSample> imu_;
+  ImuBuffer imu_;  ///< the accepted IMU samples until their window
   LidarBuffer lidar_;  ///< the LiDARs' points until their window
   BiasHistory biases_;  ///< each window's IMU bias
   std::unique_ptr<factor::PriorFactor> prior_;
@@ -242,16 +244,18 @@ class Estimator {
   };
   std::deque<Smoothing> smoothing_;
   int SmoothingWindows() const;
-  std::vector<Eigen::Quaterniond> q_il_;  ///< extrinsics (constant blocks)
-  std::vector<Eigen::Vector3d> t_il_;
+  /// A LiDAR's extrinsic as (constant) parameter blocks.
+  struct LidarExtrinsic {
+    Eigen::Quaterniond q;
+    Eigen::Vector3d t;
+  };
+  std::vector<LidarExtrinsic> extrinsics_;  ///< per LiDAR
   double imu_time_offset_ = 0.0;
   /// Tilt of the gravity from the world's -z (rad, about x and y; see factor::TiltedGravity).
   Eigen::Vector2d gravity_tilt_ = Eigen::Vector2d::Zero();
   ScanMapper mapper_;  ///< the scans with final poses into the local map
-  std::unique_ptr<ceres::Manifold> so3_;
   PoseOutput output_;  ///< the final poses at the output rate
   Timing timing_;
-  int64_t dropped_imu_ = 0;
   HealthMonitor health_;
   TimeOffsetCalibrator offsets_;  ///< when t_I and t_C are states, their settling, t_C's alignment
   bool have_extero_ = false;        ///< a LiDAR scan or an image has been accepted
@@ -260,8 +264,6 @@ class Estimator {
   std::unique_ptr<ImageFrontEnd> front_end_;  ///< with a camera
   CameraCalibration cam_;                ///< the camera's blocks: q_IC, t_IC, t_C
   std::unique_ptr<VisualBackEnd> visual_;  ///< with a camera: keyframes, landmarks, their factors
-  std::deque<ImuSample> recent_gyro_;  ///< the last second of IMU samples (feature prediction)
-  int64_t last_image_ns_ = std::numeric_limits<int64_t>::min();  ///< stamp of the newest image
   // Loop closure (loop.enable; loop_update.cpp).
   LoopCloser loops_;
   /// After each window: applies a finished correction, or starts the verification of a candidate.

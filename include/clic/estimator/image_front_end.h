@@ -5,7 +5,9 @@
 /// and holds the tracked frames, their features lifted to bearings, until their window takes them.
 #include <condition_variable>
 #include <deque>
+#include <algorithm>
 #include <functional>
+#include <limits>
 #include <memory>
 #include <mutex>
 #include <optional>
@@ -73,6 +75,13 @@ class ImageFrontEnd {
   /// The tracked frames accepted are kept for TakeRecorded (off: none are, and those kept are dropped).
   void Record(bool on);
   std::vector<visual::TrackedFrame> TakeRecorded();
+  /// The IMU samples of the last keep_s seconds before s (with s): the gyro's prediction of the
+  /// features' motion, t_C's alignment by rotation.
+  void AddImu(const ImuSample& s, double keep_s);
+  const std::deque<ImuSample>& RecentImu() const { return recent_imu_; }
+  /// The newest image stamp accepted (camera clock; int64 min: none yet): tracked or queued.
+  int64_t NewestStamp() const { return newest_ns_; }
+  void Accepted(int64_t stamp_ns) { newest_ns_ = std::max(newest_ns_, stamp_ns); }
   /// An image dropped (out of order, another clock, undecodable, another size).
   void CountDropped() { ++dropped_; }
   int64_t Dropped() const { return dropped_; }
@@ -102,6 +111,8 @@ class ImageFrontEnd {
   bool record_ = false;
   std::vector<visual::TrackedFrame> recorded_;
   int64_t dropped_ = 0;
+  std::deque<ImuSample> recent_imu_;  ///< caller's thread only
+  int64_t newest_ns_ = std::numeric_limits<int64_t>::min();
 };
 
 }  // namespace clic::estimator

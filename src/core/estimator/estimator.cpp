@@ -9,7 +9,6 @@
 #include <stdexcept>
 
 #include "window.h"
-#include "clic/factor/so3_manifold.h"
 #include "clic/lidar/deskew.h"
 #include "clic/lidar/feature_extractor.h"
 
@@ -30,21 +29,19 @@ Estimator::Estimator(const EstimatorOptions& options, Logger logger)
       initializer_(options.init, log_),
       imu_noise_(factor::ImuNoise::FromDensities(options.imu.gyro_noise, options.imu.accel_noise, options.imu.rate_hz),
                  options.imu.adaptive_noise, options.imu.adaptive_noise_memory_s, options.imu.max_noise_scale),
-      dt_ns_(SecToNs(options.knot_dt)),
-      window_ns_(SecToNs(options.knot_dt) * options.eta),
+      grid_{0, SecToNs(options.knot_dt), SecToNs(options.knot_dt) * options.eta},
+      imu_(options.imu, options.health.max_imu_gap_s, log_),
       lidar_(options.lidars.size()),
       mapper_(options.map, LidarExtrinsics(options)),
-      so3_(std::make_unique<So3Manifold>()),
       output_(options.output_rate_hz),
-      health_(options.health, options.lidars.size(), window_ns_, log_),
+      health_(options.health, options.lidars.size(), grid_.window_ns, log_),
       offsets_({options.opt_time_offset, options.camera.has_value(), options.time_offset_delay_s,
-                options.camera ? options.camera->time_offset_search_s : 0.0, window_ns_},
+                options.camera ? options.camera->time_offset_search_s : 0.0, grid_.window_ns},
                log_),
       loops_(options.loop) {
   imu_time_offset_ = o_.imu.time_offset;
   for (const LidarSensorOptions& l : o_.lidars) {
-    q_il_.emplace_back(l.T_imu_lidar.linear());
-    t_il_.push_back(l.T_imu_lidar.translation());
+    extrinsics_.push_back({Eigen::Quaterniond(l.T_imu_lidar.linear()), l.T_imu_lidar.translation()});
   }
   if (o_.camera) {
     std::string error;
@@ -91,49 +88,14 @@ Eigen::Vector3d Estimator::AccelBias() const {
 }
 
 void Estimator::AddImu(const ImuSample& s) {
-  // Samples no estimate can use: dropped, each cause reported once (with how it was recognized).
-  if (!s.gyro.allFinite() || !s.accel.allFinite()) {
-    ++dropped_imu_;
-    log_.LogOnce(LogLevel::kWarn, "imu-nonfinite", "an IMU sample with a NaN or infinite value (at " +
-                 std::to_string(s.t_ns) + " ns): dropped, as is every such sample (reported once)");
-    return;
-  }
-  if (s.t_ns <= 0) {
-    ++dropped_imu_;
-    log_.LogOnce(LogLevel::kWarn, "imu-zero-stamp", "an IMU sample stamped " + std::to_string(s.t_ns) +
-                 " ns (zero or negative: no clock): dropped, as is every such sample (reported once)");
-    return;
-  }
-  if (s.gyro.cwiseAbs().maxCoeff() >= o_.imu.max_gyro || s.accel.cwiseAbs().maxCoeff() >= o_.imu.max_accel) {
-    ++dropped_imu_;
-    log_.LogOnce(LogLevel::kWarn, "imu-saturated", "a saturated IMU sample at " + std::to_string(s.t_ns) +
-                 " ns (a component at or beyond imu.max_gyro = " + std::to_string(o_.imu.max_gyro) +
-                 " rad/s or imu.max_accel = " + std::to_string(o_.imu.max_accel) +
-                 " m/s^2): dropped, as is every such sample (reported once)");
-    return;
-  }
-  if (!imu_.empty() && s.t_ns <= imu_.back().t_ns) {
-    ++dropped_imu_;
-    log_.LogOnce(LogLevel::kWarn, "imu-out-of-order", "IMU sample at " + std::to_string(s.t_ns) +
-                 " ns is not newer than the previous one: dropped, as is every such sample (reported once)");
-    return;
-  }
-  if (!imu_.empty() && s.t_ns - imu_.back().t_ns > SecToNs(o_.health.max_imu_gap_s)) {
-    ++timing_.imu_gaps;
-    log_.LogOnce(LogLevel::kWarn, "imu-gap", "IMU: no sample for " + std::to_string(NsToSec(s.t_ns - imu_.back().t_ns)) +
-                 " s (before " + std::to_string(NsToSec(s.t_ns)) + " s; health.max_imu_gap_s = " +
-                 std::to_string(o_.health.max_imu_gap_s) + "): the windows in the gap go on with the LiDAR (and camera) "
-                 "alone; every such gap is counted in timing.json (reported once)");
-  }
-  imu_.push_back(s);
+  if (!imu_.Add(s, &timing_)) return;
   if (camera_) {
-    recent_gyro_.push_back(s);
     // A second for the tracker's prediction; with the camera's time offset to align, the span its
     // rays are collected over and the offsets searched.
     const double keep_s = o_.opt_time_offset && !offsets_.CameraAligned() ? TimeOffsetCalibrator::kRayPairSpanS + 3.0 : 1.0;
-    while (recent_gyro_.front().t_ns < s.t_ns - SecToNs(keep_s)) recent_gyro_.pop_front();
+    front_end_->AddImu(s, keep_s);
   }
-  if (init_ && next_window_ == 0 && !have_extero_ && s.t_ns - t0_ > SecToNs(5.0)) {
+  if (init_ && next_window_ == 0 && !have_extero_ && s.t_ns - grid_.t0_ns > SecToNs(5.0)) {
     // Initialized, but no LiDAR scan or image has come to start the first window with: start the
     // initialization again later (bounded memory; the sensor may have moved meanwhile).
     log_.LogOnce(LogLevel::kWarn, "no-extero", "no usable LiDAR scan or image within 5 s of the IMU initialization: "
@@ -147,7 +109,7 @@ void Estimator::AddImu(const ImuSample& s) {
   if (!init_) {
     // Until the initialization succeeds keep only the recent past (bounded memory).
     const int64_t keep_from = s.t_ns - SecToNs(std::max(2.0, 2.0 * o_.init.window_s));
-    while (!imu_.empty() && imu_.front().t_ns < keep_from) imu_.pop_front();
+    while (!imu_.Samples().empty() && imu_.Samples().front().t_ns < keep_from) imu_.Samples().pop_front();
     lidar_.DropBefore(keep_from);
     mapper_.DropBefore(keep_from - SecToNs(1.0));
     if (front_end_) {
@@ -168,20 +130,20 @@ std::string Estimator::StartupStatus() const {
 
 void Estimator::StartAt(const InitialState& init) {
   init_ = init;
-  t0_ = init.t_ns;
-  trajectory_.emplace(dt_ns_, t0_);
+  grid_.t0_ns = init.t_ns;
+  trajectory_.emplace(grid_.dt_ns, grid_.t0_ns);
   biases_.Start({init.gyro_bias, init.accel_bias});
   gravity_tilt_ = init.gravity_tilt;
   still_ = !init.seeded;
   // Without a stillness test (init.motion_sigmas 0) the motion is taken to start at once.
-  if (init.seeded || !(o_.init.motion_sigmas > 0.0)) offsets_.MotionStarted(t0_);
-  output_.Start(t0_);
-  health_.Start(t0_);
-  while (!imu_.empty() && imu_.front().t_ns < t0_) imu_.pop_front();
+  if (init.seeded || !(o_.init.motion_sigmas > 0.0)) offsets_.MotionStarted(grid_.t0_ns);
+  output_.Start(grid_.t0_ns);
+  health_.Start(grid_.t0_ns);
+  while (!imu_.Samples().empty() && imu_.Samples().front().t_ns < grid_.t0_ns) imu_.Samples().pop_front();
 }
 
 void Estimator::Seed(const InitialState& state) {
-  if (init_ || !imu_.empty()) throw std::logic_error("Estimator::Seed: call it before any measurement");
+  if (init_ || !imu_.Samples().empty()) throw std::logic_error("Estimator::Seed: call it before any measurement");
   InitialState s = state;
   s.seeded = true;
   StartAt(s);
@@ -201,12 +163,12 @@ void Estimator::AddPlanarScan(lidar::PlanarScan scan) {
                  std::to_string(o_.lidars.size()) + " are configured: such scans are dropped (reported once)");
     return;
   }
-  if (!imu_.empty() && std::abs(scan.end_ns - ImuTime(imu_.back().t_ns)) > SecToNs(o_.health.max_clock_skew_s)) {
+  if (!imu_.Samples().empty() && std::abs(scan.end_ns - ImuTime(imu_.Samples().back().t_ns)) > SecToNs(o_.health.max_clock_skew_s)) {
     ++timing_.clock_skew_drops;
     log_.LogOnce(LogLevel::kError, "lidar-clock-" + std::to_string(scan.lidar),
                  "LiDAR " + std::to_string(scan.lidar) + ": a scan ending at " + std::to_string(NsToSec(scan.end_ns)) +
-                 " s arrived when the newest IMU sample was at " + std::to_string(NsToSec(imu_.back().t_ns)) +
-                 " s: its clock is " + std::to_string(NsToSec(scan.end_ns - ImuTime(imu_.back().t_ns))) +
+                 " s arrived when the newest IMU sample was at " + std::to_string(NsToSec(imu_.Samples().back().t_ns)) +
+                 " s: its clock is " + std::to_string(NsToSec(scan.end_ns - ImuTime(imu_.Samples().back().t_ns))) +
                  " s off the IMU's (beyond health.max_clock_skew_s): such scans are dropped (check the driver's time "
                  "source; reported once)");
     return;
@@ -218,10 +180,10 @@ void Estimator::AddPlanarScan(lidar::PlanarScan scan) {
   }
   have_extero_ = true;
   std::vector<LidarPoint> planar = std::move(scan.points);
-  if (init_ && init_->seeded && scan.start_ns < t0_) {
+  if (init_ && init_->seeded && scan.start_ns < grid_.t0_ns) {
     // A re-initialization in motion knows nothing of the time before its start (a static one
     // holds the pose there): those points would be deskewed as if standing still.
-    planar.erase(std::remove_if(planar.begin(), planar.end(), [&](const LidarPoint& p) { return p.t_ns < t0_; }),
+    planar.erase(std::remove_if(planar.begin(), planar.end(), [&](const LidarPoint& p) { return p.t_ns < grid_.t0_ns; }),
                  planar.end());
   }
   lidar_.Add(scan.lidar, planar);
@@ -230,20 +192,20 @@ void Estimator::AddPlanarScan(lidar::PlanarScan scan) {
 }
 
 bool Estimator::Ready(int64_t w) const {
-  if (!trajectory_ || imu_.empty()) return false;
+  if (!trajectory_ || imu_.Samples().empty()) return false;
   const int64_t end = WindowStart(w + 1);
-  if (ImuTime(imu_.back().t_ns) < end) return false;
+  if (ImuTime(imu_.Samples().back().t_ns) < end) return false;
   // Every LiDAR must have delivered its points up to the window's end -- unless the IMU is
   // lidar_wait_s ahead: a silent LiDAR must not stall the estimator (its window goes without it).
   // Not before any scan or image came: the first window needs one.
-  const bool waited = have_extero_ && ImuTime(imu_.back().t_ns) >= end + SecToNs(o_.lidar_wait_s);
+  const bool waited = have_extero_ && ImuTime(imu_.Samples().back().t_ns) >= end + SecToNs(o_.lidar_wait_s);
   for (int64_t e : lidar_.LastEnds()) {
     if (e < end && !waited) return false;
   }
   // The camera too: the frames exposed before the end should be in (again unless it is silent).
   if (camera_ && !waited &&
-      (last_image_ns_ == std::numeric_limits<int64_t>::min() ||
-       ImageTime(last_image_ns_) < end + SecToNs(o_.camera->lookahead_s))) {
+      (front_end_->NewestStamp() == std::numeric_limits<int64_t>::min() ||
+       ImageTime(front_end_->NewestStamp()) < end + SecToNs(o_.camera->lookahead_s))) {
     return false;
   }
   return true;
@@ -270,7 +232,7 @@ void Estimator::UpdateMap(int64_t final_ns) {
       loops_.AddKeyscan(t_ns, T_w_i, points_w);
     };
   }
-  mapper_.Update(final_ns, *trajectory_, t0_, health_.AssociationOk(), to_loops);
+  mapper_.Update(final_ns, *trajectory_, grid_.t0_ns, health_.AssociationOk(), to_loops);
 }
 
 std::optional<Estimator::State> Estimator::LatestState() const {

@@ -137,4 +137,9 @@ std::unique_ptr<visual::FeatureTracker> ImageFrontEnd::Release() {
   return std::move(tracker_);
 }
 
+void ImageFrontEnd::AddImu(const ImuSample& s, double keep_s) {
+  recent_imu_.push_back(s);
+  while (recent_imu_.front().t_ns < s.t_ns - SecToNs(keep_s)) recent_imu_.pop_front();
+}
+
 }  // namespace clic::estimator

@@ -32,8 +32,8 @@ void Estimator::UpdateLoop(int64_t now_ns) {
     const std::vector<loop::Keyscan>& keyscans = loops_.Keyscans();
     if (!c.accepted) {
       ++timing_.loop_refusals;
-      log_.Info("loop candidate refused: keyscan ", c.current, " (", NsToSec(keyscans[c.current].t_ns - t0_),
-                " s) against ", c.match, " (", NsToSec(keyscans[c.match].t_ns - t0_), " s): ", c.icp.reason,
+      log_.Info("loop candidate refused: keyscan ", c.current, " (", NsToSec(keyscans[c.current].t_ns - grid_.t0_ns),
+                " s) against ", c.match, " (", NsToSec(keyscans[c.match].t_ns - grid_.t0_ns), " s): ", c.icp.reason,
                 " (rms ", c.icp.rms, " m, ", c.icp.inlier_ratio * 100.0, " % on planes, correction ", c.icp.correction_m,
                 " m, ", c.icp.correction_rad, " rad)");
       return;
@@ -57,8 +57,8 @@ void Estimator::UpdateLoop(int64_t now_ns) {
     e.wall_s = SecondsSince(wall_start);
     e.windows_meanwhile = static_cast<int>(windows);
     timing_.loops.push_back(e);
-    log_.Info("loop closed: keyscan ", c.current, " (", NsToSec(e.current_ns - t0_), " s) with ", c.match, " (",
-              NsToSec(e.match_ns - t0_), " s, ", keyscans[c.current].path_m - keyscans[c.match].path_m,
+    log_.Info("loop closed: keyscan ", c.current, " (", NsToSec(e.current_ns - grid_.t0_ns), " s) with ", c.match, " (",
+              NsToSec(e.match_ns - grid_.t0_ns), " s, ", keyscans[c.current].path_m - keyscans[c.match].path_m,
               " m before): corrected by ", e.correction_m, " m, ", e.correction_rad, " rad (ICP rms ", e.rms, " m, ",
               e.inlier_ratio * 100.0, " % on planes); ICP ", e.icp_s, " s, pose graph ", e.graph_s, " s, spline ",
               e.spline_s, " s, applied in ", e.apply_s, " s; ", e.windows_meanwhile, " windows solved meanwhile");

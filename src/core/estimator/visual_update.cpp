@@ -32,11 +32,11 @@ std::optional<Eigen::Quaterniond> Estimator::GyroRotation(int64_t from_ns, int64
   // depend on how many windows are solved when an image arrives (camera.lookahead_s, threads).
   // Over one image interval the difference is far below a pixel. from/to are on the LiDAR clock.
   const Eigen::Vector3d bg = init_ ? init_->gyro_bias : Eigen::Vector3d::Zero();
-  return IntegrateGyro(recent_gyro_, from_ns, to_ns, bg, SecToNs(imu_time_offset_));
+  return IntegrateGyro(front_end_->RecentImu(), from_ns, to_ns, bg, SecToNs(imu_time_offset_));
 }
 
 bool Estimator::NewerImage(int64_t t_ns) {
-  if (t_ns > last_image_ns_) return true;
+  if (t_ns > front_end_->NewestStamp()) return true;
   log_.LogOnce(LogLevel::kWarn, "image-order", "an image not newer than the previous one was dropped");
   front_end_->CountDropped();
   return false;
@@ -50,10 +50,10 @@ void Estimator::DropImage(const std::string& key, const std::string& error) {
 void Estimator::AddImage(const Image& image) {
   if (!camera_) return;
   const auto t_start = Clock::now();
-  if (!imu_.empty() && std::abs(ImageTime(image.t_ns) - ImuTime(imu_.back().t_ns)) > SecToNs(o_.health.max_clock_skew_s)) {
+  if (!imu_.Samples().empty() && std::abs(ImageTime(image.t_ns) - ImuTime(imu_.Samples().back().t_ns)) > SecToNs(o_.health.max_clock_skew_s)) {
     ++timing_.clock_skew_drops;
     log_.LogOnce(LogLevel::kError, "camera-clock", "camera: an image stamped " + std::to_string(NsToSec(image.t_ns)) +
-                 " s arrived when the newest IMU sample was at " + std::to_string(NsToSec(imu_.back().t_ns)) +
+                 " s arrived when the newest IMU sample was at " + std::to_string(NsToSec(imu_.Samples().back().t_ns)) +
                  " s: its clock is off the IMU's by more than health.max_clock_skew_s: such images are dropped (check "
                  "the driver's time source; reported once)");
     front_end_->CountDropped();
@@ -76,13 +76,14 @@ void Estimator::AddImage(const Image& image) {
   // tracks; the tracker then goes without (its tracks, independent of the offsets, serve a second
   // run as they are).
   std::optional<Eigen::Quaterniond> R_prev_cur;
-  if (last_image_ns_ != std::numeric_limits<int64_t>::min() && (!o_.opt_time_offset || offsets_.CameraAligned())) {
-    const auto R_imu = GyroRotation(ImageTime(last_image_ns_), ImageTime(image.t_ns));
+  const int64_t last_ns = front_end_->NewestStamp();
+  if (last_ns != std::numeric_limits<int64_t>::min() && (!o_.opt_time_offset || offsets_.CameraAligned())) {
+    const auto R_imu = GyroRotation(ImageTime(last_ns), ImageTime(image.t_ns));
     if (R_imu) R_prev_cur = cam_.q_ic.conjugate() * *R_imu * cam_.q_ic;
   }
   if (o_.camera->frontend_thread) {
     if (front_end_->Queue(decoded ? std::move(*decoded) : image, R_prev_cur)) timing_.frontend_thread = true;
-    last_image_ns_ = image.t_ns;
+    front_end_->Accepted(image.t_ns);
     return;  // the thread's tracking time is counted when its frames are taken
   }
   AddFrame(front_end_->Track(decoded ? *decoded : image, R_prev_cur));
@@ -104,7 +105,7 @@ void Estimator::AddTrackedFrame(const visual::TrackedFrame& frame) {
 }
 
 void Estimator::AddFrame(visual::TrackedFrame tracked) {
-  last_image_ns_ = std::max(last_image_ns_, tracked.t_ns);  // a queued image may be newer
+  front_end_->Accepted(tracked.t_ns);  // a queued image may be newer
   have_extero_ = true;
   ++timing_.images;
   const Frame& f = front_end_->Accept(std::move(tracked));

@@ -12,11 +12,18 @@
 #include "clic/factor/imu_factor.h"
 #include "clic/factor/lidar_factor.h"
 #include "clic/factor/pose_factors.h"
+#include "clic/factor/so3_manifold.h"
 #include "window.h"
 #include "clic/common/imu_integration.h"
 
 namespace clic::estimator {
 namespace {
+
+/// The SO(3) manifold of every quaternion block (stateless, shared by the problems).
+ceres::Manifold* So3() {
+  static So3Manifold manifold;
+  return &manifold;
+}
 
 using Clock = std::chrono::steady_clock;
 
@@ -103,13 +110,13 @@ void Estimator::Solve(int64_t w) {
   timing_.stage_s["prior_update"] += SecondsSince(t);
   t = Clock::now();
   // Knots marginalized before the oldest conditional no longer move: segments up to there are final.
-  const int64_t map_ns = t0_ + ((w + 1) * o_.eta - (factor::kOrder - 1)) * dt_ns_;
-  output_.MarkFinal(map_ns - static_cast<int64_t>(smoothing_.size()) * o_.eta * dt_ns_);
+  const int64_t map_ns = grid_.t0_ns + ((w + 1) * o_.eta - (factor::kOrder - 1)) * grid_.dt_ns;
+  output_.MarkFinal(map_ns - static_cast<int64_t>(smoothing_.size()) * o_.eta * grid_.dt_ns);
   UpdateMap(map_ns);
   timing_.stage_s["local_map"] += SecondsSince(t);
-  while (!imu_.empty() && ImuTime(imu_.front().t_ns) < win.end_ns) imu_.pop_front();
+  while (!imu_.Samples().empty() && ImuTime(imu_.Samples().front().t_ns) < win.end_ns) imu_.Samples().pop_front();
   if (o_.opt_time_offset) {
-    offsets_.Record(win.index, win.begin_ns, win.end_ns, t0_, win.estimates_offsets, imu_time_offset_,
+    offsets_.Record(win.index, win.begin_ns, win.end_ns, grid_.t0_ns, win.estimates_offsets, imu_time_offset_,
                     cam_.time_offset, &timing_);
   }
   timing_.windows++;
@@ -118,7 +125,7 @@ void Estimator::Solve(int64_t w) {
 }
 
 void Estimator::CollectMeasurements(Window* win) {
-  for (const ImuSample& s : imu_) {
+  for (const ImuSample& s : imu_.Samples()) {
     const int64_t t = ImuTime(s.t_ns);
     if (t >= win->begin_ns && t < win->end_ns) win->imu.push_back(s);
   }
@@ -153,7 +160,7 @@ void Estimator::UpdateImuNoise(const Window& win) {
     gyro.push_back(win.imu_noise.gyro_sigma * e.head<3>());
     accel.push_back(win.imu_noise.accel_sigma * e.tail<3>());
   }
-  imu_noise_.Update(gyro, accel, NsToSec(window_ns_));
+  imu_noise_.Update(gyro, accel, NsToSec(grid_.window_ns));
   timing_.imu_gyro_scale_sum += imu_noise_.GyroScale();
   timing_.imu_accel_scale_sum += imu_noise_.AccelScale();
   timing_.imu_gyro_scale_max = std::max(timing_.imu_gyro_scale_max, imu_noise_.GyroScale());
@@ -186,7 +193,8 @@ void Estimator::CheckHealth(const Window& win) {
   s.gravity_tilt = gravity_tilt_;
   r.lidar_last_ns = lidar_.LastEnds();
   if (camera_) {
-    r.camera_last_ns = last_image_ns_ == std::numeric_limits<int64_t>::min() ? last_image_ns_ : ImageTime(last_image_ns_);
+    const int64_t newest = front_end_->NewestStamp();
+    r.camera_last_ns = newest == std::numeric_limits<int64_t>::min() ? newest : ImageTime(newest);
   }
   health_.Check(r, &timing_);
 }
@@ -201,14 +209,14 @@ void Estimator::ExtendAndInitialize(int64_t w, Window* win) {
   AddImuFactors(w, win);
   // An IMU gap (fewer than half the window's samples): nothing but the LiDAR (and camera) holds
   // the new control points; a weak constant-velocity model bridges it.
-  if (static_cast<double>(win->imu.size()) < 0.5 * NsToSec(window_ns_) * o_.imu.rate_hz && w > 0) BridgeImuGap(win);
+  if (static_cast<double>(win->imu.size()) < 0.5 * NsToSec(grid_.window_ns) * o_.imu.rate_hz && w > 0) BridgeImuGap(win);
   if (StillStanding(*win)) HoldStill(win);
   const size_t num_imu = win->fixed.size();
   Bias& bias = BiasOf(w);
   if (w > 0) {
     Bias& prev = BiasOf(w - 1);
     win->owned.push_back(std::make_unique<factor::BiasRandomWalkFactor>(o_.imu.gyro_walk, o_.imu.accel_walk,
-                                                                        NsToSec(window_ns_)));
+                                                                        NsToSec(grid_.window_ns)));
     win->fixed.push_back({win->owned.back().get(), nullptr,
                           factor::BiasRandomWalkFactor::Blocks(prev.gyro.data(), prev.accel.data(), bias.gyro.data(),
                                                                bias.accel.data())});
@@ -222,7 +230,7 @@ void Estimator::ExtendAndInitialize(int64_t w, Window* win) {
 
 void Estimator::AddImuFactors(int64_t w, Window* win) {
   spline::CubicTrajectory& traj = *trajectory_;
-  const double dt = static_cast<double>(dt_ns_);
+  const double dt = static_cast<double>(grid_.dt_ns);
   const Eigen::Vector3d g0(0.0, 0.0, -o_.imu.gravity);
   const factor::ImuNoise noise = imu_noise_.Current();
   win->imu_noise = noise;
@@ -344,7 +352,7 @@ void Estimator::InitializeNewKnots(int64_t w, int64_t first_new, size_t num_imu,
     double* q = traj.RotationKnot(k).coeffs().data();
     double* p = traj.PositionKnot(k).data();
     if (!problem.HasParameterBlock(q)) continue;
-    problem.SetManifold(q, so3_.get());
+    problem.SetManifold(q, So3());
     if (k < first_new) {
       problem.SetParameterBlockConstant(q);
       problem.SetParameterBlockConstant(p);
@@ -382,7 +390,7 @@ bool Estimator::StillStanding(const Window& win) {
   if ((dg > k * sg).any() || (da > k * sa).any()) {
     still_ = false;
     offsets_.MotionStarted(win.begin_ns);
-    log_.Info("first motion at ", NsToSec(win.begin_ns - t0_), " s after the initialization");
+    log_.Info("first motion at ", NsToSec(win.begin_ns - grid_.t0_ns), " s after the initialization");
   }
   return still_;
 }
@@ -403,7 +411,7 @@ void Estimator::Associate(Window* win) const {
     const Eigen::Quaterniond q = traj.RotationSegment(*sp).Rotation();
     const Eigen::Vector3d p = traj.PositionSegment(*sp).Position();
     const Eigen::Vector3d p_l = pt.p.cast<double>();
-    const Eigen::Vector3d p_w = p + q * (q_il_[lidar] * p_l + t_il_[lidar]);
+    const Eigen::Vector3d p_w = p + q * (extrinsics_[lidar].q * p_l + extrinsics_[lidar].t);
     const auto plane = map.FindPlane(p_w);
     if (!plane) continue;
     groups[{lidar, sp->segment}].push_back({p_l, plane->normal, plane->d, sp->u});
@@ -415,8 +423,8 @@ void Estimator::Associate(Window* win) const {
                                                                             o_.lidar_loss));
     win->lidar.push_back({win->lidar_owned.back().get(), nullptr,  // the loss is inside
                           factor::LidarSegmentFactor::Blocks(const_cast<spline::CubicTrajectory&>(traj), segment,
-                                                             const_cast<double*>(q_il_[lidar].coeffs().data()),
-                                                             const_cast<double*>(t_il_[lidar].data()))});
+                                                             const_cast<double*>(extrinsics_[lidar].q.coeffs().data()),
+                                                             const_cast<double*>(extrinsics_[lidar].t.data()))});
   }
 }
 
@@ -485,18 +493,18 @@ void Estimator::BuildProblem(const Window& win, const std::set<const double*>& h
   spline::CubicTrajectory& traj = *trajectory_;
   for (int64_t k = win.first_knot; k <= win.last_knot; ++k) {
     double* q = traj.RotationKnot(k).coeffs().data();
-    if (problem->HasParameterBlock(q)) problem->SetManifold(q, so3_.get());
+    if (problem->HasParameterBlock(q)) problem->SetManifold(q, So3());
   }
   // Visual factors reach knots outside the window: in the problem, held constant (Sec. V-B2).
   for (int64_t k : win.constant_knots) {
     double* q = traj.RotationKnot(k).coeffs().data();
     if (!problem->HasParameterBlock(q)) continue;  // its factors were all dropped
-    problem->SetManifold(q, so3_.get());
+    problem->SetManifold(q, So3());
     problem->SetParameterBlockConstant(q);
     problem->SetParameterBlockConstant(traj.PositionKnot(k).data());
   }
   if (camera_ && problem->HasParameterBlock(cam_.q_ic.coeffs().data())) {
-    problem->SetManifold(cam_.q_ic.coeffs().data(), so3_.get());
+    problem->SetManifold(cam_.q_ic.coeffs().data(), So3());
     problem->SetParameterBlockConstant(cam_.q_ic.coeffs().data());
     problem->SetParameterBlockConstant(cam_.t_ic.data());
   }
@@ -506,11 +514,11 @@ void Estimator::BuildProblem(const Window& win, const std::set<const double*>& h
     if (problem->HasParameterBlock(rho)) problem->SetParameterLowerBound(rho, 0, 1e-4);
   }
   if (visual_) visual_->BoundPersistent(problem);
-  for (size_t i = 0; i < q_il_.size(); ++i) {
-    if (!problem->HasParameterBlock(q_il_[i].coeffs().data())) continue;
-    problem->SetManifold(q_il_[i].coeffs().data(), so3_.get());
-    problem->SetParameterBlockConstant(q_il_[i].coeffs().data());
-    problem->SetParameterBlockConstant(t_il_[i].data());
+  for (size_t i = 0; i < extrinsics_.size(); ++i) {
+    if (!problem->HasParameterBlock(extrinsics_[i].q.coeffs().data())) continue;
+    problem->SetManifold(extrinsics_[i].q.coeffs().data(), So3());
+    problem->SetParameterBlockConstant(extrinsics_[i].q.coeffs().data());
+    problem->SetParameterBlockConstant(extrinsics_[i].t.data());
   }
   for (double* offset : {&imu_time_offset_, &cam_.time_offset}) {
     // t_C: held until the rotation alignment has found it (AlignCameraTimeOffset), then following
@@ -563,9 +571,9 @@ void Estimator::Marginalize(Window* win) {
   spline::CubicTrajectory& traj = *trajectory_;
   factor::Marginalizer m;
   for (int64_t k = win->first_knot; k <= win->last_knot; ++k) m.SetQuaternion(traj.RotationKnot(k).coeffs().data());
-  for (size_t i = 0; i < q_il_.size(); ++i) {
-    m.SetConstant(q_il_[i].coeffs().data());
-    m.SetConstant(t_il_[i].data());
+  for (size_t i = 0; i < extrinsics_.size(); ++i) {
+    m.SetConstant(extrinsics_[i].q.coeffs().data());
+    m.SetConstant(extrinsics_[i].t.data());
   }
   // With estimator.opt_time_offset the offsets are in the prior from the start, also while they
   // are still held in the solves (before time_offset_delay_s): the prior then keeps how the
@@ -596,7 +604,7 @@ void Estimator::Marginalize(Window* win) {
   if (prior_ && o_.opt_time_offset) {
     // The offsets drift (random walk): what older windows said of them, linearized where the
     // estimate was then, fades instead of holding the estimate there for good.
-    const double window_s = NsToSec(window_ns_);
+    const double window_s = NsToSec(grid_.window_ns);
     const double walk = offsets_.Settled() ? o_.imu_time_offset_settled_walk : o_.imu_time_offset_walk;
     prior_->Diffuse(&imu_time_offset_, walk * walk * window_s);
     prior_->Diffuse(&cam_.time_offset, o_.camera_time_offset_walk * o_.camera_time_offset_walk * window_s);
@@ -613,7 +621,7 @@ void Estimator::Marginalize(Window* win) {
 }
 
 int Estimator::SmoothingWindows() const {
-  return static_cast<int>(std::ceil(o_.smoothing_lag_s / NsToSec(window_ns_) - 1e-9));
+  return static_cast<int>(std::ceil(o_.smoothing_lag_s / NsToSec(grid_.window_ns) - 1e-9));
 }
 
 void Estimator::Smooth() {
