@@ -84,6 +84,8 @@ add_library(clic_core
   src/core/estimator/options_io.cpp
   src/core/estimator/output_files.cpp
   src/core/estimator/session.cpp
+  src/core/estimator/sensor_clocks.cpp
+  src/core/estimator/odometry_predictor.cpp
   src/core/estimator/loop_closer.cpp
   src/core/estimator/loop_update.cpp
   src/core/lidar/deskew.cpp

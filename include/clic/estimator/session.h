@@ -32,6 +32,8 @@
 #include <vector>
 
 #include "clic/estimator/estimator.h"
+#include "clic/estimator/odometry_predictor.h"
+#include "clic/estimator/sensor_clocks.h"
 #include "clic/estimator/output_files.h"
 #include "clic/lidar/global_map.h"
 
@@ -88,9 +90,9 @@ class Session {
   /// The IMU state predicted at the newest IMU sample's time on the estimator's clock (its stamp
   /// plus t_I), from the last solved window (spline) and the IMU integrated past it; nullopt
   /// before the first window.
-  const std::optional<Estimator::State>& Predicted() const { return predicted_; }
+  const std::optional<Estimator::State>& Predicted() const { return predictor_.Predicted(); }
   /// The stamp (IMU clock) of the sample Predicted() is at; -1 if it is not at a sample.
-  int64_t PredictedStamp() const { return predicted_ ? predicted_stamp_ns_ : -1; }
+  int64_t PredictedStamp() const { return predictor_.PredictedStamp(); }
   /// The current run's estimator (tests; the node and the offline runner use what follows).
   const Estimator& Core() const { return *run_.estimator; }
   // What the node draws, of the current run (Estimator's accessors of the same names).
@@ -155,9 +157,8 @@ class Session {
   void CollectFrames();
   /// Solves the ready windows of a run, writes its final poses and adds its keyscans to its map.
   int Solve(Run* run, std::vector<spline::TimedPose>* final_poses);
+  /// The prediction again from the estimator's newest state.
   void Repredict();
-  /// Advances the prediction to the newest kept IMU sample (at its stamp + t_I), if it is ahead.
-  void PredictToNewestSample();
   /// A global map (keeping its keyscans for CorrectMap with loop.enable).
   lidar::GlobalMap NewMap() const;
   /// Takes the run's new keyscans into its global map.
@@ -193,9 +194,7 @@ class Session {
   std::string config_yaml_;
   EstimatorOptions options_;
   Run run_;  ///< the run whose estimates are published
-  std::deque<ImuSample> recent_imu_;  ///< the last samples, for the prediction past the last solved window
-  std::optional<Estimator::State> predicted_;
-  int64_t predicted_stamp_ns_ = -1;
+  OdometryPredictor predictor_;  ///< the odometry past the last solved window
   int64_t first_ns_ = -1, last_ns_ = -1;
   bool finished_ = false;
   bool keeping_ = false;  ///< the messages are kept for a second run
@@ -204,14 +203,17 @@ class Session {
   std::optional<Rerun> rerun_;
   int restarts_ = 0;
   std::optional<Timing> first_run_;  ///< the first run's timing, up to the switch
-  size_t resets_reported_ = 0;  ///< resets_.size() at the end of the last Process()
-  int segment_reported_ = 1;    ///< segment_ likewise
-  bool offsets_settled_ = false;  ///< Update::offsets_settled reported
+  /// What the Updates have reported so far.
+  struct Reported {
+    size_t resets = 0;             ///< resets_.size() at the end of the last Process()
+    int segment = 1;               ///< segment_ likewise
+    bool offsets_settled = false;  ///< Update::offsets_settled (once per session)
+  };
+  Reported reported_;
   double settled_data_s_ = 0.0;      ///< the data time (s from the first message) the offsets settled at
   // Resets.
   std::deque<ImuSample> imu_history_;  ///< the last seconds of IMU samples (to propagate a seed)
-  std::map<std::string, int64_t> last_stamp_;  ///< per sensor: its newest stamp
-  std::set<std::string> stale_;  ///< sensors whose time has not gone back yet since the last jump
+  SensorClocks clocks_;  ///< each sensor's newest stamp, its time going back
   std::vector<Timing::Reset> resets_;
   std::vector<Timing> ended_;    ///< the timings of the runs that ended in a reset
   int segment_ = 1;

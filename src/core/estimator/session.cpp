@@ -26,22 +26,6 @@ std::string MakeOutDir(const std::string& dir) {
   return dir;
 }
 
-/// Advances x to to_ns (the estimator's clock) with the samples (stamp + offset_ns = time), the
-/// state's biases and the estimated world gravity: the project's one IMU integrator.
-void Propagate(const std::deque<ImuSample>& samples, int64_t to_ns, int64_t offset_ns, const Eigen::Vector3d& gravity,
-               Estimator::State* x) {
-  ImuKinematics k;
-  k.t_ns = x->t_ns;
-  k.q_w_i = x->q_w_i;
-  k.p_w_i = x->p_w_i;
-  k.v_w = x->v_w;
-  if (!IntegrateImu(samples, to_ns, ImuBiases{x->gyro_bias, x->accel_bias}, gravity, offset_ns, &k, true)) return;
-  x->t_ns = k.t_ns;
-  x->q_w_i = k.q_w_i;
-  x->p_w_i = k.p_w_i;
-  x->v_w = k.v_w;
-}
-
 }  // namespace
 
 Session::Session(const EstimatorOptions& options, const SessionOptions& session, const std::string& effective_config,
@@ -68,10 +52,7 @@ void Session::AddImu(const ImuSample& s) {
   if (first_ns_ < 0) first_ns_ = s.t_ns;
   last_ns_ = std::max(last_ns_, s.t_ns);
   Feed(run_.estimator.get(), s);
-  if (predicted_ && (recent_imu_.empty() || s.t_ns > recent_imu_.back().t_ns)) {
-    recent_imu_.push_back(s);
-    PredictToNewestSample();
-  }
+  predictor_.AddImu(s, run_.estimator->ImuTimeOffset(), run_.estimator->Gravity());
   Keep(s);
 }
 
@@ -152,27 +133,20 @@ void Session::StopKeeping() {
 }
 
 bool Session::CheckTime(const std::string& sensor, int64_t t_ns) {
-  const int64_t jump = SecToNs(options_.health.time_jump_back_s);
-  const auto last = last_stamp_.find(sensor);
-  const bool back = last != last_stamp_.end() && t_ns < last->second - jump;
-  if (stale_.count(sensor)) {
-    if (!back) {
+  int64_t from_ns = 0;
+  switch (clocks_.Observe(sensor, t_ns, SecToNs(options_.health.time_jump_back_s), &from_ns)) {
+    case SensorClocks::Stamp::kStale:
       log_.LogOnce(LogLevel::kWarn, "stale-" + sensor, sensor + ": messages stamped before the time went back are "
                    "dropped until its time goes back too (reported once)");
       return false;
-    }
-    stale_.erase(sensor);  // its time has gone back too: part of the new run
-  } else if (back) {
-    StartOver("time-jump", sensor + " went back in time from " + std::to_string(NsToSec(last->second)) + " to " +
-                               std::to_string(NsToSec(t_ns)) + " s (beyond health.time_jump_back_s; a looping bag?)",
-              t_ns, true);
-    for (const auto& [name, stamp] : last_stamp_) {
-      if (name != sensor) stale_.insert(name);
-    }
+    case SensorClocks::Stamp::kWentBack:
+      StartOver("time-jump", sensor + " went back in time from " + std::to_string(NsToSec(from_ns)) + " to " +
+                                 std::to_string(NsToSec(t_ns)) + " s (beyond health.time_jump_back_s; a looping bag?)",
+                t_ns, true);
+      return true;
+    case SensorClocks::Stamp::kOk:
+      return true;
   }
-  // Small steps back are out-of-order messages (the estimator drops them): the newest stays.
-  if (back || last == last_stamp_.end()) last_stamp_[sensor] = t_ns;
-  else last->second = std::max(last->second, t_ns);
   return true;
 }
 
@@ -233,8 +207,7 @@ void Session::StartOver(const std::string& cause, const std::string& what, int64
   StopKeeping();
   rerun_.reset();
   first_run_.reset();
-  predicted_.reset();
-  recent_imu_.clear();
+  predictor_.Reset();
   run_.estimator = std::move(next);
   run_.map_loops = 0;
   if (new_segment) {
@@ -266,8 +239,8 @@ Session::Update Session::Process() {
       Repredict();
       if (keeping_) MaybeStartRerun();
     }
-    if (!offsets_settled_ && u.windows > 0 && run_.estimator->TimeOffsetsSettled()) {
-      u.offsets_settled = offsets_settled_ = true;  // once per session
+    if (!reported_.offsets_settled && u.windows > 0 && run_.estimator->TimeOffsetsSettled()) {
+      u.offsets_settled = reported_.offsets_settled = true;  // once per session
     }
     if (rerun_ && CatchUp(o_.rerun_slice_s > 0.0 ? o_.rerun_slice_s : -1.0, &final_poses)) {
       u.windows = std::max(u.windows, 1);
@@ -276,10 +249,10 @@ Session::Update Session::Process() {
   }
   u.final_poses = std::move(final_poses);
   // Since the last Process(): a sensor's time going back starts over when the message comes.
-  u.reset = resets_.size() != resets_reported_;
-  u.new_segment = segment_ != segment_reported_;
-  resets_reported_ = resets_.size();
-  segment_reported_ = segment_;
+  u.reset = resets_.size() != reported_.resets;
+  u.new_segment = segment_ != reported_.segment;
+  reported_.resets = resets_.size();
+  reported_.segment = segment_;
   const size_t loops = run_.estimator->Timings().loops.size();
   u.loop_applied = run_.estimator.get() == before ? loops > loops_before : loops > 0;
   if (u.windows > 0) {
@@ -457,21 +430,7 @@ Timing Session::RunTimings() const {
 }
 
 void Session::Repredict() {
-  predicted_ = run_.estimator->LatestState();
-  if (!predicted_) return;
-  // Two seconds are kept, so that a second run whose last window is older than the first's still
-  // finds the samples past it.
-  while (!recent_imu_.empty() && recent_imu_.front().t_ns <= predicted_->t_ns - SecToNs(2.0)) recent_imu_.pop_front();
-  PredictToNewestSample();
-}
-
-void Session::PredictToNewestSample() {
-  predicted_stamp_ns_ = -1;
-  if (recent_imu_.empty()) return;
-  const int64_t offset = SecToNs(run_.estimator->ImuTimeOffset());
-  if (recent_imu_.back().t_ns + offset <= predicted_->t_ns) return;
-  Propagate(recent_imu_, recent_imu_.back().t_ns + offset, offset, run_.estimator->Gravity(), &*predicted_);
-  predicted_stamp_ns_ = recent_imu_.back().t_ns;
+  predictor_.Restart(run_.estimator->LatestState(), run_.estimator->ImuTimeOffset(), run_.estimator->Gravity());
 }
 
 double Session::DataSeconds() const {
