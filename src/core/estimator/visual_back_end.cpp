@@ -36,6 +36,28 @@ bool Unmixed(const factor::SplineTime& t, int64_t first_knot, int64_t last_knot)
 /// on the target's knots and rho.
 bool Held(const factor::SplineTime& t, int64_t first_knot) { return factor::LastKnot(t.segment) < first_knot; }
 
+/// Keeps the reprojection residuals that evaluate at the current state, with what each observes
+/// (a parallel list); hands each other one's record to `dropped`. Returns how many were dropped.
+template <typename Obs, typename Dropped>
+size_t KeepEvaluable(std::vector<Window::Residual>* residuals, std::vector<Obs>* observed, Dropped dropped) {
+  size_t kept = 0, n = 0;
+  for (size_t i = 0; i < residuals->size(); ++i) {
+    const Window::Residual& r = (*residuals)[i];
+    double residual[2];
+    if (r.cost->Evaluate(r.blocks.data(), residual, nullptr)) {
+      (*residuals)[kept] = r;
+      (*observed)[kept] = (*observed)[i];
+      ++kept;
+      continue;
+    }
+    dropped((*observed)[i]);
+    ++n;
+  }
+  residuals->resize(kept);
+  observed->resize(kept);
+  return n;
+}
+
 }  // namespace
 
 VisualBackEnd::VisualBackEnd(const CameraOptions& options, std::shared_ptr<const visual::CameraModel> camera,
@@ -414,36 +436,11 @@ void VisualBackEnd::MarginalizeOldestKeyframe(Window* win) {
 
 
 void VisualBackEnd::DropUnprojectable(Window* win) {
-  const auto evaluates = [](const Window::Residual& r) {
-    double residual[2];
-    return r.cost->Evaluate(r.blocks.data(), residual, nullptr);
-  };
-  size_t kept = 0, dropped = 0;
-  for (size_t i = 0; i < win->visual.size(); ++i) {
-    if (evaluates(win->visual[i])) {
-      win->visual[kept] = win->visual[i];
-      win->visual_obs[kept] = win->visual_obs[i];
-      ++kept;
-      continue;
-    }
-    keyframes_->RemoveObservation(win->visual_obs[i].id, win->visual_obs[i].frame_ns);
-    ++dropped;
-  }
-  win->visual.resize(kept);
-  win->visual_obs.resize(kept);
-  kept = 0;
-  for (size_t i = 0; i < win->persistent.size(); ++i) {
-    if (evaluates(win->persistent[i])) {
-      win->persistent[kept] = win->persistent[i];
-      win->persistent_factor_obs[kept] = win->persistent_factor_obs[i];
-      ++kept;
-      continue;
-    }
-    persistent_.at(win->persistent_factor_obs[i].id).lost = true;
-    ++dropped;
-  }
-  win->persistent.resize(kept);
-  win->persistent_factor_obs.resize(kept);
+  size_t dropped = KeepEvaluable(&win->visual, &win->visual_obs, [&](const Window::VisualObs& v) {
+    keyframes_->RemoveObservation(v.id, v.frame_ns);
+  });
+  dropped += KeepEvaluable(&win->persistent, &win->persistent_factor_obs,
+                           [&](const Window::PersistentObs& ob) { persistent_.at(ob.id).lost = true; });
   if (dropped == 0) return;
   timing_.visual_outliers += static_cast<int64_t>(dropped);
   timing_.visual_unprojectable += static_cast<int64_t>(dropped);
