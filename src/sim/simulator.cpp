@@ -91,6 +91,7 @@ bool Simulator::Init(const SimulatorOptions& options, std::string* error) {
     gyro_bias_ = o_.bias_scale * 3e-3 * Eigen::Vector3d(n(rng), n(rng), n(rng));
     accel_bias_ = o_.bias_scale * 5e-2 * Eigen::Vector3d(n(rng), n(rng), n(rng));
     if (o_.accel_bias) accel_bias_ = *o_.accel_bias;
+    if (o_.gyro_bias) gyro_bias_ = *o_.gyro_bias;
   }
   imu_ = std::make_unique<ImuSimulator>(layout_.imu, gyro_bias_, accel_bias_, rng(), o_.noise);
   if (o_.camera) {

@@ -32,6 +32,8 @@ struct SimulatorOptions {
   double bias_scale = 1.0;
   /// The initial accelerometer bias (m/s^2, IMU frame) instead of a random one (with noise on).
   std::optional<Eigen::Vector3d> accel_bias;
+  /// The initial gyro bias (rad/s, IMU frame) likewise.
+  std::optional<Eigen::Vector3d> gyro_bias;
   /// Clock offsets (s): a sensor's header stamps are true time + offset.
   double imu_time_offset = 0.0;
   double camera_time_offset = 0.0;

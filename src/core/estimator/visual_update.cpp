@@ -31,7 +31,7 @@ std::optional<Eigen::Quaterniond> Estimator::GyroRotation(int64_t from_ns, int64
   // The static period's bias, not the latest estimate: the prediction (and so the tracks) must not
   // depend on how many windows are solved when an image arrives (camera.lookahead_s, threads).
   // Over one image interval the difference is far below a pixel. from/to are on the LiDAR clock.
-  const Eigen::Vector3d bg = init_ ? init_->gyro_bias : Eigen::Vector3d::Zero();
+  const Eigen::Vector3d bg = init_ ? init_->gyro_bias : Eigen::Vector3d::Zero();  // zero: the time alignment's search
   return IntegrateGyro(front_end_->RecentImu(), from_ns, to_ns, bg, SecToNs(imu_time_offset_));
 }
 
@@ -74,10 +74,12 @@ void Estimator::AddImage(const Image& image) {
   // rotation) through t_C - t_I: while estimator.opt_time_offset has not aligned them yet, the
   // configured ones may be tens of ms off, and a wrong rotation makes the RANSAC refuse good
   // tracks; the tracker then goes without (its tracks, independent of the offsets, serve a second
-  // run as they are).
+  // run as they are). Before the IMU initialization the gyro's bias is not known: a zero one would
+  // rotate a still image by it (EuRoC V1_01: 0.08 rad/s, 1.8 px per image) and the RANSAC refuse
+  // good tracks against that; the tracker goes without until then.
   std::optional<Eigen::Quaterniond> R_prev_cur;
   const int64_t last_ns = front_end_->NewestStamp();
-  if (last_ns != std::numeric_limits<int64_t>::min() && (!o_.opt_time_offset || offsets_.CameraAligned())) {
+  if (init_ && last_ns != std::numeric_limits<int64_t>::min() && (!o_.opt_time_offset || offsets_.CameraAligned())) {
     const auto R_imu = GyroRotation(ImageTime(last_ns), ImageTime(image.t_ns));
     if (R_imu) R_prev_cur = cam_.q_ic.conjugate() * *R_imu * cam_.q_ic;
   }
