@@ -324,6 +324,21 @@ PoseFn HairpinMotion(const MotionOptions& o, std::mt19937& rng, std::string* err
   };
 }
 
+/// A vehicle on a straight road along +x (5 m/s by default) weaving gently across its lane (0.2-0.4
+/// m over 80-140 m of road), for the tunnel and the highway.
+PoseFn StraightMotion(const MotionOptions& o, std::mt19937& rng) {
+  const double v = o.speed > 0 ? o.speed : 5.0;
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  const double amp = 0.2 + 0.2 * u(rng), wave = 2 * M_PI / (80.0 + 60.0 * u(rng)), phase = 2 * M_PI * u(rng);
+  const double f1 = 1.3 + 0.4 * u(rng);
+  return [=](double m, const Warp& w) {
+    const double s = v * m;
+    const Eigen::Vector2d xy(s, amp * (std::sin(wave * s + phase) - std::sin(phase)));
+    const double yaw = std::atan(amp * wave * std::cos(wave * s + phase));
+    return VehiclePose(xy, yaw, m, w.dw, f1);
+  };
+}
+
 PoseFn DroneMotion(const MotionOptions& o, std::mt19937& rng) {
   std::uniform_real_distribution<double> u(0.0, 1.0);
   const double scale = (o.speed > 0 ? o.speed : 1.5) / 1.5;
@@ -434,6 +449,7 @@ bool ParseMotion(const std::string& text, MotionOptions* options) {
   else if (text == "handheld") options->kind = MotionKind::kHandheld;
   else if (text == "drone") options->kind = MotionKind::kDrone;
   else if (text == "hairpin") options->kind = MotionKind::kHairpin;
+  else if (text == "straight") options->kind = MotionKind::kStraight;
   else if (text.rfind("replay:", 0) == 0 && text.size() > 7) {
     options->kind = MotionKind::kReplay;
     options->replay_file = text.substr(7);
@@ -463,6 +479,7 @@ std::vector<TimedPose> GeneratePlatformMotion(const MotionOptions& o, double rat
     case MotionKind::kHandheld: f = HandheldMotion(o, rng); break;
     case MotionKind::kDrone: f = DroneMotion(o, rng); break;
     case MotionKind::kHairpin: f = HairpinMotion(o, rng, error); break;
+    case MotionKind::kStraight: f = StraightMotion(o, rng); break;
     case MotionKind::kReplay: f = ReplayMotion(o, error); break;
   }
   if (!f) return {};

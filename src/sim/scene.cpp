@@ -468,6 +468,36 @@ void BuildStreets(Builder& b, Scene* scene, double clearance) {
   }
 }
 
+/// A straight tunnel along x around the path (a vehicle's straight drive): 10 m wide, 6 m high,
+/// constant cross-section, open at both ends 200 m past the path (beyond a LiDAR's range), and a
+/// few sparse features: a cabinet against a wall every 30-45 m, alternating sides. Along its
+/// axis a LiDAR sees only those.
+void BuildTunnel(Builder& b, Scene* scene) {
+  Eigen::Vector2d lo, hi;
+  double z_max;
+  b.PathBounds(&lo, &hi, &z_max);
+  const double x0 = lo.x() - 200.0, x1 = hi.x() + 200.0, yc = 0.5 * (lo.y() + hi.y());
+  const double half_width = 5.0, height = 6.0, th = 0.3;
+  scene->SetGround(b.NewMaterial(0.35, 0.25, 0.7, 0.2, 0.1));
+  const Eigen::Vector3d center(0.5 * (x0 + x1), yc, 0.5 * height);
+  const Eigen::Vector3d wall_half(0.5 * (x1 - x0), th, 0.5 * height);
+  for (const double side : {1.0, -1.0}) {
+    b.TryAdd(b.Box(center + Eigen::Vector3d(0, side * (half_width + th), 0), wall_half, 0.0,
+                   b.NewMaterial(0.5, 0.35, 0.9, 0.15, 0.2)),
+             1.0);
+  }
+  b.TryAdd(b.Box(Eigen::Vector3d(center.x(), yc, height + th), Eigen::Vector3d(wall_half.x(), half_width + 2 * th, th), 0.0,
+                 b.NewMaterial(0.45, 0.2, 1.5, 0.1, 0.3)),
+           1.0);
+  double side = 1.0;
+  for (double x = x0 + b.Uniform(0.0, 30.0); x < x1; x += b.Uniform(30.0, 45.0), side = -side) {
+    const Eigen::Vector3d h(0.5, 0.25, 0.6);
+    b.TryAdd(b.Box(Eigen::Vector3d(x, yc + side * (half_width - h.y()), h.z()), h, 0.0,
+                   b.NewMaterial(b.Uniform(0.3, 0.7), 0.4, 0.2, 0.1, 0.05)),
+             1.0);
+  }
+}
+
 }  // namespace
 
 bool ParseScenePreset(const std::string& name, ScenePreset* preset) {
@@ -475,6 +505,7 @@ bool ParseScenePreset(const std::string& name, ScenePreset* preset) {
   else if (name == "campus") *preset = ScenePreset::kCampus;
   else if (name == "open_field") *preset = ScenePreset::kOpenField;
   else if (name == "streets") *preset = ScenePreset::kStreets;
+  else if (name == "tunnel") *preset = ScenePreset::kTunnel;
   else return false;
   return true;
 }
@@ -491,6 +522,7 @@ Scene BuildScene(const SceneOptions& options, std::string* error) {
     case ScenePreset::kCampus: BuildCampus(b, &scene); break;
     case ScenePreset::kOpenField: BuildOpenField(b, &scene, options.open_field_min_distance); break;
     case ScenePreset::kStreets: BuildStreets(b, &scene, options.clearance); break;
+    case ScenePreset::kTunnel: BuildTunnel(b, &scene); break;
   }
   scene.Build();
   return scene;

@@ -136,6 +136,43 @@ TEST(Scene, OpenFieldHasOnlyGroundWithinTheLidarRange) {
   }
 }
 
+TEST(Scene, TheTunnelEnclosesTheStraightDriveAndOnlyItsCabinetsFaceAlongIt) {
+  MotionOptions motion;
+  motion.kind = MotionKind::kStraight;
+  motion.duration_s = 20.0;
+  std::string error;
+  const auto poses = GeneratePlatformMotion(motion, 10.0, &error);
+  ASSERT_FALSE(poses.empty()) << error;
+  // 5 m/s along +x after the 2 s standing and the 2 s ramp: 5 * (20 - 2 - 1) = 85 m, weaving < 0.8 m.
+  EXPECT_NEAR(poses.back().p_w_b.x(), 85.0, 0.5);
+  for (const auto& p : poses) EXPECT_LT(std::abs(p.p_w_b.y()), 0.8);
+  SceneOptions o;
+  o.preset = ScenePreset::kTunnel;
+  for (const auto& p : poses) o.path.push_back(p.p_w_b);
+  const Scene s = BuildScene(o, &error);
+  ASSERT_GE(s.NumPrimitives(), 3u + 10u);  // two walls, the ceiling, a cabinet every 30-45 m of 485 m
+  // Rays from the path: up hits the ceiling at 6 m, sideways a wall (or a cabinet) 4.5-5.8 m away,
+  // along the axis nothing within 150 m unless a cabinet's face.
+  for (size_t i = 0; i < o.path.size(); i += 20) {
+    const Eigen::Vector3d q = o.path[i];
+    SurfaceHit hit;
+    ASSERT_TRUE(s.Intersect(Ray{q, Eigen::Vector3d::UnitZ()}, 0.0, 100.0, &hit));
+    EXPECT_NEAR(q.z() + hit.t, 6.0, 1e-9);
+    for (const double side : {1.0, -1.0}) {
+      ASSERT_TRUE(s.Intersect(Ray{q, side * Eigen::Vector3d::UnitY()}, 0.0, 100.0, &hit));
+      EXPECT_GT(hit.t, 4.0);
+      EXPECT_LT(hit.t, 5.9);
+    }
+    for (const double side : {1.0, -1.0}) {
+      if (s.Intersect(Ray{q, side * Eigen::Vector3d::UnitX()}, 0.0, 150.0, &hit)) {
+        EXPECT_NE(hit.primitive, -1);
+        EXPECT_GE(hit.primitive, 3);  // a cabinet, not a wall or the ceiling
+        EXPECT_NEAR(std::abs(hit.normal.x()), 1.0, 1e-9);
+      }
+    }
+  }
+}
+
 TEST(Scene, StreetsLineTheHairpinWithAWallBetweenTheLanes) {
   MotionOptions motion;
   motion.kind = MotionKind::kHairpin;

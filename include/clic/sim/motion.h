@@ -14,7 +14,8 @@ namespace clic::sim {
 
 /// kHairpin: a vehicle driving out along y = 0, a U-turn to the right and back along y = -12, so
 /// that the return lane passes the first one 12 m away without revisiting it (a false-loop test).
-enum class MotionKind { kVehicle, kHandheld, kDrone, kHairpin, kReplay };
+/// kStraight: a vehicle on a straight road along +x (the tunnel, the highway).
+enum class MotionKind { kVehicle, kHandheld, kDrone, kHairpin, kReplay, kStraight };
 
 struct MotionOptions {
   MotionKind kind = MotionKind::kDrone;
@@ -25,7 +26,7 @@ struct MotionOptions {
   double still_s = 2.0;
   double ramp_s = 2.0;
   /// Cruise speed (m/s); 0 selects the kind's default (vehicle and hairpin 2.5, handheld 1.3,
-  /// drone 1.5).
+  /// drone 1.5, straight 5).
   double speed = 0.0;
   /// Handheld: peak amplitude scale of the shaking (1 gives angular rates up to ~3 rad/s).
   double shake = 1.0;
@@ -48,7 +49,7 @@ struct MotionOptions {
 std::vector<spline::TimedPose> GeneratePlatformMotion(const MotionOptions& options, double rate_hz,
                                                       std::string* error);
 
-/// Parses "vehicle", "handheld", "drone", "hairpin", "replay:FILE".
+/// Parses "vehicle", "handheld", "drone", "hairpin", "straight", "replay:FILE".
 bool ParseMotion(const std::string& text, MotionOptions* options);
 
 /// The C2 start ramp: 0 for t < still, then s'(t) rises smoothly from 0 to 1 over ramp seconds.

@@ -61,7 +61,8 @@ class Scene {
 
 /// kStreets: laid out for the hairpin motion (lanes y = 0 and y = -12), structures that repeat
 /// along both lanes for a false-loop test.
-enum class ScenePreset { kHall, kCampus, kOpenField, kStreets };
+/// kTunnel: a straight tunnel along x with sparse features (for the straight motion).
+enum class ScenePreset { kHall, kCampus, kOpenField, kStreets, kTunnel };
 
 struct SceneOptions {
   ScenePreset preset = ScenePreset::kHall;
@@ -78,7 +79,7 @@ struct SceneOptions {
 /// Builds a preset scene around the path; returns an empty scene and sets *error on bad input.
 Scene BuildScene(const SceneOptions& options, std::string* error);
 
-/// Parses "hall", "campus", "open_field", "streets".
+/// Parses "hall", "campus", "open_field", "streets", "tunnel".
 bool ParseScenePreset(const std::string& name, ScenePreset* preset);
 
 }  // namespace clic::sim
