@@ -77,6 +77,7 @@ add_library(clic_core
   src/core/estimator/scan_mapper.cpp
   src/core/estimator/time_offset_calibrator.cpp
   src/core/estimator/imu_residual_noise.cpp
+  src/core/estimator/degeneracy_monitor.cpp
   src/core/estimator/estimator.cpp
   src/core/estimator/visual_update.cpp
   src/core/estimator/visual_back_end.cpp
@@ -88,6 +89,7 @@ add_library(clic_core
   src/core/estimator/odometry_predictor.cpp
   src/core/estimator/loop_closer.cpp
   src/core/estimator/loop_update.cpp
+  src/core/lidar/degeneracy.cpp
   src/core/lidar/deskew.cpp
   src/core/lidar/feature_extractor.cpp
   src/core/lidar/global_map.cpp

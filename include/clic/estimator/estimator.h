@@ -35,6 +35,7 @@
 #include "clic/common/log.h"
 #include "clic/common/types.h"
 #include "clic/estimator/bias_history.h"
+#include "clic/estimator/degeneracy_monitor.h"
 #include "clic/estimator/health_monitor.h"
 #include "clic/estimator/image_front_end.h"
 #include "clic/estimator/imu_buffer.h"
@@ -257,6 +258,7 @@ class Estimator {
   PoseOutput output_;  ///< the final poses at the output rate
   Timing timing_;
   HealthMonitor health_;
+  DegeneracyMonitor degeneracy_;  ///< the spans where the LiDAR leaves a direction unconstrained
   TimeOffsetCalibrator offsets_;  ///< when t_I and t_C are states, their settling, t_C's alignment
   bool have_extero_ = false;        ///< a LiDAR scan or an image has been accepted
   // camera

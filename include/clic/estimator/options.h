@@ -133,7 +133,8 @@ struct SolverOptions {
   X(opt, double, max_clock_skew_s, 1.0, "s", x > 0, "a scan or image this far off the newest IMU stamp at arrival comes from another clock: dropped") \
   X(opt, double, max_imu_gap_s, 0.1, "s", x > 0, "an IMU gap longer than this is reported")        \
   X(opt, double, time_jump_back_s, 1.0, "s", x > 0, "a stamp this far before its sensor's previous one: time went back, the run starts over") \
-  X(opt, double, seed_max_age_s, 2.0, "s", x >= 0, "after a divergence, start from the last healthy state if it is at most this old (0: never)")
+  X(opt, double, seed_max_age_s, 2.0, "s", x >= 0, "after a divergence, start from the last healthy state if it is at most this old (0: never)") \
+  X(opt, double, degenerate_ratio, 0.02, "", x >= 0 && x < 1, "a window whose LiDAR's weakest translation direction has less than this share of the strongest one's information is degenerate along it: reported (0: not analysed)")
 
 struct HealthOptions {
   CLIC_HEALTH_OPTIONS(CLIC_OPTION_MEMBER)

@@ -61,6 +61,17 @@ struct Timing {
   /// health.max_imu_gap_s, windows a LiDAR or the camera was silent in, scans and images dropped
   /// for a clock far off the IMU's.
   int64_t imu_gaps = 0, lidar_silent_windows = 0, camera_silent_windows = 0, clock_skew_drops = 0;
+  /// Windows whose LiDAR left a translation direction unconstrained (DegeneracyMonitor), and
+  /// their spans: from the first window's begin to the last one's end, the weakest direction
+  /// (world frame, as first seen) and the smallest information ratio met.
+  int64_t degenerate_windows = 0;
+  double min_translation_ratio = 1.0;  ///< the smallest ratio of any judged window (1: none judged)
+  struct DegenerateSpan {
+    int64_t begin_ns = 0, end_ns = 0;
+    Eigen::Vector3d axis = Eigen::Vector3d::UnitX();
+    double min_ratio = 1.0;
+  };
+  std::vector<DegenerateSpan> degenerate_spans;
   /// Session: every time the run started over (a divergence, or time going back).
   struct Reset {
     int64_t t_ns = 0;   ///< stamp of the message that triggered it (or the diverged window's end)

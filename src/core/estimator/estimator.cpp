@@ -35,6 +35,7 @@ Estimator::Estimator(const EstimatorOptions& options, Logger logger)
       mapper_(options.map, LidarExtrinsics(options)),
       output_(options.output_rate_hz),
       health_(options.health, options.lidars.size(), grid_.window_ns, log_),
+      degeneracy_(options.health.degenerate_ratio, options.health.min_points, log_),
       offsets_({options.opt_time_offset, options.camera.has_value(), options.time_offset_delay_s,
                 options.camera ? options.camera->time_offset_search_s : 0.0, grid_.window_ns},
                log_),

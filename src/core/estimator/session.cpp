@@ -381,6 +381,7 @@ bool Session::CatchUp(double budget_s, std::vector<spline::TimedPose>* poses) {
 
 Timing Session::MergedTimings() const {
   Timing t = RunTimings();
+  std::vector<Timing::DegenerateSpan> spans;  // the ended runs' first, in order
   for (const Timing& e : ended_) {
     for (const auto& [name, s] : e.stage_s) t.stage_s[name] += s;
     t.windows += e.windows;
@@ -408,7 +409,12 @@ Timing Session::MergedTimings() const {
     t.camera_silent_windows += e.camera_silent_windows;
     t.clock_skew_drops += e.clock_skew_drops;
     t.first_run_windows += e.first_run_windows;
+    t.degenerate_windows += e.degenerate_windows;
+    t.min_translation_ratio = std::min(t.min_translation_ratio, e.min_translation_ratio);
+    spans.insert(spans.end(), e.degenerate_spans.begin(), e.degenerate_spans.end());
   }
+  spans.insert(spans.end(), t.degenerate_spans.begin(), t.degenerate_spans.end());
+  t.degenerate_spans = std::move(spans);
   t.resets = resets_;
   return t;
 }

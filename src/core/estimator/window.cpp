@@ -96,6 +96,7 @@ void Estimator::Solve(int64_t w) {
   // map, no poses (the Session starts over).
   CheckHealth(win);
   if (health_.Diverged()) return;
+  degeneracy_.Update(win.localizability, win.begin_ns, win.end_ns, grid_.t0_ns, &timing_);
   UpdateImuNoise(win);
   t = Clock::now();
   Smooth();
@@ -405,6 +406,7 @@ void Estimator::Associate(Window* win) const {
   const double inv_dt = InvKnotDt();
   // Points grouped by (LiDAR, segment): one residual block per group.
   std::map<std::pair<int, int64_t>, std::vector<factor::LidarSegmentFactor::Point>> groups;
+  lidar::PlaneInformation information;
   for (const auto& [lidar, pt] : win->points) {
     const auto sp = traj.Locate(pt.t_ns);
     if (!sp) continue;
@@ -415,8 +417,10 @@ void Estimator::Associate(Window* win) const {
     const auto plane = map.FindPlane(p_w);
     if (!plane) continue;
     groups[{lidar, sp->segment}].push_back({p_l, plane->normal, plane->d, sp->u});
+    information.Add(p_w - p, plane->normal);
     ++win->num_associated;
   }
+  win->localizability = information.Analyze();
   for (auto& [key, points] : groups) {
     const auto [lidar, segment] = key;
     win->lidar_owned.push_back(std::make_unique<factor::LidarSegmentFactor>(std::move(points), inv_dt, o_.point_sigma,

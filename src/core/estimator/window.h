@@ -9,6 +9,7 @@
 
 #include "clic/estimator/estimator.h"
 #include "clic/factor/imu_factor.h"
+#include "clic/lidar/degeneracy.h"
 
 namespace clic::estimator {
 
@@ -58,6 +59,7 @@ struct Window {
   bool solver_failed = false;  ///< a solve ended in FAILURE or with an unusable solution
   std::string solver_message;  ///< Ceres' account of it
   int64_t num_associated = 0;  ///< points with a plane in the last association
+  lidar::Localizability localizability;  ///< what those points' planes say about the pose
   /// Whether the time offsets are states in this window: after their delay (EstimatesTimeOffset)
   /// and with motion enough to tell them (TimeOffsetInformation).
   bool estimates_offsets = false;

@@ -1,0 +1,111 @@
+// The LiDAR's degeneracy (DegeneracyMonitor on lidar::PlaneInformation), in memory (simulator ->
+// core): a straight tunnel is reported along its axis from its first second; a campus drive, a
+// drive through streets and a hall flight are not reported.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <string>
+#include <tuple>
+
+#include "clic/common/config.h"
+#include "clic/estimator/estimator.h"
+#include "clic/estimator/options_io.h"
+#include "clic/sim/simulator.h"
+#include "support/sim_feeder.h"
+
+namespace clic {
+namespace {
+
+struct Outcome {
+  estimator::Timing timing;
+  int64_t first_pose_ns = 0;
+  Eigen::Vector3d travel = Eigen::Vector3d::Zero();  ///< last estimated position - first
+  double ape = 0.0;
+};
+
+Outcome RunSequence(const std::string& config, const std::string& layout, sim::ScenePreset scene, sim::MotionKind motion,
+                double duration_s, uint32_t seed) {
+  sim::SimulatorOptions o;
+  o.layout = layout;
+  o.scene = scene;
+  o.motion.kind = motion;
+  o.motion.duration_s = duration_s;
+  o.camera = false;
+  o.seed = seed;
+  sim::Simulator sim;
+  std::string error;
+  EXPECT_TRUE(sim.Init(o, &error)) << error;
+  const Config cfg = Config::FromFile(std::string(CLIC_SOURCE_DIR) + "/config/" + config);
+  estimator::Estimator est(estimator::LoadEstimatorOptions(cfg), Logger(nullptr, LogLevel::kWarn));
+  test::Feeder feeder(&est, o.start_stamp_ns);
+  sim.Run(&feeder);
+  for (const auto& p : est.TakeRemainingPoses()) feeder.poses.push_back(p);
+  Outcome r;
+  r.timing = est.Timings();
+  EXPECT_FALSE(feeder.poses.empty());
+  if (!feeder.poses.empty()) {
+    r.first_pose_ns = feeder.poses.front().t_ns;
+    r.travel = feeder.poses.back().p_w_b - feeder.poses.front().p_w_b;
+  }
+  r.ape = test::Ape(feeder.poses, sim.GroundTruth(), o.start_stamp_ns);
+  return r;
+}
+
+TEST(Degeneracy, ATunnelIsReportedAlongItsAxisFromItsFirstSecond) {
+  const Outcome r = RunSequence("lvi/clio.yaml", "lvi", sim::ScenePreset::kTunnel, sim::MotionKind::kStraight, 12.0, 1);
+  const estimator::Timing& t = r.timing;
+  std::printf("tunnel 12 s: %lld of %lld windows degenerate in %zu spans, smallest ratio %.4f, APE %.3f m\n",
+              static_cast<long long>(t.degenerate_windows), static_cast<long long>(t.windows), t.degenerate_spans.size(),
+              t.min_translation_ratio, r.ape);
+  ASSERT_FALSE(t.degenerate_spans.empty());
+  const estimator::Timing::DegenerateSpan& first = t.degenerate_spans.front();
+  // From the first second: the first window after the initialization (the first pose) already.
+  EXPECT_LT(first.begin_ns - r.first_pose_ns, SecToNs(1.0));
+  // Along the tunnel, in the estimator's world frame: the way the vehicle went (the straight
+  // drive weaves by at most 1.5 degrees). Measured: 0.6 degrees off.
+  const double cos_angle = std::abs(first.axis.dot(r.travel.normalized()));
+  std::printf("the first span's axis %.1f degrees off the travel\n", std::acos(std::min(1.0, cos_angle)) * 180.0 / M_PI);
+  EXPECT_GT(cos_angle, std::cos(5.0 * M_PI / 180.0));
+  // Measured: 93 of 94 windows degenerate in one span (smallest ratio 0.0016; the bound 0.02).
+  EXPECT_GT(t.degenerate_windows, 9 * t.windows / 10);
+  EXPECT_LT(t.min_translation_ratio, 0.01);
+}
+
+TEST(Degeneracy, ACampusDriveAndAStreetsDriveAreNotReported) {
+  for (const auto& [name, scene, motion] :
+       {std::tuple{"campus", sim::ScenePreset::kCampus, sim::MotionKind::kVehicle},
+        std::tuple{"streets", sim::ScenePreset::kStreets, sim::MotionKind::kStraight}}) {
+    SCOPED_TRACE(name);
+    const Outcome r = RunSequence("lvi/clio.yaml", "lvi", scene, motion, 12.0, 2);
+    std::printf("%s 12 s: %lld of %lld windows degenerate, smallest ratio %.4f, APE %.4f m\n", name,
+                static_cast<long long>(r.timing.degenerate_windows), static_cast<long long>(r.timing.windows),
+                r.timing.min_translation_ratio, r.ape);
+    // Measured: smallest ratios 0.30 (campus) and 0.12 (streets), against the bound 0.02.
+    EXPECT_EQ(r.timing.degenerate_windows, 0);
+    EXPECT_TRUE(r.timing.degenerate_spans.empty());
+  }
+}
+
+TEST(Degeneracy, AHallFlightIsReportedOnlyOnTheGroundAndAlongTheVertical) {
+  // NTU VIRAL's horizontal 16-beam Ouster on a drone standing on the floor: the floor at grazing
+  // angles, the ceiling beyond the beams, so the walls and pillars (horizontal normals) are about
+  // all it sees until the drone has climbed.
+  const Outcome r = RunSequence("viral/clio.yaml", "viral", sim::ScenePreset::kHall, sim::MotionKind::kDrone, 12.0, 2);
+  std::printf("hall 12 s: %lld of %lld windows degenerate, smallest ratio %.4f, APE %.4f m\n",
+              static_cast<long long>(r.timing.degenerate_windows), static_cast<long long>(r.timing.windows),
+              r.timing.min_translation_ratio, r.ape);
+  for (const auto& d : r.timing.degenerate_spans) {
+    std::printf("  span %.2f-%.2f s after the first pose, axis (%.2f, %.2f, %.2f), ratio %.4f\n",
+                NsToSec(d.begin_ns - r.first_pose_ns), NsToSec(d.end_ns - r.first_pose_ns), d.axis.x(), d.axis.y(),
+                d.axis.z(), d.min_ratio);
+    // Measured: one span, 0.12-2.16 s, along (0.01, 0.00, 1.00). The motion starts at 1.5 s and
+    // the drone climbs from 0.4 to 2 m over the following seconds.
+    EXPECT_LT(d.end_ns - r.first_pose_ns, SecToNs(3.0));
+    EXPECT_GT(std::abs(d.axis.z()), 0.99);
+  }
+  EXPECT_LT(r.timing.degenerate_windows, r.timing.windows / 4);
+}
+
+}  // namespace
+}  // namespace clic
