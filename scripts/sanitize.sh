@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# AddressSanitizer + UndefinedBehaviorSanitizer run (scripts/test.sh runs it after CTest): builds the
+# AddressSanitizer + UndefinedBehaviorSanitizer run (scripts/test.sh --sanitize; CI after the tests): builds the
 # targets listed below with -DCLIC_SANITIZE=ON (RelWithDebInfo = -O1 -g1) into ${CLIC_BUILD_DIR}_asan,
 # simulates an 8 s NTU VIRAL-layout drone flight in the hall (one Ouster, no camera; the LiDAR silent
 # for 1 s, an IMU gap of 0.3 s), runs
