@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <string>
 #include <tuple>
+#include <vector>
 
 #include "clic/common/config.h"
 #include "clic/estimator/estimator.h"
@@ -19,13 +20,15 @@ namespace {
 
 struct Outcome {
   estimator::Timing timing;
+  double end_drift = 0.0;  ///< m, the first pose aligned to the truth's
+  double path = 0.0;       ///< m, the truth's from the first pose to the last
   int64_t first_pose_ns = 0;
   Eigen::Vector3d travel = Eigen::Vector3d::Zero();  ///< last estimated position - first
   double ape = 0.0;
 };
 
 Outcome RunSequence(const std::string& config, const std::string& layout, sim::ScenePreset scene, sim::MotionKind motion,
-                double duration_s, uint32_t seed) {
+                double duration_s, uint32_t seed, const std::vector<std::string>& overrides = {}) {
   sim::SimulatorOptions o;
   o.layout = layout;
   o.scene = scene;
@@ -36,7 +39,8 @@ Outcome RunSequence(const std::string& config, const std::string& layout, sim::S
   sim::Simulator sim;
   std::string error;
   EXPECT_TRUE(sim.Init(o, &error)) << error;
-  const Config cfg = Config::FromFile(std::string(CLIC_SOURCE_DIR) + "/config/" + config);
+  Config cfg = Config::FromFile(std::string(CLIC_SOURCE_DIR) + "/config/" + config);
+  cfg.ApplyOverrides(overrides);
   estimator::Estimator est(estimator::LoadEstimatorOptions(cfg), Logger(nullptr, LogLevel::kWarn));
   test::Feeder feeder(&est, o.start_stamp_ns);
   sim.Run(&feeder);
@@ -47,6 +51,17 @@ Outcome RunSequence(const std::string& config, const std::string& layout, sim::S
   if (!feeder.poses.empty()) {
     r.first_pose_ns = feeder.poses.front().t_ns;
     r.travel = feeder.poses.back().p_w_b - feeder.poses.front().p_w_b;
+    const auto truth = [&](int64_t t_ns) { return sim.GroundTruth().PoseAt(t_ns - o.start_stamp_ns); };
+    const auto g0 = truth(feeder.poses.front().t_ns), g1 = truth(feeder.poses.back().t_ns);
+    if (g0 && g1) {
+      const Eigen::Quaterniond q_align = g0->q_w_b * feeder.poses.front().q_w_b.conjugate();
+      const Eigen::Vector3d t_align = g0->p_w_b - q_align * feeder.poses.front().p_w_b;
+      r.end_drift = (q_align * feeder.poses.back().p_w_b + t_align - g1->p_w_b).norm();
+    }
+    for (int64_t t = feeder.poses.front().t_ns; t + SecToNs(0.1) <= feeder.poses.back().t_ns; t += SecToNs(0.1)) {
+      const auto a = truth(t), b = truth(t + SecToNs(0.1));
+      if (a && b) r.path += (b->p_w_b - a->p_w_b).norm();
+    }
   }
   r.ape = test::Ape(feeder.poses, sim.GroundTruth(), o.start_stamp_ns);
   return r;
@@ -70,6 +85,29 @@ TEST(Degeneracy, ATunnelIsReportedAlongItsAxisFromItsFirstSecond) {
   // Measured: 93 of 94 windows degenerate in one span (smallest ratio 0.0016; the bound 0.02).
   EXPECT_GT(t.degenerate_windows, 9 * t.windows / 10);
   EXPECT_LT(t.min_translation_ratio, 0.01);
+}
+
+TEST(Degeneracy, RemappingKeepsTheWallsFromPullingAlongTheTunnel) {
+  // estimator.degenerate_remap: in the windows degenerate along one direction the walls' and the
+  // floor's planes, fitted a little off parallel to the axis, no longer pull along it. Measured
+  // here (in memory, 20 s, 84 m, end drift with the first pose aligned), off / on: seed 1 0.752 /
+  // 0.980 m, seed 2 0.198 / 0.160 m, seed 3 2.820 / 0.854 m (sums 3.77 / 1.99 m); through the
+  // simulator's bags (clic_offline): 1.196 / 0.220, 0.175 / 0.187, 2.241 / 1.208 m. One seed's
+  // drift moves with any change to the first windows; the worst case is what the remapping cuts.
+  double off_sum = 0.0, on_sum = 0.0;
+  for (const uint32_t seed : {1u, 2u, 3u}) {
+    SCOPED_TRACE("seed " + std::to_string(seed));
+    const Outcome off = RunSequence("lvi/clio.yaml", "lvi", sim::ScenePreset::kTunnel, sim::MotionKind::kStraight, 20.0,
+                                    seed, {"estimator.degenerate_remap=false"});
+    const Outcome on = RunSequence("lvi/clio.yaml", "lvi", sim::ScenePreset::kTunnel, sim::MotionKind::kStraight, 20.0, seed);
+    std::printf("tunnel 20 s seed %u, %.1f m: end drift %.3f m without the remapping, %.3f m with it\n", seed, on.path,
+                off.end_drift, on.end_drift);
+    EXPECT_GT(on.path, 80.0);
+    EXPECT_LT(on.end_drift, 0.02 * on.path);
+    off_sum += off.end_drift;
+    on_sum += on.end_drift;
+  }
+  EXPECT_LT(on_sum, 0.6 * off_sum);
 }
 
 TEST(Degeneracy, ACampusDriveAndAStreetsDriveAreNotReported) {

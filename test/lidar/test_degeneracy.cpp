@@ -92,5 +92,52 @@ TEST(PlaneInformation, NoPointsIsNoInformation) {
   EXPECT_EQ(l.rotation.ratio, 0.0);
 }
 
+TEST(DegenerateTranslations, ATunnelHasOneAnOpenFieldTwoAClosedRoomNone) {
+  std::mt19937 rng(5);
+  const Eigen::MatrixXd tunnel = DegenerateTranslations(Tunnel(100, &rng).Analyze(), 0.02);
+  ASSERT_EQ(tunnel.cols(), 1);
+  EXPECT_NEAR(std::abs(tunnel(0, 0)), 1.0, 1e-9);
+  PlaneInformation field, room;
+  std::uniform_real_distribution<double> u(-10.0, 10.0);
+  for (int i = 0; i < 200; ++i) field.Add(Eigen::Vector3d(u(rng), u(rng), -1.5), Eigen::Vector3d::UnitZ());
+  const Eigen::MatrixXd ground = DegenerateTranslations(field.Analyze(), 0.02);
+  ASSERT_EQ(ground.cols(), 2);
+  EXPECT_NEAR(ground.col(0).z(), 0.0, 1e-9);
+  EXPECT_NEAR(ground.col(1).z(), 0.0, 1e-9);
+  for (int axis = 0; axis < 3; ++axis) room.Add(Eigen::Vector3d::Unit(axis), Eigen::Vector3d::Unit(axis));
+  EXPECT_EQ(DegenerateTranslations(room.Analyze(), 0.02).cols(), 0);
+  EXPECT_EQ(DegenerateTranslations(PlaneInformation().Analyze(), 0.02).cols(), 0);
+}
+
+TEST(RemoveAxes, AWallSlightlyOffTheAxisNoLongerSeesAlongItAndKeepsItsResidual) {
+  const Eigen::Matrix<double, 3, Eigen::Dynamic> axis = Eigen::Vector3d::UnitX();
+  // A tunnel wall y = 5 fitted 2 degrees off: its normal leans along the axis.
+  Plane wall;
+  wall.normal = Eigen::Vector3d(std::sin(0.035), -std::cos(0.035), 0.0);
+  wall.d = 5.0;
+  const Eigen::Vector3d p(3.0, 4.9, 1.0);  // a point 0.1 m off the wall
+  const Plane out = RemoveAxes(wall, p, axis, 0.3);
+  EXPECT_NEAR(out.normal.norm(), 1.0, 1e-12);
+  EXPECT_NEAR(out.normal.x(), 0.0, 1e-12);
+  // The residual keeps its value up to cos(2 deg); a move along the axis no longer changes it.
+  const auto residual = [](const Plane& q, const Eigen::Vector3d& x) { return q.normal.dot(x) + q.d; };
+  EXPECT_NEAR(residual(out, p), residual(wall, p) * std::cos(0.035), 1e-12);
+  EXPECT_NEAR(residual(out, p + Eigen::Vector3d(0.5, 0, 0)), residual(out, p), 1e-12);
+  EXPECT_GT(std::abs(residual(wall, p + Eigen::Vector3d(0.5, 0, 0)) - residual(wall, p)), 0.01);
+}
+
+TEST(RemoveAxes, APlaneFacingTheAxisAndNoAxesLeaveThePlaneAsItIs) {
+  Plane cabinet;
+  cabinet.normal = Eigen::Vector3d(-0.96, 0.28, 0.0);  // a face across the axis, seen at an angle
+  cabinet.d = 12.0;
+  const Eigen::Vector3d p(12.4, 1.0, 0.5);
+  const Plane same = RemoveAxes(cabinet, p, Eigen::Matrix<double, 3, Eigen::Dynamic>(Eigen::Vector3d::UnitX()), 0.3);
+  EXPECT_EQ(same.normal, cabinet.normal);
+  EXPECT_EQ(same.d, cabinet.d);
+  const Plane none = RemoveAxes(cabinet, p, Eigen::Matrix<double, 3, Eigen::Dynamic>(3, 0), 0.3);
+  EXPECT_EQ(none.normal, cabinet.normal);
+  EXPECT_EQ(none.d, cabinet.d);
+}
+
 }  // namespace
 }  // namespace clic::lidar

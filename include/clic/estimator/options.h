@@ -161,6 +161,7 @@ struct HealthOptions {
   X(opt, int, max_points_per_window, 1200, "", x >= 1, "at most this many LiDAR points enter a window (evenly subsampled in time beyond it)") \
   X(opt, double, lidar_wait_s, 0.5, "s", x >= 0, "a window waits at most this long (IMU time past its end) for a late or silent LiDAR") \
   X(opt, bool, opt_time_offset, false, "", true, "online temporal calibration of t_I and t_C")      \
+  X(opt, bool, degenerate_remap, true, "", true, "in a window degenerate along one direction (health.degenerate_ratio), the planes nearly parallel to it lose their normal's component along it: the LiDAR leaves that direction to the IMU, the camera, the prior and the structure that faces it") \
   X(opt, double, time_offset_delay_s, 1.0, "s", x >= 0, "... from this long after the first motion on") \
   X(opt, double, time_offset_max_step_s, 0.003, "s", x > 0, "... moving at most this much per window") \
   X(opt, double, imu_time_offset_walk, 3e-4, "s/sqrt(s)", x >= 0, "random walk of t_I until it has settled ...") \

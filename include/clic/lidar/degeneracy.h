@@ -11,6 +11,8 @@
 /// analysis of Zhang et al., ICRA 2016 (solution remapping) and X-ICP (Tuna et al., 2023).
 #include <Eigen/Core>
 
+#include "clic/lidar/local_map.h"
+
 namespace clic::lidar {
 
 /// The weakest direction of one block of the information.
@@ -26,6 +28,7 @@ struct Localizability {
   WeakDirection translation;  ///< along `axis` the translation is least constrained
   WeakDirection rotation;     ///< about `axis` the rotation is least constrained
   Eigen::Vector3d translation_eigenvalues = Eigen::Vector3d::Zero();  ///< ascending
+  Eigen::Matrix3d translation_axes = Eigen::Matrix3d::Identity();     ///< their directions (columns)
   Eigen::Vector3d rotation_eigenvalues = Eigen::Vector3d::Zero();     ///< ascending
 };
 
@@ -44,5 +47,18 @@ class PlaneInformation {
   Eigen::Matrix<double, 6, 6> info_ = Eigen::Matrix<double, 6, 6>::Zero();  ///< [rotation, translation]
   int points_ = 0;
 };
+
+/// The translation directions whose information is below min_ratio of the strongest one's (the
+/// columns of an orthonormal 3 x k matrix, k = 0..2: a tunnel's axis; an open field's ground plane).
+Eigen::Matrix<double, 3, Eigen::Dynamic> DegenerateTranslations(const Localizability& l, double min_ratio);
+
+/// Keeps a residual out of directions the LiDAR cannot observe (solution remapping at the level
+/// of the residual): a plane nearly parallel to them (the norm of its normal's components along
+/// the orthonormal `axes` below max_cos: a tunnel's wall and floor, an open field's ground) loses
+/// those components (renormalized) and is moved to pass through the foot of p_w on it, so that its
+/// residual keeps its value and says nothing of a move along them; a plane facing them (the sparse
+/// structure that does see along them) is returned as it is.
+Plane RemoveAxes(const Plane& plane, const Eigen::Vector3d& p_w, const Eigen::Matrix<double, 3, Eigen::Dynamic>& axes,
+                 double max_cos);
 
 }  // namespace clic::lidar

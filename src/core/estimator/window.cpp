@@ -396,6 +396,11 @@ bool Estimator::StillStanding(const Window& win) {
   return still_;
 }
 
+namespace {
+/// Planes within about 73 degrees of parallel to a degenerate direction are remapped (RemoveAxis).
+constexpr double kRemapMaxCos = 0.3;
+}  // namespace
+
 void Estimator::Associate(Window* win) const {
   const spline::CubicTrajectory& traj = *trajectory_;
   win->lidar.clear();
@@ -406,6 +411,7 @@ void Estimator::Associate(Window* win) const {
   const double inv_dt = InvKnotDt();
   // Points grouped by (LiDAR, segment): one residual block per group.
   std::map<std::pair<int, int64_t>, std::vector<factor::LidarSegmentFactor::Point>> groups;
+  std::map<std::pair<int, int64_t>, std::vector<Eigen::Vector3d>> groups_w;  // their world points
   lidar::PlaneInformation information;
   for (const auto& [lidar, pt] : win->points) {
     const auto sp = traj.Locate(pt.t_ns);
@@ -417,10 +423,27 @@ void Estimator::Associate(Window* win) const {
     const auto plane = map.FindPlane(p_w);
     if (!plane) continue;
     groups[{lidar, sp->segment}].push_back({p_l, plane->normal, plane->d, sp->u});
+    if (o_.degenerate_remap) groups_w[{lidar, sp->segment}].push_back(p_w);
     information.Add(p_w - p, plane->normal);
     ++win->num_associated;
   }
   win->localizability = information.Analyze();
+  // Degenerate: the planes nearly parallel to the weak directions say nothing along them.
+  if (o_.degenerate_remap && win->localizability.points >= o_.health.min_points) {
+    // One direction only (a tunnel, a corridor): on the open field, whose whole ground plane is
+    // degenerate, remapping both left CLIC as it was (APE over three seeds 0.0743 -> 0.0758 m)
+    // and CLIO far worse (5.7 -> 39.9 m on seed 1).
+    const auto axes = lidar::DegenerateTranslations(win->localizability, o_.health.degenerate_ratio);
+    for (auto& [key, points] : groups) {
+      if (axes.cols() != 1) break;
+      const std::vector<Eigen::Vector3d>& world = groups_w[key];
+      for (size_t i = 0; i < points.size(); ++i) {
+        const lidar::Plane remapped = lidar::RemoveAxes({points[i].normal_w, points[i].d_w}, world[i], axes, kRemapMaxCos);
+        points[i].normal_w = remapped.normal;
+        points[i].d_w = remapped.d;
+      }
+    }
+  }
   for (auto& [key, points] : groups) {
     const auto [lidar, segment] = key;
     win->lidar_owned.push_back(std::make_unique<factor::LidarSegmentFactor>(std::move(points), inv_dt, o_.point_sigma,
