@@ -23,7 +23,7 @@ APT_PACKAGES=(
   python3-rosbag python3-roslaunch python3-rostest python3-rosnode python3-rostopic python3-rosservice python3-rospy
   libstd-msgs-dev libstd-srvs-dev libsensor-msgs-dev libnav-msgs-dev libgeometry-msgs-dev
   libvisualization-msgs-dev libtf2-msgs-dev
-  python3-sensor-msgs python3-nav-msgs python3-geometry-msgs python3-std-msgs python3-tf2-msgs
+  python3-sensor-msgs python3-nav-msgs python3-geometry-msgs python3-std-msgs python3-tf2-msgs python3-visualization-msgs
   libtf2-dev libtf2-ros-dev libtf2-eigen-dev python3-tf2-ros
   libpcl-conversions-dev libpcl-msgs-dev libcv-bridge-dev python3-cv-bridge libimage-transport-dev
   libtopic-tools-dev rviz

@@ -184,6 +184,7 @@ ClicNode::ClicNode(ros::NodeHandle nh, ros::NodeHandle pnh)
   scan_pub_ = pnh_.advertise<sensor_msgs::PointCloud2>("scan", 2);
   map_pub_ = pnh_.advertise<sensor_msgs::PointCloud2>("local_map", 1, true);
   loops_pub_ = pnh_.advertise<visualization_msgs::MarkerArray>("loops", 1, true);
+  degeneracy_pub_ = pnh_.advertise<visualization_msgs::Marker>("degeneracy", 2, true);
   imu_sub_ = nh_.subscribe(setup_.imu_topic, 2000, &ClicNode::OnImu, this, ros::TransportHints().tcpNoDelay());
   for (size_t i = 0; i < setup_.lidar_topics.size(); ++i) {
     lidar_subs_.push_back(nh_.subscribe<sensor_msgs::PointCloud2>(
@@ -334,6 +335,7 @@ void ClicNode::PublishWindow(const estimator::Session::Update& u) {
     }
   }
   if (u.loop_applied) PublishLoops();
+  PublishDegeneracy(u);
   path_.header.stamp = FromNs(state.t_ns);
   path_pub_.publish(path_);
   if (session_->LastScanEndNs() != published_scan_end_ && scan_pub_.getNumSubscribers() > 0) {
@@ -347,6 +349,37 @@ void ClicNode::PublishWindow(const estimator::Session::Update& u) {
     for (const Eigen::Vector3d& p : session_->Landmarks()) pts.push_back(p.cast<float>());
     landmarks_pub_.publish(ToCloud(pts, node_.odom_frame, FromNs(state.t_ns)));
   }
+}
+
+void ClicNode::PublishDegeneracy(const estimator::Session::Update& u) {
+  if (!u.degenerate_axis && !degeneracy_shown_) return;
+  visualization_msgs::Marker line;
+  line.header.frame_id = node_.odom_frame;
+  line.header.stamp = FromNs(u.newest->t_ns);
+  line.ns = "degenerate_direction";
+  line.id = 0;
+  degeneracy_shown_ = u.degenerate_axis.has_value();
+  if (!u.degenerate_axis) {
+    line.action = visualization_msgs::Marker::DELETE;
+    degeneracy_pub_.publish(line);
+    return;
+  }
+  line.type = visualization_msgs::Marker::LINE_LIST;
+  line.action = visualization_msgs::Marker::ADD;
+  line.pose.orientation.w = 1.0;
+  line.scale.x = 0.15;
+  line.color.r = 1.0;
+  line.color.g = 0.3;
+  line.color.a = 0.9;
+  for (const double s : {-5.0, 5.0}) {  // 10 m through the newest position
+    const Eigen::Vector3d p = u.newest->p_w_i + s * *u.degenerate_axis;
+    geometry_msgs::Point q;
+    q.x = p.x();
+    q.y = p.y();
+    q.z = p.z();
+    line.points.push_back(q);
+  }
+  degeneracy_pub_.publish(line);
 }
 
 void ClicNode::PublishLoops() {

@@ -4,7 +4,7 @@
     check_live.py --out RESULT.json [--base base_link] [--odom odom] [--map map] [--lidar-frame lidar0]
 
 Until SIGINT/SIGTERM or rospy shutdown, records /clic/odometry, /clic/window_odometry, /clic/path
-and tf, then writes a JSON summary: message counts and rates (by header stamps), how the path grew,
+tf and /clic/degeneracy, then writes a JSON summary: message counts and rates (by header stamps), how the path grew,
 and how far tf odom->base disagrees with the odometry at the same stamps.
 """
 import argparse
@@ -17,17 +17,20 @@ import time
 import rospy
 import tf2_ros
 from nav_msgs.msg import Odometry, Path
+from visualization_msgs.msg import Marker
 
 
 class Recorder:
     def __init__(self, args):
         self.args = args
-        self.odom, self.window, self.path_sizes = [], [], []
+        self.odom, self.window, self.path_sizes, self.degeneracy = [], [], [], []
         self.buffer = tf2_ros.Buffer(cache_time=rospy.Duration(600))
         self.listener = tf2_ros.TransformListener(self.buffer)
         rospy.Subscriber("/clic/odometry", Odometry, lambda m: self.odom.append(m), queue_size=5000)
         rospy.Subscriber("/clic/window_odometry", Odometry, lambda m: self.window.append(m), queue_size=100)
         rospy.Subscriber("/clic/path", Path, lambda m: self.path_sizes.append(len(m.poses)), queue_size=100)
+        rospy.Subscriber("/clic/degeneracy", Marker, lambda m: self.degeneracy.append((m.action, len(m.points))),
+                         queue_size=1000)
 
     @staticmethod
     def rate(msgs):
@@ -65,6 +68,8 @@ class Recorder:
                 "path_messages": len(self.path_sizes), "path_final_size": self.path_sizes[-1] if self.path_sizes else 0,
                 "path_monotonic": grew, "tf_max_error_m": worst, "tf_checked": checked,
                 "static_tf": self.static_ok(self.args.lidar_frame),
+                "degeneracy_shown": sum(1 for a, n in self.degeneracy if a == Marker.ADD and n == 2),
+                "degeneracy_deleted": sum(1 for a, _ in self.degeneracy if a == Marker.DELETE),
                 "frames": [self.odom[-1].header.frame_id, self.odom[-1].child_frame_id] if self.odom else []}
 
 

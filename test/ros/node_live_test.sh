@@ -19,7 +19,7 @@ roscore -p "$port" > "$work/roscore.log" 2>&1 & pids+=($!)
 for i in $(seq 50); do rosparam list > /dev/null 2>&1 && break; sleep 0.2; done
 rosparam list > /dev/null 2>&1 || fail "roscore did not start"
 rosparam set /use_sim_time true
-bash "$src/scripts/simulate" --layout viral --scene hall --motion drone --duration 10 --no-camera --seed 5 \
+bash "$src/scripts/simulate" --layout viral --scene hall --motion drone --duration 10 --no-camera --seed 2 \
   --out "$work/seq" > "$work/sim.log" 2>&1 || fail "simulate"
 node="$build/devel/lib/clic/clic_node" cfg="$src/config/viral/clio.yaml" bag="$work/seq/sequence.bag"
 "$build/devel/lib/clic/clic_offline" --config "$cfg" --bag "$bag" --out "$work/offline" --quiet > "$work/offline.log" 2>&1 \
@@ -34,10 +34,16 @@ sleep 1
 kill -INT $check_pid $node_pid
 wait $node_pid $check_pid
 cat "$work/check.json"
-/usr/bin/python3 - "$work/check.json" <<'PY' || fail "live checks"
+/usr/bin/python3 - "$work/check.json" "$work/offline/timing.json" <<'PY' || fail "live checks"
 import json, sys
 c = json.load(open(sys.argv[1]))
+# The drone stands on the floor first: its LiDAR degenerate along the vertical (clic_offline's
+# timing.json: one span of 17 windows, 0.62-2.66 s). A line for each such window, deleted after.
+t = json.load(open(sys.argv[2]))
+spans, windows = len(t["degenerate_spans"]), t["degenerate_windows"]
 checks = {
+  "~degeneracy: a line in each of the %d degenerate windows offline, deleted after its %d span(s)" % (windows, spans):
+      spans > 0 and c["degeneracy_shown"] == windows and c["degeneracy_deleted"] in (spans - 1, spans),
   "IMU-rate odometry (385 Hz)": 370 < c["odometry_rate_hz"] < 400,
   "window odometry (1 / 0.12 s = 8.33 Hz)": 8.0 < c["window_rate_hz"] < 8.7,
   "the path grows": c["path_monotonic"] and c["path_final_size"] > 80,

@@ -3,6 +3,7 @@
 /// tunnel's or a corridor's axis, an open field's ground plane; lidar::PlaneInformation): logs the
 /// start and the end of each such span once, and counts the windows and the spans in Timing.
 #include <cstdint>
+#include <optional>
 
 #include "clic/common/log.h"
 #include "clic/estimator/timing.h"
@@ -20,14 +21,15 @@ class DegeneracyMonitor {
 
   /// After a window's association; t0_ns: the run's start, for the log's times.
   void Update(const lidar::Localizability& l, int64_t begin_ns, int64_t end_ns, int64_t t0_ns, Timing* timing);
-  /// The last judged window was degenerate.
-  bool Degenerate() const { return open_; }
+  /// The last judged window was degenerate along this direction (world frame, unit).
+  std::optional<Eigen::Vector3d> Axis() const { return open_ ? std::optional<Eigen::Vector3d>(axis_) : std::nullopt; }
 
  private:
   double min_ratio_;
   int min_points_;
   Logger log_;
   bool open_ = false;  ///< a span is under way (the last of Timing::degenerate_spans)
+  Eigen::Vector3d axis_ = Eigen::Vector3d::UnitX();  ///< the last degenerate window's direction
 };
 
 }  // namespace clic::estimator

@@ -106,6 +106,8 @@ class Estimator {
   /// starts a new one. cause: see Timing::Reset.
   using Divergence = estimator::Divergence;
   const std::optional<Divergence>& Diverged() const { return health_.Diverged(); }
+  /// The newest judged window's LiDAR left this direction unconstrained (world frame, unit).
+  std::optional<Eigen::Vector3d> DegenerateAxis() const { return degeneracy_.Axis(); }
   /// The state at the end of the last window that passed every health check (nullopt: none yet).
   const std::optional<State>& LastHealthyState() const { return health_.LastHealthy(); }
   /// Starts the trajectory from this state instead of a static initialization (a re-initialization

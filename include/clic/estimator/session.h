@@ -77,6 +77,9 @@ class Session {
     /// IMU frame; bias-free, from the spline).
     std::optional<Estimator::State> newest;
     Eigen::Vector3d angular_velocity = Eigen::Vector3d::Zero();
+    /// With windows: the newest judged window's LiDAR was degenerate along this direction (world
+    /// frame, unit; DegeneracyMonitor).
+    std::optional<Eigen::Vector3d> degenerate_axis;
     bool restarted = false;        ///< a second run (estimator.time_offset_rerun) replaced the first
     /// Since the last Process() (time going back starts over when the message comes):
     bool reset = false;            ///< the run started over (health.*, time going back): Resets()

@@ -90,6 +90,8 @@ class ClicNode {
   ros::Subscriber imu_sub_, image_sub_;
   std::vector<ros::Subscriber> lidar_subs_;
   ros::Publisher odom_pub_, window_odom_pub_, path_pub_, scan_pub_, map_pub_, landmarks_pub_, tracked_pub_, loops_pub_;
+  ros::Publisher degeneracy_pub_;  ///< ~degeneracy: the LiDAR's unconstrained direction (a line), or DELETE
+  bool degeneracy_shown_ = false;
   ros::ServiceServer save_map_srv_;
   ros::Timer map_timer_;
   tf2_ros::TransformBroadcaster tf_;
@@ -98,6 +100,9 @@ class ClicNode {
   int64_t newest_state_ns_ = -1;  ///< the newest solved window's end (the map's stamp); -1: none
   /// A loop moved the past: the path from the corrected trajectory, and the loops as markers.
   void PublishLoops();
+  /// After a window: a line through the newest position along the direction the LiDAR leaves
+  /// unconstrained (health.degenerate_ratio), or its deletion once every direction is constrained again.
+  void PublishDegeneracy(const estimator::Session::Update& u);
   int64_t published_scan_end_ = 0;
   double busy_s_ = 0.0;
   bool finished_ = false, received_ = false;

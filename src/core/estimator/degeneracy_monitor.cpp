@@ -10,7 +10,7 @@ namespace clic::estimator {
 
 namespace {
 
-std::string Axis(const Eigen::Vector3d& a) {
+std::string AxisText(const Eigen::Vector3d& a) {
   // Sign-free: the eigenvector's sign is arbitrary; the largest component made positive.
   Eigen::Index i;
   a.cwiseAbs().maxCoeff(&i);
@@ -29,10 +29,11 @@ void DegeneracyMonitor::Update(const lidar::Localizability& l, int64_t begin_ns,
   const bool degenerate = l.translation.ratio < min_ratio_;
   if (degenerate) {
     ++timing->degenerate_windows;
+    axis_ = l.translation.axis;
     if (!open_) {
       open_ = true;
       timing->degenerate_spans.push_back({begin_ns, end_ns, l.translation.axis, l.translation.ratio});
-      log_.Warn("the LiDAR is degenerate along ", Axis(l.translation.axis), " (world frame; the weakest direction has ",
+      log_.Warn("the LiDAR is degenerate along ", AxisText(l.translation.axis), " (world frame; the weakest direction has ",
                 l.translation.ratio, " of the strongest one's information, ", l.translation.eigenvalue, " of ", l.points,
                 " points' worth) from ", NsToSec(begin_ns - t0_ns), " s: along it the IMU and the prior hold the position");
     }

@@ -257,6 +257,7 @@ Session::Update Session::Process() {
   u.loop_applied = run_.estimator.get() == before ? loops > loops_before : loops > 0;
   if (u.windows > 0) {
     u.newest = run_.estimator->LatestState();
+    u.degenerate_axis = run_.estimator->DegenerateAxis();
     const spline::CubicTrajectory* traj = run_.estimator->Trajectory();
     if (u.newest && traj) {
       if (const auto w = traj->AngularVelocity(u.newest->t_ns)) u.angular_velocity = *w;
