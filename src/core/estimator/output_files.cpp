@@ -40,6 +40,25 @@ void TrajectoryWriter::Write(const std::vector<spline::TimedPose>& poses) {
   count_ += poses.size();
 }
 
+namespace {
+
+/// Where the LiDAR left a direction unconstrained: the windows, the smallest ratio and the spans
+/// (t of begin and end, the weakest direction in the world frame, the smallest information ratio).
+void WriteDegeneracy(std::ostream& out, const Timing& timing) {
+  out << "  \"degenerate_windows\": " << timing.degenerate_windows << ",\n";
+  out << "  \"min_translation_ratio\": " << timing.min_translation_ratio << ",\n";
+  out << "  \"degenerate_spans\": [";
+  for (size_t i = 0; i < timing.degenerate_spans.size(); ++i) {
+    const Timing::DegenerateSpan& d = timing.degenerate_spans[i];
+    out << (i ? ", " : "") << "{\"begin\": " << NsToSec(d.begin_ns) << ", \"end\": " << NsToSec(d.end_ns)
+        << ", \"axis\": [" << d.axis.x() << ", " << d.axis.y() << ", " << d.axis.z() << "], \"min_ratio\": " << d.min_ratio
+        << "}";
+  }
+  out << "],\n";
+}
+
+}  // namespace
+
 bool WriteTiming(const std::string& path, const Timing& timing, double wall_s, double data_s) {
   std::ofstream out(path);
   if (!out) return false;
@@ -100,18 +119,7 @@ bool WriteTiming(const std::string& path, const Timing& timing, double wall_s, d
   out << "  \"faults\": {\"imu_gaps\": " << timing.imu_gaps << ", \"lidar_silent_windows\": " << timing.lidar_silent_windows
       << ", \"camera_silent_windows\": " << timing.camera_silent_windows
       << ", \"clock_skew_drops\": " << timing.clock_skew_drops << "},\n";
-  // Where the LiDAR left a direction unconstrained: the windows and the spans (t of begin and end,
-  // the weakest direction in the world frame, the smallest information ratio).
-  out << "  \"degenerate_windows\": " << timing.degenerate_windows << ",\n";
-  out << "  \"min_translation_ratio\": " << timing.min_translation_ratio << ",\n";
-  out << "  \"degenerate_spans\": [";
-  for (size_t i = 0; i < timing.degenerate_spans.size(); ++i) {
-    const Timing::DegenerateSpan& d = timing.degenerate_spans[i];
-    out << (i ? ", " : "") << "{\"begin\": " << NsToSec(d.begin_ns) << ", \"end\": " << NsToSec(d.end_ns)
-        << ", \"axis\": [" << d.axis.x() << ", " << d.axis.y() << ", " << d.axis.z() << "], \"min_ratio\": " << d.min_ratio
-        << "}";
-  }
-  out << "],\n";
+  WriteDegeneracy(out, timing);
   out << "  \"resets\": [";
   for (size_t i = 0; i < timing.resets.size(); ++i) {
     const Timing::Reset& r = timing.resets[i];
