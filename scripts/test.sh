@@ -43,6 +43,10 @@ bash "$here/build.sh" "${build_args[@]}"
 phase build
 source "$here/env.sh"
 cd "$CLIC_BUILD_DIR"
+# A first run has no measured test costs, and CTest would start the longest tests (~100 s) last:
+# the costs of an earlier run (test/ctest_costs.txt) order it; CTest replaces them with its own.
+costs="$CLIC_BUILD_DIR/Testing/Temporary/CTestCostData.txt"
+if [ ! -f "$costs" ]; then mkdir -p "$(dirname "$costs")" && cp "$here/../test/ctest_costs.txt" "$costs"; fi
 ctest_rc=0
 [ "$quick" = 1 ] && ctest_args=(-L '^unit$' ${ctest_args[@]+"${ctest_args[@]}"})
 ctest --output-on-failure -j"${CLIC_JOBS:-$(nproc)}" ${ctest_args[@]+"${ctest_args[@]}"} || ctest_rc=$?
