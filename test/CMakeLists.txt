@@ -14,7 +14,8 @@ set(CLIC_TEST_OPT_FLAGS "-O1" CACHE STRING "Extra optimization flags of the gtes
 
 # clic_add_gtest(name source...): a gtest binary on clic_core, asserts on, each case a CTest test,
 # labelled by the folder of its first source: integration/ (simulated sequences through the
-# estimator, seconds to a minute each) -> integration; ros/ (the ROS shell) -> ros; else unit
+# estimator, seconds to a minute each; linked with clic_sim, CLIC_SOURCE_DIR defined for the
+# shipped configs) -> integration; ros/ (the ROS shell) -> ros; else unit
 # (no sequence, well under a second each). `scripts/test.sh --quick` runs the unit label.
 function(clic_add_gtest name)
   list(GET ARGN 0 first_source)
@@ -29,6 +30,10 @@ function(clic_add_gtest name)
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   target_link_libraries(${name} PRIVATE clic_core GTest::gmock GTest::gtest_main)
   target_compile_definitions(${name} PRIVATE CLIC_ENABLE_ASSERTS)
+  if(label STREQUAL "integration")  # a simulated sequence through a shipped config
+    target_link_libraries(${name} PRIVATE clic_sim)
+    target_compile_definitions(${name} PRIVATE CLIC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  endif()
   if(CLIC_TEST_OPT_FLAGS)
     separate_arguments(_clic_test_opt UNIX_COMMAND "${CLIC_TEST_OPT_FLAGS}")
     target_compile_options(${name} PRIVATE $<$<CONFIG:Release>:${_clic_test_opt}>)
@@ -83,29 +88,14 @@ clic_add_gtest(test_time_alignment visual/test_time_alignment.cpp)
 clic_add_gtest(test_tracker_on_renders visual/test_tracker_on_renders.cpp)
 target_link_libraries(test_tracker_on_renders PRIVATE clic_sim)
 clic_add_gtest(test_clio integration/test_clio.cpp)
-target_link_libraries(test_clio PRIVATE clic_sim)
-target_compile_definitions(test_clio PRIVATE CLIC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 clic_add_gtest(test_visual_outliers integration/test_visual_outliers.cpp)
-target_link_libraries(test_visual_outliers PRIVATE clic_sim)
-target_compile_definitions(test_visual_outliers PRIVATE CLIC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 clic_add_gtest(test_tracker_before_init integration/test_tracker_before_init.cpp)
-target_link_libraries(test_tracker_before_init PRIVATE clic_sim)
-target_compile_definitions(test_tracker_before_init PRIVATE CLIC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 clic_add_gtest(test_degeneracy_runs integration/test_degeneracy.cpp)
-target_link_libraries(test_degeneracy_runs PRIVATE clic_sim)
-target_compile_definitions(test_degeneracy_runs PRIVATE CLIC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 clic_add_gtest(test_clic integration/test_clic.cpp)
-target_link_libraries(test_clic PRIVATE clic_sim opencv_imgcodecs)
-target_compile_definitions(test_clic PRIVATE CLIC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+target_link_libraries(test_clic PRIVATE opencv_imgcodecs)
 clic_add_gtest(test_time_offsets integration/test_time_offsets.cpp)
-target_link_libraries(test_time_offsets PRIVATE clic_sim)
-target_compile_definitions(test_time_offsets PRIVATE CLIC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 clic_add_gtest(test_odometry integration/test_odometry.cpp)
-target_link_libraries(test_odometry PRIVATE clic_sim)
-target_compile_definitions(test_odometry PRIVATE CLIC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 clic_add_gtest(test_robustness integration/test_robustness.cpp)
-target_link_libraries(test_robustness PRIVATE clic_sim)
-target_compile_definitions(test_robustness PRIVATE CLIC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 if(CLIC_WITH_ROS)
   clic_add_gtest(test_ros_shell ros/test_ros_shell.cpp)

@@ -397,7 +397,7 @@ bool Estimator::StillStanding(const Window& win) {
 }
 
 namespace {
-/// Planes within about 73 degrees of parallel to a degenerate direction are remapped (RemoveAxis).
+/// Planes within about 73 degrees of parallel to a degenerate direction are remapped (RemoveAxes).
 constexpr double kRemapMaxCos = 0.3;
 }  // namespace
 
@@ -409,9 +409,13 @@ void Estimator::Associate(Window* win) const {
   const lidar::LocalMap& map = mapper_.Map();
   if (map.Empty()) return;
   const double inv_dt = InvKnotDt();
-  // Points grouped by (LiDAR, segment): one residual block per group.
-  std::map<std::pair<int, int64_t>, std::vector<factor::LidarSegmentFactor::Point>> groups;
-  std::map<std::pair<int, int64_t>, std::vector<Eigen::Vector3d>> groups_w;  // their world points
+  // Each point with its plane and world position, in the order of the window's points.
+  struct Match {
+    std::pair<int, int64_t> key;  ///< (LiDAR, segment)
+    factor::LidarSegmentFactor::Point point;
+    Eigen::Vector3d p_w;
+  };
+  std::vector<Match> matches;
   lidar::PlaneInformation information;
   for (const auto& [lidar, pt] : win->points) {
     const auto sp = traj.Locate(pt.t_ns);
@@ -422,28 +426,28 @@ void Estimator::Associate(Window* win) const {
     const Eigen::Vector3d p_w = p + q * (extrinsics_[lidar].q * p_l + extrinsics_[lidar].t);
     const auto plane = map.FindPlane(p_w);
     if (!plane) continue;
-    groups[{lidar, sp->segment}].push_back({p_l, plane->normal, plane->d, sp->u});
-    if (o_.degenerate_remap) groups_w[{lidar, sp->segment}].push_back(p_w);
+    matches.push_back({{lidar, sp->segment}, {p_l, plane->normal, plane->d, sp->u}, p_w});
     information.Add(p_w - p, plane->normal);
-    ++win->num_associated;
   }
+  win->num_associated = static_cast<int64_t>(matches.size());
   win->localizability = information.Analyze();
-  // Degenerate: the planes nearly parallel to the weak directions say nothing along them.
+  // Degenerate: the planes nearly parallel to the weak direction say nothing along it. One
+  // direction only (a tunnel, a corridor): on the open field, whose whole ground plane is
+  // degenerate, remapping both left CLIC as it was (APE over three seeds 0.0743 -> 0.0758 m) and
+  // CLIO far worse (5.7 -> 39.9 m on seed 1).
   if (o_.degenerate_remap && win->localizability.points >= o_.health.min_points) {
-    // One direction only (a tunnel, a corridor): on the open field, whose whole ground plane is
-    // degenerate, remapping both left CLIC as it was (APE over three seeds 0.0743 -> 0.0758 m)
-    // and CLIO far worse (5.7 -> 39.9 m on seed 1).
     const auto axes = lidar::DegenerateTranslations(win->localizability, o_.health.degenerate_ratio);
-    for (auto& [key, points] : groups) {
-      if (axes.cols() != 1) break;
-      const std::vector<Eigen::Vector3d>& world = groups_w[key];
-      for (size_t i = 0; i < points.size(); ++i) {
-        const lidar::Plane remapped = lidar::RemoveAxes({points[i].normal_w, points[i].d_w}, world[i], axes, kRemapMaxCos);
-        points[i].normal_w = remapped.normal;
-        points[i].d_w = remapped.d;
+    if (axes.cols() == 1) {
+      for (Match& m : matches) {
+        const lidar::Plane remapped = lidar::RemoveAxes({m.point.normal_w, m.point.d_w}, m.p_w, axes, kRemapMaxCos);
+        m.point.normal_w = remapped.normal;
+        m.point.d_w = remapped.d;
       }
     }
   }
+  // Points grouped by (LiDAR, segment): one residual block per group.
+  std::map<std::pair<int, int64_t>, std::vector<factor::LidarSegmentFactor::Point>> groups;
+  for (const Match& m : matches) groups[m.key].push_back(m.point);
   for (auto& [key, points] : groups) {
     const auto [lidar, segment] = key;
     win->lidar_owned.push_back(std::make_unique<factor::LidarSegmentFactor>(std::move(points), inv_dt, o_.point_sigma,
