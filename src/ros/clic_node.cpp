@@ -184,7 +184,8 @@ ClicNode::ClicNode(ros::NodeHandle nh, ros::NodeHandle pnh)
   scan_pub_ = pnh_.advertise<sensor_msgs::PointCloud2>("scan", 2);
   map_pub_ = pnh_.advertise<sensor_msgs::PointCloud2>("local_map", 1, true);
   loops_pub_ = pnh_.advertise<visualization_msgs::MarkerArray>("loops", 1, true);
-  degeneracy_pub_ = pnh_.advertise<visualization_msgs::Marker>("degeneracy", 2, true);
+  // One message a window while degenerate: a queue that keeps a slow listener from missing any.
+  degeneracy_pub_ = pnh_.advertise<visualization_msgs::Marker>("degeneracy", 100, true);
   imu_sub_ = nh_.subscribe(setup_.imu_topic, 2000, &ClicNode::OnImu, this, ros::TransportHints().tcpNoDelay());
   for (size_t i = 0; i < setup_.lidar_topics.size(); ++i) {
     lidar_subs_.push_back(nh_.subscribe<sensor_msgs::PointCloud2>(
