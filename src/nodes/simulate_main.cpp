@@ -20,8 +20,8 @@ using clic::sim::SimulatorOptions;
 ArgParser MakeParser() {
   ArgParser p("clic_simulate", "Simulates a LiDAR-inertial-camera dataset with exact ground truth.");
   p.Option("layout", "dataset layout: lvi, viral or ncd", {}, true);
-  p.Option("scene", "hall, campus, open_field, streets (for the hairpin motion: a false loop) or tunnel (for the straight motion)", {}, true);
-  p.Option("motion", "vehicle, handheld, drone, hairpin (out, U-turn, back 12 m aside), straight (along +x, 5 m/s) or replay:FILE (TUM)", {},
+  p.Option("scene", "hall, campus, open_field, streets (for the hairpin motion: a false loop), tunnel or highway (for the straight motion), corridor (for drone_straight)", {}, true);
+  p.Option("motion", "vehicle, handheld, drone, hairpin (out, U-turn, back 12 m aside), straight (along +x, 5 m/s), drone_straight (a drone along +x, 1.5 m/s) or replay:FILE (TUM)", {},
            true);
   p.Option("out", "output folder (created)", {}, true);
   p.Option("duration", "seconds, including 2 s standing still at the start", std::string("60"));
@@ -68,11 +68,11 @@ bool ParseDropout(const std::string& text, clic::sim::Dropout* d) {
 bool ToOptions(const ArgParser& p, SimulatorOptions* o, std::string* error) {
   o->layout = p.Get("layout");
   if (!clic::sim::ParseScenePreset(p.Get("scene"), &o->scene)) {
-    *error = "--scene: '" + p.Get("scene") + "' is not hall, campus, open_field, streets or tunnel";
+    *error = "--scene: '" + p.Get("scene") + "' is not hall, campus, open_field, streets, tunnel, corridor or highway";
     return false;
   }
   if (!clic::sim::ParseMotion(p.Get("motion"), &o->motion)) {
-    *error = "--motion: '" + p.Get("motion") + "' is not vehicle, handheld, drone, hairpin, straight or replay:FILE";
+    *error = "--motion: '" + p.Get("motion") + "' is not vehicle, handheld, drone, hairpin, straight, drone_straight or replay:FILE";
     return false;
   }
   int64_t seed, lidars, threads, laps;

@@ -339,6 +339,37 @@ PoseFn StraightMotion(const MotionOptions& o, std::mt19937& rng) {
   };
 }
 
+/// A multirotor's attitude for a world acceleration and a yaw (differential flatness: the thrust
+/// axis is along a - g).
+Eigen::Quaterniond MultirotorAttitude(const Eigen::Vector3d& a_world, double yaw) {
+  const Eigen::Vector3d z_b = (a_world + Eigen::Vector3d(0, 0, 9.81)).normalized();
+  const Eigen::Vector3d x_c(std::cos(yaw), std::sin(yaw), 0.0);
+  const Eigen::Vector3d y_b = z_b.cross(x_c).normalized();
+  Eigen::Matrix3d r;
+  r << y_b.cross(z_b), y_b, z_b;
+  return Eigen::Quaterniond(r);
+}
+
+/// A drone flying along +x (1.5 m/s by default, for the corridor): weaving up to 0.8-1.2 m to
+/// each side over 14-20 s, climbing and sinking 0.3 m about 1.6 m over 9-13 s, the heading
+/// swinging 0.2-0.35 rad over 11-17 s.
+PoseFn DroneStraightMotion(const MotionOptions& o, std::mt19937& rng) {
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  const double v = o.speed > 0 ? o.speed : 1.5;
+  const double ay = 0.8 + 0.4 * u(rng), wy = 2 * M_PI / (14.0 + 6.0 * u(rng)), py = 2 * M_PI * u(rng);
+  const double az = 0.3, wz = 2 * M_PI / (9.0 + 4.0 * u(rng)), pz = 2 * M_PI * u(rng), z0 = 1.6;
+  const double yaw_amp = 0.2 + 0.15 * u(rng), wyaw = 2 * M_PI / (11.0 + 6.0 * u(rng));
+  return [=](double m, const Warp& w) {
+    const Eigen::Vector3d pos(v * m, ay * (std::sin(wy * m + py) - std::sin(py)), z0 + az * std::sin(wz * m + pz));
+    const Eigen::Vector3d vel(v, ay * wy * std::cos(wy * m + py), az * wz * std::cos(wz * m + pz));
+    const Eigen::Vector3d acc(0.0, -ay * wy * wy * std::sin(wy * m + py), -az * wz * wz * std::sin(wz * m + pz));
+    TimedPose p;
+    p.p_w_b = pos;
+    p.q_w_b = MultirotorAttitude(acc * w.dw * w.dw + vel * w.ddw, yaw_amp * std::sin(wyaw * m));
+    return p;
+  };
+}
+
 PoseFn DroneMotion(const MotionOptions& o, std::mt19937& rng) {
   std::uniform_real_distribution<double> u(0.0, 1.0);
   const double scale = (o.speed > 0 ? o.speed : 1.5) / 1.5;
@@ -353,15 +384,9 @@ PoseFn DroneMotion(const MotionOptions& o, std::mt19937& rng) {
     // World acceleration of F(warp(t)): F'' w'^2 + F' w''.
     const Eigen::Vector3d a_world = acc * w.dw * w.dw + vel * w.ddw;
     const double yaw = yaw_amp * std::sin(2 * M_PI * m / 27.0);
-    // A multirotor's thrust axis is along a - g (differential flatness).
-    const Eigen::Vector3d z_b = (a_world + Eigen::Vector3d(0, 0, 9.81)).normalized();
-    const Eigen::Vector3d x_c(std::cos(yaw), std::sin(yaw), 0.0);
-    const Eigen::Vector3d y_b = z_b.cross(x_c).normalized();
-    Eigen::Matrix3d r;
-    r << y_b.cross(z_b), y_b, z_b;
     TimedPose p;
     p.p_w_b = pos;
-    p.q_w_b = Eigen::Quaterniond(r);
+    p.q_w_b = MultirotorAttitude(a_world, yaw);
     return p;
   };
 }
@@ -450,6 +475,7 @@ bool ParseMotion(const std::string& text, MotionOptions* options) {
   else if (text == "drone") options->kind = MotionKind::kDrone;
   else if (text == "hairpin") options->kind = MotionKind::kHairpin;
   else if (text == "straight") options->kind = MotionKind::kStraight;
+  else if (text == "drone_straight") options->kind = MotionKind::kDroneStraight;
   else if (text.rfind("replay:", 0) == 0 && text.size() > 7) {
     options->kind = MotionKind::kReplay;
     options->replay_file = text.substr(7);
@@ -480,6 +506,7 @@ std::vector<TimedPose> GeneratePlatformMotion(const MotionOptions& o, double rat
     case MotionKind::kDrone: f = DroneMotion(o, rng); break;
     case MotionKind::kHairpin: f = HairpinMotion(o, rng, error); break;
     case MotionKind::kStraight: f = StraightMotion(o, rng); break;
+    case MotionKind::kDroneStraight: f = DroneStraightMotion(o, rng); break;
     case MotionKind::kReplay: f = ReplayMotion(o, error); break;
   }
   if (!f) return {};

@@ -498,6 +498,89 @@ void BuildTunnel(Builder& b, Scene* scene) {
   }
 }
 
+
+/// An indoor corridor along x around the path (a drone's flight along it): 8 m wide, 3.5 m high,
+/// constant cross-section, open at both ends 150 m past the path (beyond a 16-beam Ouster's useful
+/// range along it), textured walls for the camera, and sparse structure: a pillar against a wall
+/// every 12-20 m (alternating sides) and a door frame every 25-40 m. Along its axis a LiDAR sees
+/// only those.
+void BuildCorridor(Builder& b, Scene* scene) {
+  Eigen::Vector2d lo, hi;
+  double z_max;
+  b.PathBounds(&lo, &hi, &z_max);
+  const double x0 = lo.x() - 150.0, x1 = hi.x() + 150.0, yc = 0.5 * (lo.y() + hi.y());
+  const double half_width = 4.0, height = 3.5, th = 0.2;
+  scene->SetGround(b.NewMaterial(0.45, 0.3, 0.6, 0.2, 0.1));
+  const Eigen::Vector3d center(0.5 * (x0 + x1), yc, 0.5 * height);
+  const Eigen::Vector3d wall_half(0.5 * (x1 - x0), th, 0.5 * height);
+  for (const double side : {1.0, -1.0}) {
+    b.TryAdd(b.Box(center + Eigen::Vector3d(0, side * (half_width + th), 0), wall_half, 0.0,
+                   b.NewMaterial(0.55, 0.35, 0.8, 0.15, 0.15)),
+             0.5);
+  }
+  b.TryAdd(b.Box(Eigen::Vector3d(center.x(), yc, height + th), Eigen::Vector3d(wall_half.x(), half_width + 2 * th, th), 0.0,
+                 b.NewMaterial(0.6, 0.25, 1.2, 0.1, 0.3)),
+           0.5);
+  double side = 1.0;
+  for (double x = x0 + b.Uniform(0.0, 12.0); x < x1; x += b.Uniform(12.0, 20.0), side = -side) {
+    const Eigen::Vector3d h(0.25, 0.2, 0.5 * height);
+    b.TryAdd(b.Box(Eigen::Vector3d(x, yc + side * (half_width - h.y()), h.z()), h, 0.0,
+                   b.NewMaterial(b.Uniform(0.3, 0.7), 0.4, 0.3, 0.1, 0.05)),
+             0.8);
+  }
+  for (double x = x0 + b.Uniform(0.0, 25.0); x < x1; x += b.Uniform(25.0, 40.0)) {
+    const int frame = b.NewMaterial(b.Uniform(0.25, 0.6), 0.2, 0.2, 0.1, 0.05);
+    const double s = b.Uniform(0.0, 1.0) < 0.5 ? 1.0 : -1.0;
+    for (const double dx : {-0.55, 0.55}) {  // the two jambs of a 1 m door, 8 cm proud of the wall
+      b.TryAdd(b.Box(Eigen::Vector3d(x + dx, yc + s * (half_width - 0.04), 1.05), Eigen::Vector3d(0.05, 0.04, 1.05), 0.0,
+                     frame),
+               0.8);
+    }
+  }
+}
+
+/// A highway along x around the path (a vehicle at 20 m/s): open ground, and sparse roadside
+/// structure: a guard rail each side 6 m from the lane (long, parallel to the travel), a light
+/// pole every 40-60 m, a sign gantry every 300-500 m, a few buildings and tree rows 25-60 m off
+/// the road.
+void BuildHighway(Builder& b, Scene* scene) {
+  Eigen::Vector2d lo, hi;
+  double z_max;
+  b.PathBounds(&lo, &hi, &z_max);
+  const double x0 = lo.x() - 120.0, x1 = hi.x() + 120.0, yc = 0.5 * (lo.y() + hi.y());
+  scene->SetGround(b.NewMaterial(0.3, 0.2, 1.5, 0.2, 0.2));
+  const int rail = b.NewMaterial(0.6, 0.2, 2.0, 0.1, 0.1);
+  for (const double side : {1.0, -1.0}) {
+    b.TryAdd(b.Box(Eigen::Vector3d(0.5 * (x0 + x1), yc + side * 6.0, 0.55), Eigen::Vector3d(0.5 * (x1 - x0), 0.05, 0.2),
+                   0.0, rail),
+             1.0);
+  }
+  const int metal = b.NewMaterial(0.5, 0.3, 0.3, 0.1, 0.05);
+  for (double x = x0 + b.Uniform(0.0, 40.0); x < x1; x += b.Uniform(40.0, 60.0)) {
+    for (const double side : {1.0, -1.0}) {
+      b.TryAdd(b.Cylinder(Eigen::Vector3d(x + b.Uniform(-3.0, 3.0), yc + side * 7.0, 4.0), 0.12, 4.0, metal), 1.0);
+    }
+  }
+  for (double x = x0 + b.Uniform(50.0, 300.0); x < x1; x += b.Uniform(300.0, 500.0)) {
+    for (const double side : {1.0, -1.0}) {
+      b.TryAdd(b.Cylinder(Eigen::Vector3d(x, yc + side * 7.5, 3.0), 0.2, 3.0, metal), 1.0);
+    }
+    b.TryAdd(b.Box(Eigen::Vector3d(x, yc, 6.5), Eigen::Vector3d(0.4, 7.5, 0.6), 0.0, b.NewMaterial(0.6, 0.5, 0.5, 0.1, 0.1)),
+             1.0);
+  }
+  for (double x = x0; x < x1; x += b.Uniform(30.0, 90.0)) {
+    const double side = b.Uniform(0.0, 1.0) < 0.5 ? 1.0 : -1.0;
+    if (b.Uniform(0.0, 1.0) < 0.5) {
+      const Eigen::Vector3d h(b.Uniform(5.0, 15.0), b.Uniform(4.0, 10.0), b.Uniform(3.0, 10.0));
+      b.TryAdd(b.Box(Eigen::Vector3d(x, yc + side * (b.Uniform(25.0, 60.0) + h.y()), h.z()), h, b.Uniform(-0.3, 0.3),
+                     b.NewMaterial(b.Uniform(0.3, 0.75), 0.45, b.Uniform(1.0, 3.0), 0.15, 0.5)),
+               5.0, 0.0, true);
+    } else {
+      for (int k = 0; k < 4; ++k) b.Tree(Eigen::Vector2d(x + 8.0 * k, yc + side * b.Uniform(20.0, 40.0)), 5.0, 0.0);
+    }
+  }
+}
+
 }  // namespace
 
 bool ParseScenePreset(const std::string& name, ScenePreset* preset) {
@@ -506,6 +589,8 @@ bool ParseScenePreset(const std::string& name, ScenePreset* preset) {
   else if (name == "open_field") *preset = ScenePreset::kOpenField;
   else if (name == "streets") *preset = ScenePreset::kStreets;
   else if (name == "tunnel") *preset = ScenePreset::kTunnel;
+  else if (name == "corridor") *preset = ScenePreset::kCorridor;
+  else if (name == "highway") *preset = ScenePreset::kHighway;
   else return false;
   return true;
 }
@@ -523,6 +608,8 @@ Scene BuildScene(const SceneOptions& options, std::string* error) {
     case ScenePreset::kOpenField: BuildOpenField(b, &scene, options.open_field_min_distance); break;
     case ScenePreset::kStreets: BuildStreets(b, &scene, options.clearance); break;
     case ScenePreset::kTunnel: BuildTunnel(b, &scene); break;
+    case ScenePreset::kCorridor: BuildCorridor(b, &scene); break;
+    case ScenePreset::kHighway: BuildHighway(b, &scene); break;
   }
   scene.Build();
   return scene;

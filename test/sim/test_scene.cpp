@@ -173,6 +173,92 @@ TEST(Scene, TheTunnelEnclosesTheStraightDriveAndOnlyItsCabinetsFaceAlongIt) {
   }
 }
 
+double MinY(const std::vector<Eigen::Vector3d>& path) {
+  double y = 1e9;
+  for (const auto& q : path) y = std::min(y, q.y());
+  return y;
+}
+double MaxY(const std::vector<Eigen::Vector3d>& path) {
+  double y = -1e9;
+  for (const auto& q : path) y = std::max(y, q.y());
+  return y;
+}
+
+TEST(Scene, TheCorridorEnclosesTheDroneFlightAndOnlyPillarsAndDoorFramesFaceAlongIt) {
+  MotionOptions motion;
+  motion.kind = MotionKind::kDroneStraight;
+  motion.duration_s = 30.0;
+  std::string error;
+  const auto poses = GeneratePlatformMotion(motion, 10.0, &error);
+  ASSERT_FALSE(poses.empty()) << error;
+  // 1.5 m/s along +x after the 2 s standing and the 2 s ramp: 1.5 * (30 - 2 - 1) = 40.5 m,
+  // weaving at most 2 * 1.2 m sideways, 1.3-1.9 m high; a multirotor leans into its acceleration.
+  EXPECT_NEAR(poses.back().p_w_b.x(), 40.5, 0.1);
+  for (const auto& p : poses) {
+    EXPECT_LT(std::abs(p.p_w_b.y()), 2.41);
+    EXPECT_GT(p.p_w_b.z(), 1.29);
+    EXPECT_LT(p.p_w_b.z(), 1.91);
+    EXPECT_GT((p.q_w_b * Eigen::Vector3d::UnitZ()).z(), std::cos(0.2));
+  }
+  SceneOptions o;
+  o.preset = ScenePreset::kCorridor;
+  for (const auto& p : poses) o.path.push_back(p.p_w_b);
+  const Scene s = BuildScene(o, &error);
+  const double yc = 0.5 * (MinY(o.path) + MaxY(o.path));  // the corridor's centre line
+  ASSERT_GE(s.NumPrimitives(), 3u + 15u);  // walls, ceiling, a pillar every 12-20 m of 340 m
+  // Up: the ceiling at 3.5 m; sideways: a wall (or a pillar, a jamb) 1.2-5.3 m away; along the
+  // axis nothing within 140 m but the face of a pillar or a jamb.
+  for (size_t i = 0; i < o.path.size(); i += 10) {
+    const Eigen::Vector3d q = o.path[i];
+    SurfaceHit hit;
+    ASSERT_TRUE(s.Intersect(Ray{q, Eigen::Vector3d::UnitZ()}, 0.0, 100.0, &hit));
+    EXPECT_NEAR(q.z() + hit.t, 3.5, 1e-9);
+    for (const double side : {1.0, -1.0}) {
+      ASSERT_TRUE(s.Intersect(Ray{q, side * Eigen::Vector3d::UnitY()}, 0.0, 100.0, &hit));
+      EXPECT_GT(hit.t, 1.2);
+      EXPECT_LT(std::abs(q.y() - yc + side * hit.t), 4.0 + 1e-9);
+    }
+    for (const double side : {1.0, -1.0}) {
+      if (s.Intersect(Ray{q, side * Eigen::Vector3d::UnitX()}, 0.0, 140.0, &hit)) {
+        EXPECT_GE(hit.primitive, 3);  // not a wall, the ceiling or the floor
+        EXPECT_NEAR(std::abs(hit.normal.x()), 1.0, 1e-9);
+      }
+    }
+  }
+}
+
+TEST(Scene, TheHighwayIsOpenRoadBetweenGuardRails) {
+  MotionOptions motion;
+  motion.kind = MotionKind::kStraight;
+  motion.speed = 20.0;
+  motion.duration_s = 20.0;
+  std::string error;
+  const auto poses = GeneratePlatformMotion(motion, 10.0, &error);
+  ASSERT_FALSE(poses.empty()) << error;
+  EXPECT_NEAR(poses.back().p_w_b.x(), 340.0, 1.0);  // 20 * (20 - 2 - 1)
+  SceneOptions o;
+  o.preset = ScenePreset::kHighway;
+  for (const auto& p : poses) o.path.push_back(p.p_w_b);
+  const Scene s = BuildScene(o, &error);
+  const double yc = 0.5 * (MinY(o.path) + MaxY(o.path));  // the road's centre line
+  ASSERT_GE(s.NumPrimitives(), 2u + 2u * 8u);  // two rails, a pair of poles every 40-60 m of 580 m
+  int poles = 0;
+  for (const Primitive& p : s.Primitives()) poles += p.shape == Shape::kCylinder && p.radius < 0.15;
+  EXPECT_GE(poles, 16);
+  EXPECT_LE(poles, 2 * 15);
+  // Sideways at 0.55 m above the road: the rail 5.2-6.8 m away (the lane weaves 0.8 m at most,
+  // the vehicle's path is its body's); nothing ahead within 100 m at that height but a pole.
+  for (size_t i = 0; i < o.path.size(); i += 10) {
+    const Eigen::Vector3d q(o.path[i].x(), o.path[i].y(), 0.55);
+    SurfaceHit hit;
+    for (const double side : {1.0, -1.0}) {
+      ASSERT_TRUE(s.Intersect(Ray{q, side * Eigen::Vector3d::UnitY()}, 0.0, 100.0, &hit));
+      EXPECT_NEAR(hit.t, 5.95 - side * (q.y() - yc), 1e-6);
+    }
+    ASSERT_FALSE(s.Intersect(Ray{q, Eigen::Vector3d::UnitX()}, 0.0, 100.0, &hit) && hit.primitive < 2);
+  }
+}
+
 TEST(Scene, StreetsLineTheHairpinWithAWallBetweenTheLanes) {
   MotionOptions motion;
   motion.kind = MotionKind::kHairpin;

@@ -15,7 +15,8 @@ namespace clic::sim {
 /// kHairpin: a vehicle driving out along y = 0, a U-turn to the right and back along y = -12, so
 /// that the return lane passes the first one 12 m away without revisiting it (a false-loop test).
 /// kStraight: a vehicle on a straight road along +x (the tunnel, the highway).
-enum class MotionKind { kVehicle, kHandheld, kDrone, kHairpin, kReplay, kStraight };
+/// kDroneStraight: a multirotor flying along +x, weaving (the corridor).
+enum class MotionKind { kVehicle, kHandheld, kDrone, kHairpin, kReplay, kStraight, kDroneStraight };
 
 struct MotionOptions {
   MotionKind kind = MotionKind::kDrone;
@@ -26,7 +27,7 @@ struct MotionOptions {
   double still_s = 2.0;
   double ramp_s = 2.0;
   /// Cruise speed (m/s); 0 selects the kind's default (vehicle and hairpin 2.5, handheld 1.3,
-  /// drone 1.5, straight 5).
+  /// drone and drone_straight 1.5, straight 5).
   double speed = 0.0;
   /// Handheld: peak amplitude scale of the shaking (1 gives angular rates up to ~3 rad/s).
   double shake = 1.0;
@@ -49,7 +50,7 @@ struct MotionOptions {
 std::vector<spline::TimedPose> GeneratePlatformMotion(const MotionOptions& options, double rate_hz,
                                                       std::string* error);
 
-/// Parses "vehicle", "handheld", "drone", "hairpin", "straight", "replay:FILE".
+/// Parses "vehicle", "handheld", "drone", "hairpin", "straight", "drone_straight", "replay:FILE".
 bool ParseMotion(const std::string& text, MotionOptions* options);
 
 /// The C2 start ramp: 0 for t < still, then s'(t) rises smoothly from 0 to 1 over ramp seconds.

@@ -62,7 +62,9 @@ class Scene {
 /// kStreets: laid out for the hairpin motion (lanes y = 0 and y = -12), structures that repeat
 /// along both lanes for a false-loop test.
 /// kTunnel: a straight tunnel along x with sparse features (for the straight motion).
-enum class ScenePreset { kHall, kCampus, kOpenField, kStreets, kTunnel };
+/// kCorridor: an 8 m wide indoor corridor along x with sparse pillars (the drone_straight motion).
+/// kHighway: open road along x with guard rails, poles and far buildings (straight at 20 m/s).
+enum class ScenePreset { kHall, kCampus, kOpenField, kStreets, kTunnel, kCorridor, kHighway };
 
 struct SceneOptions {
   ScenePreset preset = ScenePreset::kHall;
@@ -79,7 +81,7 @@ struct SceneOptions {
 /// Builds a preset scene around the path; returns an empty scene and sets *error on bad input.
 Scene BuildScene(const SceneOptions& options, std::string* error);
 
-/// Parses "hall", "campus", "open_field", "streets", "tunnel".
+/// Parses "hall", "campus", "open_field", "streets", "tunnel", "corridor", "highway".
 bool ParseScenePreset(const std::string& name, ScenePreset* preset);
 
 }  // namespace clic::sim
