@@ -26,10 +26,12 @@ void DegeneracyMonitor::Update(const lidar::Localizability& l, int64_t begin_ns,
                                Timing* timing) {
   if (min_ratio_ <= 0.0 || l.points < min_points_) return;
   timing->min_translation_ratio = std::min(timing->min_translation_ratio, l.translation.ratio);
-  const bool degenerate = l.translation.ratio < min_ratio_;
+  weak_directions_ = static_cast<int>(lidar::DegenerateTranslations(l, min_ratio_).cols());
+  const bool degenerate = weak_directions_ > 0;
   if (degenerate) {
     ++timing->degenerate_windows;
     axis_ = l.translation.axis;
+    constrained_in_a_row_ = 0;
     if (!open_) {
       open_ = true;
       timing->degenerate_spans.push_back({begin_ns, end_ns, l.translation.axis, l.translation.ratio});
@@ -41,7 +43,7 @@ void DegeneracyMonitor::Update(const lidar::Localizability& l, int64_t begin_ns,
     Timing::DegenerateSpan& span = timing->degenerate_spans.back();
     span.end_ns = end_ns;
     span.min_ratio = std::min(span.min_ratio, l.translation.ratio);
-  } else if (open_) {
+  } else if (open_ && ++constrained_in_a_row_ >= kCloseAfterWindows) {
     open_ = false;
     const Timing::DegenerateSpan& span = timing->degenerate_spans.back();
     log_.Info("the LiDAR constrains every direction again after ", NsToSec(span.end_ns - span.begin_ns),
