@@ -17,6 +17,9 @@ namespace clic::lidar {
 /// would stack copies of the same view, each with its own small pose error, into layered
 /// surfaces. min_plane_spread: neighbours on one scan line (a ring seen from one place: far
 /// objects, the ground of an open field) fit every plane through that line, most of them wrong.
+/// max_plane_thickness: neighbours from two surfaces (a floor and a wall near their edge) pass
+/// plane_threshold yet fit a plane tilted out of both; in a corridor those are about all the
+/// LiDAR says along its axis, and they drag the estimate back (docs/results.md, degenerate worlds).
 #define CLIC_LOCAL_MAP_OPTIONS(X)                                                                         \
   X(opt, double, voxel, 1.0, "m", x > 0, "edge of a hash voxel; neighbours are searched in the 2x2x2 voxels around a query's octant") \
   X(opt, int, max_points_per_voxel, 20, "points", x >= 1, "map density: at most this many points per voxel ...") \
@@ -28,7 +31,8 @@ namespace clic::lidar {
   X(opt, int, knn, 5, "points", x >= 3, "plane fit: the k nearest map points ...")                        \
   X(opt, double, max_neighbor_distance, 1.0, "m", x > 0, "... all within this of the query (at most a voxel) ...") \
   X(opt, double, plane_threshold, 0.1, "m", x > 0, "... and within this of the fitted plane ...")        \
-  X(opt, double, min_plane_spread, 0.05, "", x >= 0 && x <= 1, "... and spread in 2-D: middle / largest eigenvalue of their scatter at least this")
+  X(opt, double, min_plane_spread, 0.05, "", x >= 0 && x <= 1, "... and spread in 2-D: middle / largest eigenvalue of their scatter at least this ...") \
+  X(opt, double, max_plane_thickness, 0.03, "", x > 0 && x <= 1, "... and thin: smallest / middle eigenvalue at most this (1: off)")
 
 struct LocalMapOptions {
   CLIC_LOCAL_MAP_OPTIONS(CLIC_OPTION_MEMBER)

@@ -108,6 +108,7 @@ std::optional<Plane> LocalMap::FindPlane(const Eigen::Vector3d& p_w) const {
   Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es;
   es.computeDirect(cov);
   if (!(es.eigenvalues()(1) >= o_.min_plane_spread * es.eigenvalues()(2))) return std::nullopt;  // a line
+  if (!(es.eigenvalues()(0) <= o_.max_plane_thickness * es.eigenvalues()(1))) return std::nullopt;  // two surfaces
   Plane plane;
   plane.normal = es.eigenvectors().col(0).normalized();  // smallest eigenvalue
   plane.d = -plane.normal.dot(c);
