@@ -67,6 +67,9 @@ struct TrackScore {
   double fraction_tracked = 0.0;  ///< of the features of a frame, those found in the next
   double median_px = 0.0, p95_px = 0.0;
   int checked = 0;
+  /// The tracked flow's error along the true flow, relative to it (sum e.f / sum |f|^2): a
+  /// track held back (negative) makes the camera see less motion than there was.
+  double flow_scale_error = 0.0;
 };
 
 TrackScore Score(const sim::Simulator& sim, const Rendered& r) {
@@ -75,6 +78,7 @@ TrackScore Score(const sim::Simulator& sim, const Rendered& r) {
   TrackScore s;
   std::vector<double> errors;
   int64_t kept = 0, total = 0;
+  double along = 0.0, flow_sq = 0.0;
   for (size_t i = 0; i + 1 < r.frames.size(); ++i) {
     std::map<uint64_t, Eigen::Vector2d> next;
     for (const auto& f : r.frames[i + 1].features) next[f.id] = f.uv;
@@ -92,12 +96,15 @@ TrackScore Score(const sim::Simulator& sim, const Rendered& r) {
       const auto seen = SurfacePoint(sim, *model, r.T_w_c[i + 1], expected);
       if (!seen || (*seen - *X).norm() > 0.05 * p_c.norm() + 0.05) continue;
       errors.push_back((it->second - expected).norm());
+      along += (it->second - expected).dot(expected - f.uv);
+      flow_sq += (expected - f.uv).squaredNorm();
     }
   }
   s.fraction_tracked = total ? static_cast<double>(kept) / total : 0.0;
   s.median_px = Percentile(errors, 0.5);
   s.p95_px = Percentile(errors, 0.95);
   s.checked = static_cast<int>(errors.size());
+  s.flow_scale_error = flow_sq > 0.0 ? along / flow_sq : 0.0;
   return s;
 }
 
@@ -117,16 +124,17 @@ sim::Simulator MakeSim(const std::string& layout, sim::ScenePreset scene, sim::M
 // Bounds: measured 85.2 % tracked, median 0.20 px, p95 1.01 px (fisheye, shaky walk, 20 Hz);
 // 93.7 %, 0.10 px, 0.77 px (pinhole, drone, 10 Hz); each with a margin for other seeds.
 /// Tracks 30 rendered frames of a sequence and checks the score against the bounds.
-void ExpectTracking(const char* name, const sim::Simulator& sim, double min_fraction, double max_median_px,
-                    double max_p95_px) {
+TrackScore ExpectTracking(const char* name, const sim::Simulator& sim, double min_fraction, double max_median_px,
+                          double max_p95_px) {
   const Rendered r = RenderAndTrack(sim, 3.0, 30, true);
   const TrackScore s = Score(sim, r);
-  std::printf("%s: %.1f %% tracked, error median %.3f px, p95 %.3f px (%d), %.2f ms/frame\n", name,
-              100 * s.fraction_tracked, s.median_px, s.p95_px, s.checked, r.track_ms);
+  std::printf("%s: %.1f %% tracked, error median %.3f px, p95 %.3f px (%d), flow %+.2f %%, %.2f ms/frame\n", name,
+              100 * s.fraction_tracked, s.median_px, s.p95_px, s.checked, 100 * s.flow_scale_error, r.track_ms);
   EXPECT_GT(s.checked, 1000);
   EXPECT_GT(s.fraction_tracked, min_fraction);
   EXPECT_LT(s.median_px, max_median_px);
   EXPECT_LT(s.p95_px, max_p95_px);
+  return s;
 }
 
 TEST(TrackerOnRenders, FisheyeHandheldOpenField) {
@@ -137,6 +145,17 @@ TEST(TrackerOnRenders, FisheyeHandheldOpenField) {
 TEST(TrackerOnRenders, PinholeDroneHall) {
   ExpectTracking("viral hall drone", MakeSim("viral", sim::ScenePreset::kHall, sim::MotionKind::kDrone), 0.88, 0.2,
                  1.2);
+}
+
+TEST(TrackerOnRenders, TheFisheyeCircleDoesNotHoldTracksBack) {
+  // A straight drive at 5 m/s through a tunnel, LVI-SAM's fisheye: the walls stream past the
+  // edge of its image circle. A feature whose KLT window reaches over that edge follows the
+  // static black border instead of the wall: with the circle itself as the limit 2 % of the
+  // tracks lagged by 7-17 px and the flow came out 4.2 % short (the camera saw less motion than
+  // there was; 88.5 % tracked); with the window kept inside it 0.4 % (90.5 % tracked).
+  const TrackScore s = ExpectTracking("lvi tunnel straight", MakeSim("lvi", sim::ScenePreset::kTunnel, sim::MotionKind::kStraight),
+                                      0.85, 0.3, 1.5);
+  EXPECT_GT(s.flow_scale_error, -0.015);
 }
 
 TEST(TriangulationOnRenders, GroundTruthPosesRecoverDepth) {

@@ -60,7 +60,7 @@ struct FeatureTracker::Impl {
       if (!camera->Project(Eigen::Vector3d(0.0, 0.0, 1.0), &c)) c = Eigen::Vector2d(width / 2.0, height / 2.0);
       cv::Mat circle(height, width, CV_8UC1, cv::Scalar(0));
       cv::circle(circle, cv::Point(static_cast<int>(std::lround(c.x())), static_cast<int>(std::lround(c.y()))),
-                 static_cast<int>(o.mask_radius), cv::Scalar(255), cv::FILLED);
+                 static_cast<int>(o.mask_radius) - (o.window + 1) / 2, cv::Scalar(255), cv::FILLED);
       cv::bitwise_and(valid, circle, valid);
     }
   }
