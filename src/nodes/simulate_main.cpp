@@ -17,6 +17,34 @@ namespace {
 using clic::ArgParser;
 using clic::sim::SimulatorOptions;
 
+/// The imperfections' options, their documentation and where each goes.
+struct ImperfectionOption {
+  const char* name;
+  const char* doc;
+  double clic::sim::Imperfections::*field;
+  double max;
+};
+const std::vector<ImperfectionOption>& ImperfectionTable() {
+  using I = clic::sim::Imperfections;
+  static const std::vector<ImperfectionOption> table = {
+      {"lidar-range-noise-per-m", "the range noise grows by this per m of range (m/m)", &I::lidar_range_noise_per_m, 0.1},
+      {"lidar-beam-range-error", "each laser's ranges off by N(0, this) m", &I::lidar_beam_range_error, 1.0},
+      {"lidar-mixed-pixels", "probability of a return between the surfaces at a depth edge", &I::lidar_mixed_pixels, 1.0},
+      {"imu-vibration", "vibration RMS (m/s^2; drone 100-250 Hz, else 20-80 Hz at half of it)", &I::imu_vibration, 50.0},
+      {"imu-scale-error", "scale factors off by N(0, this)", &I::imu_scale_error, 0.1},
+      {"imu-misalignment", "axes misaligned by N(0, this) rad", &I::imu_misalignment, 0.1},
+      {"imu-bias-drift", "slow accelerometer bias drift N(0, this) m/s^2 (gyro / 20 rad/s)", &I::imu_bias_drift, 1.0},
+      {"camera-exposure", "auto-exposure gain swinging +-this over 3-8 s", &I::camera_exposure, 0.9},
+      {"camera-blur", "blur of up to this Gaussian sigma per frame (px)", &I::camera_blur_px, 10.0},
+  };
+  return table;
+}
+std::vector<std::pair<std::string, std::string>> ImperfectionOptions() {
+  std::vector<std::pair<std::string, std::string>> out;
+  for (const auto& o : ImperfectionTable()) out.emplace_back(o.name, o.doc);
+  return out;
+}
+
 ArgParser MakeParser() {
   ArgParser p("clic_simulate", "Simulates a LiDAR-inertial-camera dataset with exact ground truth.");
   p.Option("layout", "dataset layout: lvi, viral or ncd", {}, true);
@@ -43,6 +71,9 @@ ArgParser MakeParser() {
   p.Option("still", "seconds standing still at the start", std::string("2"));
   p.Option("lidar-beam-error", "LiDAR intrinsic miscalibration: each laser's elevation off by N(0, this) degrees, "
            "its points reported along the nominal one (0: exact)", std::string("0"));
+  p.Option("imperfections", "none, or realistic: a dataset-like mix of the imperfections below (each of them "
+           "overrides the mix; docs/simulator.md)", std::string("none"));
+  for (const auto& [name, doc] : ImperfectionOptions()) p.Option(name, doc, std::string(""));
   p.Option("lidar-lever-arm", "X,Y,Z: the translation of every LiDAR's T_imu_lidar (m, IMU frame) instead of the "
            "layout's (its rotation stays)", std::string(""));
   p.Option("clearance", "open_field: only ground within this distance of the path (m; 0: LiDAR range + 10)",
@@ -50,6 +81,28 @@ ArgParser MakeParser() {
   p.Option("threads", "worker threads for ray casting", std::string("2"));
   p.Option("start-stamp", "header stamp (s) of the first instant", std::string("1600000000"));
   return p;
+}
+
+bool ParseImperfections(const ArgParser& p, SimulatorOptions* o, std::string* error) {
+  const std::string preset = p.Get("imperfections");
+  if (preset == "realistic") {
+    o->imperfections = clic::sim::RealisticImperfections();
+    if (p.Get("lidar-beam-error") == "0") o->lidar_beam_error_deg = 0.05;
+  } else if (preset != "none") {
+    *error = "--imperfections: '" + preset + "' is not none or realistic";
+    return false;
+  }
+  for (const ImperfectionOption& opt : ImperfectionTable()) {
+    if (p.Get(opt.name).empty()) continue;
+    double v = 0.0;
+    if (!p.GetDouble(opt.name, &v, error)) return false;
+    if (!(v >= 0.0 && v <= opt.max)) {
+      *error = std::string("--") + opt.name + ": " + p.Get(opt.name) + " is not between 0 and " + std::to_string(opt.max);
+      return false;
+    }
+    o->imperfections.*opt.field = v;
+  }
+  return true;
 }
 
 bool ParseDropout(const std::string& text, clic::sim::Dropout* d) {
@@ -89,6 +142,7 @@ bool ToOptions(const ArgParser& p, SimulatorOptions* o, std::string* error) {
       !p.GetInt("threads", &threads, error) || !p.GetDouble("start-stamp", &start_stamp, error)) {
     return false;
   }
+  if (!ParseImperfections(p, o, error)) return false;
   if (!(o->lidar_beam_error_deg >= 0.0 && o->lidar_beam_error_deg <= 5.0)) {
     *error = "--lidar-beam-error: " + std::to_string(o->lidar_beam_error_deg) + " is not between 0 and 5 degrees";
     return false;
@@ -206,9 +260,11 @@ void WriteSummary(const clic::sim::Simulator& sim, const ArgParser& args, const 
   y << YAML::BeginMap << YAML::Key << "command" << YAML::Value << YAML::BeginMap;
   for (const char* k : {"layout", "scene", "motion", "duration", "seed", "lidars", "bias-scale", "imu-offset",
                         "camera-offset", "lidar-offset", "speed", "shake", "jitter", "laps", "still", "clearance", "lidar-beam-error",
-                        "lidar-lever-arm",
-                        "start-stamp"}) {
+                        "lidar-lever-arm", "imperfections", "start-stamp"}) {
     y << YAML::Key << k << YAML::Value << args.Get(k);
+  }
+  for (const auto& [k, doc] : ImperfectionOptions()) {
+    if (!args.Get(k).empty()) y << YAML::Key << k << YAML::Value << args.Get(k);
   }
   y << YAML::Key << "no-camera" << YAML::Value << args.FlagSet("no-camera") << YAML::Key << "noise-free"
     << YAML::Value << args.FlagSet("noise-free") << YAML::Key << "dropout" << YAML::Value << YAML::Flow

@@ -2,6 +2,7 @@
 #include <cmath>
 
 #include "clic/common/assert.h"
+#include "clic/common/time.h"
 #include "clic/sim/sensors.h"
 
 namespace clic::sim {
@@ -21,7 +22,42 @@ double ShadeHit(const Scene& scene, bool found, const SurfaceHit& hit, const Ray
   return 250.0 * albedo * light;
 }
 
+/// Smooths a mono8 image by a Gaussian of sigma px (separable, edges clamped).
+void GaussianBlur(int w, int h, double sigma, std::vector<uint8_t>* pixels) {
+  const int r = static_cast<int>(std::ceil(3.0 * sigma));
+  std::vector<double> k(2 * r + 1);
+  double sum = 0.0;
+  for (int i = -r; i <= r; ++i) sum += k[i + r] = std::exp(-0.5 * i * i / (sigma * sigma));
+  for (double& v : k) v /= sum;
+  std::vector<double> tmp(static_cast<size_t>(w) * h);
+  const auto at = [&](int u, int v) { return static_cast<size_t>(v) * w + u; };
+  for (int v = 0; v < h; ++v) {
+    for (int u = 0; u < w; ++u) {
+      double acc = 0.0;
+      for (int i = -r; i <= r; ++i) acc += k[i + r] * (*pixels)[at(std::clamp(u + i, 0, w - 1), v)];
+      tmp[at(u, v)] = acc;
+    }
+  }
+  for (int v = 0; v < h; ++v) {
+    for (int u = 0; u < w; ++u) {
+      double acc = 0.0;
+      for (int i = -r; i <= r; ++i) acc += k[i + r] * tmp[at(u, std::clamp(v + i, 0, h - 1))];
+      (*pixels)[at(u, v)] = static_cast<uint8_t>(std::clamp(std::lround(acc), 0L, 255L));
+    }
+  }
+}
+
 }  // namespace
+
+double CameraRenderer::ExposureGain(int64_t t_ns, uint64_t seed) const {
+  if (spec_.exposure_swing <= 0.0) return 1.0;
+  // Two slow swings (periods 3-8 s) with random phases: the auto-exposure following the scene.
+  const uint32_t s = static_cast<uint32_t>(seed);
+  const double p1 = 3.0 + 5.0 * Hash01(s, 1, 0), p2 = 3.0 + 5.0 * Hash01(s, 2, 0);
+  const double f1 = 2.0 * M_PI * Hash01(s, 3, 0), f2 = 2.0 * M_PI * Hash01(s, 4, 0);
+  const double t = NsToSec(t_ns);
+  return 1.0 + spec_.exposure_swing * (0.6 * std::sin(2.0 * M_PI * t / p1 + f1) + 0.4 * std::sin(2.0 * M_PI * t / p2 + f2));
+}
 
 std::vector<CameraRenderer::Tile> CameraRenderer::MakeTiles(const visual::CameraModel& model,
                                                             const std::vector<Eigen::Vector3f>& bearing,
@@ -147,6 +183,12 @@ ImageFrame CameraRenderer::Render(const Scene& scene, const spline::CubicTraject
   const Eigen::Isometry3d T_w_c = Eigen::Translation3d(pose->p_w_b) * pose->q_w_b * spec_.T_imu_cam;
   ParallelFor(static_cast<int>(tiles_.size()), threads,
               [&](int k) { RenderTile(scene, tiles_[k], T_w_c, seed, noise, &frame); });
+  const double gain = ExposureGain(t_ns, seed);
+  if (gain != 1.0) {
+    for (uint8_t& p : frame.pixels) p = static_cast<uint8_t>(std::clamp(std::lround(gain * p), 0L, 255L));
+  }
+  const double sigma = spec_.blur_px * Hash01(static_cast<uint32_t>(seed), index, 5);
+  if (sigma >= 0.3) GaussianBlur(w, h, sigma, &frame.pixels);
   return frame;
 }
 

@@ -1,12 +1,13 @@
 #include <cmath>
+#include <utility>
 
 #include "clic/sim/sensors.h"
 
 namespace clic::sim {
 
 ImuSimulator::ImuSimulator(const ImuSpec& spec, const Eigen::Vector3d& gyro_bias, const Eigen::Vector3d& accel_bias,
-                           uint64_t seed, bool noise)
-    : spec_(spec), bg_(gyro_bias), ba_(accel_bias), rng_(seed), noise_(noise) {}
+                           uint64_t seed, bool noise, ImuErrors errors)
+    : spec_(spec), errors_(std::move(errors)), bg_(gyro_bias), ba_(accel_bias), rng_(seed), noise_(noise) {}
 
 std::optional<ImuSample> ImuSimulator::Sample(const spline::CubicTrajectory& traj, const Eigen::Matrix3d& R_imu_lidar,
                                               int64_t t_ns) {
@@ -24,12 +25,17 @@ std::optional<ImuSample> ImuSimulator::Sample(const spline::CubicTrajectory& tra
   const auto rot = traj.RotationSegment(*sp);
   const auto pos = traj.PositionSegment(*sp);
   const Eigen::Quaterniond q = rot.Rotation();
+  const double t = NsToSec(t_ns);
+  const double warm = 1.0 - std::exp(-t / errors_.drift_tau_s);
   ImuSample s;
   s.t_ns = t_ns;
-  s.gyro_bias = bg_;
-  s.accel_bias = ba_;
-  s.gyro = rot.AngularVelocity() + bg_;                             // Eq. (15)
-  s.accel = q.conjugate() * (pos.Acceleration() - Gravity()) + ba_;  // Eq. (16)
+  s.gyro_bias = bg_ + warm * errors_.gyro_drift;
+  s.accel_bias = ba_ + warm * errors_.accel_drift;
+  s.gyro = errors_.gyro_matrix * rot.AngularVelocity() + s.gyro_bias;                             // Eq. (15)
+  s.accel = errors_.accel_matrix * (q.conjugate() * (pos.Acceleration() - Gravity())) + s.accel_bias;  // Eq. (16)
+  for (const ImuErrors::Tone& tone : errors_.vibration) {
+    (tone.gyro ? s.gyro : s.accel)(tone.axis) += tone.amplitude * std::sin(2.0 * M_PI * tone.freq_hz * t + tone.phase);
+  }
   if (noise_) {
     const double sqrt_rate = std::sqrt(spec_.rate_hz);
     s.gyro += spec_.gyro_noise * sqrt_rate * gauss3();

@@ -28,6 +28,22 @@ void SetReturn(const Scene& scene, const SurfaceHit& hit, const Ray& ray, double
   pt->ambient = static_cast<uint16_t>(std::clamp(40.0 + 150.0 * albedo + ambient_noise, 0.0, 65535.0));
 }
 
+/// A return whose beam straddles a depth edge: a second ray at the beam's edge (kBeamDivergence
+/// off, in a random direction) finds the other surface; with probability spec.mixed_pixels the
+/// range lies between the two (the waveform's peaks merged). Returns the range to report.
+double MixedPixel(const Scene& scene, const Ray& ray, double t, const LidarSpec& spec, std::mt19937_64& rng) {
+  constexpr double kMinEdge = 0.3;  // m between the two surfaces
+  std::uniform_real_distribution<double> uniform(0.0, 1.0);
+  const double phi = 2.0 * M_PI * uniform(rng), u = uniform(rng), mix = uniform(rng);
+  const Eigen::Vector3d a = ray.dir.unitOrthogonal(), b = ray.dir.cross(a);
+  Ray edge = ray;
+  edge.dir = (ray.dir + kBeamDivergence * (std::cos(phi) * a + std::sin(phi) * b)).normalized();
+  SurfaceHit other;
+  if (!scene.Intersect(edge, 1e-3, spec.max_range + 1.0, &other)) return t;  // the sky: no second peak
+  if (std::abs(other.t - t) <= kMinEdge || mix >= spec.mixed_pixels) return t;
+  return t + u * (other.t - t);
+}
+
 /// One column (all lasers) of a scan.
 void CastColumn(const Scene& scene, const spline::CubicTrajectory& traj, const LidarSpec& spec,
                 const LidarGeometry& g, int col, int64_t col_ns, std::mt19937_64& rng, bool noise,
@@ -63,7 +79,10 @@ void CastColumn(const Scene& scene, const spline::CubicTrajectory& traj, const L
       pt.ambient = static_cast<uint16_t>(std::clamp(60.0 + ambient_noise, 0.0, 65535.0));
       continue;
     }
-    const double range = hit.t + (noise ? spec.range_noise * gauss(rng) : 0.0);
+    double t = hit.t;
+    if (spec.mixed_pixels > 0.0) t = MixedPixel(scene, ray, t, spec, rng);
+    if (!spec.range_error.empty()) t += spec.range_error[static_cast<size_t>(l)];
+    const double range = t + (noise ? (spec.range_noise + spec.range_noise_per_m * hit.t) * gauss(rng) : 0.0);
     const bool dropped = noise && uniform(rng) < spec.dropout;
     if (range < spec.min_range || range > spec.max_range || dropped) continue;
     pt.p = (dir_l * range).cast<float>();

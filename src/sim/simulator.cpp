@@ -85,6 +85,7 @@ bool Simulator::Init(const SimulatorOptions& options, std::string* error) {
       for (int k = 0; k < GeometryOf(l.model).lasers; ++k) l.elevation_error.push_back(e(beams));
     }
   }
+  ApplyImperfections();
   std::mt19937_64 rng(o_.seed * 0x2545F4914F6CDD1DULL + 7);
   std::normal_distribution<double> n(0.0, 1.0);
   if (o_.noise) {
@@ -93,13 +94,70 @@ bool Simulator::Init(const SimulatorOptions& options, std::string* error) {
     if (o_.accel_bias) accel_bias_ = *o_.accel_bias;
     if (o_.gyro_bias) gyro_bias_ = *o_.gyro_bias;
   }
-  imu_ = std::make_unique<ImuSimulator>(layout_.imu, gyro_bias_, accel_bias_, rng(), o_.noise);
+  imu_ = std::make_unique<ImuSimulator>(layout_.imu, gyro_bias_, accel_bias_, rng(), o_.noise, imu_errors_);
   if (o_.camera) {
     camera_ = CameraRenderer::Create(layout_.camera, error);
     if (!camera_) return false;
   }
   next_imu_ = 0;
   return true;
+}
+
+Imperfections RealisticImperfections() {
+  Imperfections i;
+  i.lidar_range_noise_per_m = 0.001;
+  i.lidar_beam_range_error = 0.01;
+  i.lidar_mixed_pixels = 0.5;
+  i.imu_vibration = 1.0;  // the drone's; ApplyImperfections halves it for the other platforms
+  i.imu_scale_error = 0.002;
+  i.imu_misalignment = 0.001;
+  i.imu_bias_drift = 0.02;
+  i.camera_exposure = 0.25;
+  i.camera_blur_px = 1.0;
+  return i;
+}
+
+void Simulator::ApplyImperfections() {
+  const Imperfections& im = o_.imperfections;
+  // Their own draws: a sequence without imperfections stays as it was.
+  std::mt19937_64 rng(o_.seed * 0xD1B54A32D192ED03ULL + 23);
+  std::normal_distribution<double> n(0.0, 1.0);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  for (LidarSpec& l : layout_.lidars) {
+    l.range_noise_per_m = im.lidar_range_noise_per_m;
+    l.mixed_pixels = im.lidar_mixed_pixels;
+    l.range_error.clear();
+    if (im.lidar_beam_range_error > 0.0) {
+      for (int k = 0; k < GeometryOf(l.model).lasers; ++k) l.range_error.push_back(im.lidar_beam_range_error * n(rng));
+    }
+  }
+  const auto matrix = [&] {
+    Eigen::Matrix3d m = Eigen::Matrix3d::Identity();
+    for (int r = 0; r < 3; ++r) {
+      for (int c = 0; c < 3; ++c) m(r, c) += (r == c ? im.imu_scale_error : im.imu_misalignment) * n(rng);
+    }
+    return m;
+  };
+  imu_errors_ = ImuErrors();
+  imu_errors_.gyro_matrix = matrix();
+  imu_errors_.accel_matrix = matrix();
+  if (im.imu_vibration > 0.0) {
+    const bool drone = o_.motion.kind == MotionKind::kDrone || o_.motion.kind == MotionKind::kDroneStraight;
+    const double lo = drone ? 100.0 : 20.0, hi = drone ? 250.0 : 80.0;
+    const double rms = drone ? im.imu_vibration : 0.5 * im.imu_vibration;
+    constexpr int kTones = 6;  // per axis: six sinusoids of amplitude a have an RMS of a sqrt(3)
+    for (int axis = 0; axis < 3; ++axis) {
+      for (int k = 0; k < kTones; ++k) {
+        const double f = lo + (hi - lo) * u(rng), phase = 2.0 * M_PI * u(rng);
+        imu_errors_.vibration.push_back({axis, false, f, rms / std::sqrt(0.5 * kTones), phase});
+        imu_errors_.vibration.push_back({axis, true, f, 0.02 * rms / std::sqrt(0.5 * kTones), phase + 1.0});
+      }
+    }
+  }
+  imu_errors_.accel_drift = im.imu_bias_drift * Eigen::Vector3d(n(rng), n(rng), n(rng));
+  imu_errors_.gyro_drift = im.imu_bias_drift / 20.0 * Eigen::Vector3d(n(rng), n(rng), n(rng));
+  layout_.camera.exposure_swing = im.camera_exposure;
+  layout_.camera.blur_px = im.camera_blur_px;
 }
 
 double Simulator::DurationS() const { return NsToSec(truth_->MaxTimeNs()); }

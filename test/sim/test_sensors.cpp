@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <fstream>
+#include <tuple>
 
 #include "clic/sim/simulator.h"
 
@@ -452,6 +453,187 @@ TEST(Camera, ImagesHaveTextureForCornerDetection) {
   }
   EXPECT_GT(grad / n, 2.0);
   EXPECT_GT(black, 0.2 * f.width * f.height);  // outside the 320 px image circle
+}
+
+// ------------------------------------------------------------------------------- imperfections
+
+/// Two runs of one sequence, without and with imperfections (noise as given).
+struct Pair {
+  Simulator ideal, real;
+  Recorder a, b;
+  Pair(const std::string& layout, ScenePreset scene, MotionKind motion, double duration, bool noise, bool camera,
+       const Imperfections& im) {
+    SimulatorOptions o;
+    o.layout = layout;
+    o.scene = scene;
+    o.motion.kind = motion;
+    o.motion.duration_s = duration;
+    o.noise = noise;
+    o.camera = camera;
+    o.seed = 5;
+    std::string error;
+    EXPECT_TRUE(ideal.Init(o, &error)) << error;
+    o.imperfections = im;
+    EXPECT_TRUE(real.Init(o, &error)) << error;
+    ideal.Run(&a);
+    real.Run(&b);
+  }
+};
+
+TEST(Imperfections, RangeNoiseGrowsWithTheRange) {
+  Imperfections im;
+  im.lidar_range_noise_per_m = 0.002;
+  const Pair p("ncd", ScenePreset::kCampus, MotionKind::kHandheld, 3.0, true, false, im);
+  ASSERT_EQ(p.a.scans.size(), p.b.scans.size());
+  // The same draws: the difference of a return's ranges is 0.002 x range x its draw.
+  double sq = 0.0;
+  int n = 0;
+  for (size_t s = 0; s < p.a.scans.size(); ++s) {
+    for (size_t i = 0; i < p.a.scans[s].points.size(); ++i) {
+      const LidarPoint &x = p.a.scans[s].points[i], &y = p.b.scans[s].points[i];
+      if (!x.valid || !y.valid) continue;
+      const double r = x.p.cast<double>().norm(), d = y.p.cast<double>().norm() - r;
+      const double draw = d / (0.002 * r);
+      sq += draw * draw;
+      ++n;
+    }
+  }
+  ASSERT_GT(n, 100000);
+  // Each draw is the unit normal variable the base noise used: RMS 1.
+  EXPECT_NEAR(std::sqrt(sq / n), 1.0, 0.05);
+}
+
+TEST(Imperfections, EachLaserHasItsOwnRangeOffset) {
+  Imperfections im;
+  im.lidar_beam_range_error = 0.02;
+  const Pair p("viral", ScenePreset::kHall, MotionKind::kDrone, 3.0, false, false, im);
+  const LidarScan &x = p.a.scans.back(), &y = p.b.scans.back();
+  const LidarSpec& spec = p.real.Layout().lidars[x.lidar];
+  ASSERT_EQ(spec.range_error.size(), 16u);
+  double sq = 0.0;
+  for (double e : spec.range_error) sq += e * e;
+  EXPECT_GT(std::sqrt(sq / 16.0), 0.008);  // 16 draws of N(0, 2 cm)
+  EXPECT_LT(std::sqrt(sq / 16.0), 0.04);
+  int checked = 0;
+  for (size_t i = 0; i < x.points.size(); ++i) {
+    if (!x.points[i].valid || !y.points[i].valid) continue;
+    const double d = y.points[i].p.cast<double>().norm() - x.points[i].p.cast<double>().norm();
+    EXPECT_NEAR(d, spec.range_error[x.points[i].ring], 1e-4);
+    ++checked;
+  }
+  EXPECT_GT(checked, 5000);
+}
+
+TEST(Imperfections, MixedPixelsLieBetweenTheSurfacesOfADepthEdge) {
+  Imperfections im;
+  im.lidar_mixed_pixels = 1.0;
+  const Pair p("lvi", ScenePreset::kCampus, MotionKind::kVehicle, 3.0, false, false, im);
+  const LidarSpec& spec = p.real.Layout().lidars.front();
+  const LidarScan &x = p.a.scans.back(), &y = p.b.scans.back();  // VLP-16: the same returns, in order
+  ASSERT_EQ(x.points.size(), y.points.size());
+  int mixed = 0, off_surface = 0;
+  for (size_t i = 0; i < x.points.size(); ++i) {
+    const double d = y.points[i].p.cast<double>().norm() - x.points[i].p.cast<double>().norm();
+    if (std::abs(d) < 1e-4) continue;
+    ++mixed;
+    const spline::Pose pose = *p.real.GroundTruth().PoseAt(y.points[i].t_ns);
+    const Eigen::Vector3d p_w = pose.p_w_b + pose.q_w_b * (spec.T_imu_lidar * y.points[i].p.cast<double>());
+    off_surface += p.real.GetScene().DistanceToSurface(p_w) > 0.01;
+  }
+  std::printf("%d of %zu returns mixed, %d of them off every surface\n", mixed, x.points.size(), off_surface);
+  // Only at depth edges: a few percent of the returns (measured 1023 of 28580), most of them in
+  // mid-air (873: a blend near either end of the edge lies within 1 cm of that surface).
+  EXPECT_GT(mixed, 50);
+  EXPECT_LT(mixed, static_cast<int>(x.points.size()) / 10);
+  EXPECT_GT(off_surface, 0.7 * mixed);
+}
+
+/// Apparent frequency (Hz) of a zero-mean series sampled at rate_hz, from its zero crossings.
+double CrossingFrequency(const std::vector<double>& x, double rate_hz) {
+  int crossings = 0;
+  for (size_t k = 1; k < x.size(); ++k) crossings += (x[k - 1] < 0.0) != (x[k] < 0.0);
+  return 0.5 * crossings * rate_hz / static_cast<double>(x.size());
+}
+
+TEST(Imperfections, VibrationShakesTheImuInThePlatformsBand) {
+  Imperfections im;
+  im.imu_vibration = 1.0;
+  for (const auto& [layout, motion, rms, lo, hi] :
+       {std::tuple{"viral", MotionKind::kDrone, 1.0, 100.0, 192.5}, std::tuple{"lvi", MotionKind::kVehicle, 0.5, 20.0, 80.0}}) {
+    SCOPED_TRACE(layout);
+    const Pair p(layout, ScenePreset::kHall, motion, 4.0, false, false, im);
+    ASSERT_EQ(p.a.imu.size(), p.b.imu.size());
+    double sq_a = 0.0, sq_g = 0.0;
+    std::vector<double> x;
+    for (size_t k = 0; k < p.a.imu.size(); ++k) {
+      sq_a += (p.b.imu[k].accel - p.a.imu[k].accel).squaredNorm();
+      sq_g += (p.b.imu[k].gyro - p.a.imu[k].gyro).squaredNorm();
+      x.push_back(p.b.imu[k].accel.x() - p.a.imu[k].accel.x());
+    }
+    const double n = 3.0 * p.a.imu.size(), rate = p.real.Layout().imu.rate_hz;
+    // Per axis: RMS as asked (a drone's; the vehicle half of it), the gyro 0.02 rad/s per m/s^2.
+    EXPECT_NEAR(std::sqrt(sq_a / n), rms, 0.15 * rms);
+    EXPECT_NEAR(std::sqrt(sq_g / n), 0.02 * rms, 0.15 * 0.02 * rms);
+    // A drone's 100-250 Hz at 385 Hz alias into 100-192.5 Hz; a vehicle's 20-80 Hz at 200 Hz do not.
+    const double f = CrossingFrequency(x, rate);
+    std::printf("%s: accelerometer vibration %.3f m/s^2 RMS, apparent %.0f Hz\n", layout, std::sqrt(sq_a / n), f);
+    EXPECT_GT(f, lo);
+    EXPECT_LT(f, hi);
+  }
+}
+
+TEST(Imperfections, ScaleMisalignmentAndDriftAreWhatTheImuMeasures) {
+  Imperfections im;
+  im.imu_scale_error = 0.01;
+  im.imu_misalignment = 0.005;
+  im.imu_bias_drift = 0.05;
+  const Pair p("ncd", ScenePreset::kHall, MotionKind::kHandheld, 6.0, false, false, im);
+  const ImuErrors& e = p.real.DrawnImuErrors();
+  EXPECT_GT((e.gyro_matrix - Eigen::Matrix3d::Identity()).norm(), 0.005);
+  EXPECT_GT(e.accel_drift.norm(), 0.01);
+  ASSERT_EQ(p.a.imu.size(), p.b.imu.size());
+  for (size_t k = 0; k < p.a.imu.size(); k += 97) {
+    const ImuSample &x = p.a.imu[k], &y = p.b.imu[k];  // the ideal one: exact, zero bias
+    const double warm = 1.0 - std::exp(-NsToSec(x.t_ns) / e.drift_tau_s);
+    EXPECT_LT((y.gyro - (e.gyro_matrix * x.gyro + warm * e.gyro_drift)).norm(), 1e-9);
+    EXPECT_LT((y.accel - (e.accel_matrix * x.accel + warm * e.accel_drift)).norm(), 1e-9);
+    EXPECT_LT((y.accel_bias - warm * e.accel_drift).norm(), 1e-12);  // the truth carries the drift
+  }
+}
+
+TEST(Imperfections, ExposureSwingsAndBlurChangeTheImages) {
+  Imperfections im;
+  im.camera_exposure = 0.25;
+  im.camera_blur_px = 2.0;
+  const Pair p("viral", ScenePreset::kHall, MotionKind::kDrone, 8.0, false, true, im);
+  ASSERT_EQ(p.a.images.size(), p.b.images.size());
+  ASSERT_GT(p.a.images.size(), 60u);
+  double lo = 10.0, hi = 0.0, grad_a = 0.0, grad_b = 0.0;
+  for (size_t k = 0; k < p.a.images.size(); ++k) {
+    const ImageFrame &x = p.a.images[k], &y = p.b.images[k];
+    double sx = 0.0, sy = 0.0;
+    for (size_t i = 0; i < x.pixels.size(); ++i) {
+      sx += x.pixels[i];
+      sy += y.pixels[i];
+    }
+    lo = std::min(lo, sy / sx);
+    hi = std::max(hi, sy / sx);
+    for (int v = 0; v < x.height; v += 4) {
+      for (int u = 1; u < x.width; ++u) {
+        const size_t i = static_cast<size_t>(v) * x.width + u;
+        grad_a += std::abs(x.pixels[i] - x.pixels[i - 1]);
+        grad_b += std::abs(y.pixels[i] - y.pixels[i - 1]) / std::max(0.1, sy / sx);  // at the same gain
+      }
+    }
+  }
+  std::printf("brightness ratio %.2f-%.2f over %zu frames, gradients %.0f %% of the sharp images'\n", lo, hi,
+              p.a.images.size(), 100.0 * grad_b / grad_a);
+  // +-25 % over 3-8 s periods, 8 s of frames: most of the swing is seen.
+  EXPECT_LT(lo, 0.9);
+  EXPECT_GT(hi, 1.1);
+  EXPECT_GT(lo, 0.7);
+  EXPECT_LT(hi, 1.3);
+  EXPECT_LT(grad_b, 0.85 * grad_a);  // sigma up to 2 px per frame
 }
 
 TEST(Simulator, ClockOffsetsShiftOnlyThatSensorsStamps) {

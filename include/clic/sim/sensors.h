@@ -38,6 +38,13 @@ struct LidarSpec {
   /// Intrinsic miscalibration (rad, per laser): each laser fires this far off its nominal
   /// elevation while its points are reported along the nominal one (empty: none).
   std::vector<double> elevation_error;
+  /// Per-laser range offset (m, added to every range of that laser; empty: none).
+  std::vector<double> range_error;
+  /// The range noise grows with the range: 1 sigma = range_noise + this * range (m per m).
+  double range_noise_per_m = 0.0;
+  /// Mixed pixels: a return whose beam (3 mrad) straddles a depth edge of more than 0.3 m lies,
+  /// with this probability, between the two surfaces (uniformly).
+  double mixed_pixels = 0.0;
 };
 
 /// Beam layout of a model. Lasers are listed in firing order within a column.
@@ -106,18 +113,41 @@ struct ImuSample {
   Eigen::Vector3d accel_bias = Eigen::Vector3d::Zero();  ///< truth at this sample
 };
 
-/// Generates samples in time order: w_m = w + b_g + n_g, f_m = R^T (a - g) + b_a + n_a, biases
-/// random-walking between samples. Discrete sigmas: noise * sqrt(rate), walk * sqrt(1 / rate).
+/// Departures of a real IMU from the white-noise model (all off by default).
+struct ImuErrors {
+  /// Scale-factor and misalignment: the measured rate is gyro_matrix * the true one (likewise
+  /// the specific force).
+  Eigen::Matrix3d gyro_matrix = Eigen::Matrix3d::Identity();
+  Eigen::Matrix3d accel_matrix = Eigen::Matrix3d::Identity();
+  /// Vibration: sinusoids added to the samples (a frame's or a motor's; the displacement, below
+  /// a micrometre, is not in the motion). Sampled as they are, so above half the rate they alias.
+  struct Tone {
+    int axis = 0;
+    bool gyro = false;  ///< on the gyro (rad/s), else on the accelerometer (m/s^2)
+    double freq_hz = 0.0, amplitude = 0.0, phase = 0.0;
+  };
+  std::vector<Tone> vibration;
+  /// A slow drift of the biases (warming up): drift * (1 - exp(-t / drift_tau_s)) on top of the
+  /// random walk.
+  Eigen::Vector3d gyro_drift = Eigen::Vector3d::Zero();
+  Eigen::Vector3d accel_drift = Eigen::Vector3d::Zero();
+  double drift_tau_s = 120.0;
+};
+
+/// Generates samples in time order: w_m = M_g w + b_g + n_g, f_m = M_a R^T (a - g) + b_a + n_a
+/// (+ vibration), biases random-walking between samples (+ drift). Discrete sigmas: noise *
+/// sqrt(rate), walk * sqrt(1 / rate).
 class ImuSimulator {
  public:
   ImuSimulator(const ImuSpec& spec, const Eigen::Vector3d& gyro_bias, const Eigen::Vector3d& accel_bias,
-               uint64_t seed, bool noise);
+               uint64_t seed, bool noise, ImuErrors errors = {});
   /// The sample at true time t_ns (must not decrease between calls); nullopt outside the spline.
   std::optional<ImuSample> Sample(const spline::CubicTrajectory& T_w_imu, const Eigen::Matrix3d& R_imu_lidar,
                                   int64_t t_ns);
 
  private:
   ImuSpec spec_;
+  ImuErrors errors_;
   Eigen::Vector3d bg_, ba_;
   std::mt19937_64 rng_;
   bool noise_;
@@ -136,6 +166,10 @@ struct CameraSpec {
   Eigen::Isometry3d T_imu_cam = Eigen::Isometry3d::Identity();
   double mask_radius = 0.0;  ///< > 0: pixels farther from the principal point are black (fisheye)
   double noise_sigma = 1.5;  ///< grey levels
+  /// Auto-exposure: the image's gain swings by up to +-this (relative) over 3-8 s.
+  double exposure_swing = 0.0;
+  /// Blur: each frame is smoothed by a Gaussian of up to this sigma (px; drawn per frame).
+  double blur_px = 0.0;
 };
 
 struct ImageFrame {
@@ -158,6 +192,8 @@ class CameraRenderer {
   const visual::CameraModel& Model() const { return *model_; }
   /// Angle subtended by pixel (u, v) (rad); 0 if the pixel is masked out.
   double PixelAngle(int u, int v) const { return pixel_angle_[static_cast<size_t>(v) * model_->Width() + u]; }
+  /// The auto-exposure's gain at t (1 without camera exposure swings); seed as given to Render.
+  double ExposureGain(int64_t t_ns, uint64_t seed) const;
   /// Grey level of a lit surface point seen along a ray (no noise): used by Render and the tests.
   static double Shade(const Scene& scene, const Ray& ray, double pixel_angle, double t_max, int* hint = nullptr);
 

@@ -18,6 +18,30 @@ struct Dropout {
   double duration_s = 0.0;
 };
 
+/// Opt-in departures from ideal sensors (all 0: ideal), drawn from the seed; each documented in
+/// docs/simulator.md. RealisticImperfections() is a dataset-like mix.
+struct Imperfections {
+  double lidar_range_noise_per_m = 0.0;  ///< the range noise grows by this per m of range (m/m)
+  double lidar_beam_range_error = 0.0;   ///< each laser's ranges off by N(0, this) m
+  double lidar_mixed_pixels = 0.0;       ///< probability of a mixed return at a depth edge (> 0.3 m)
+  /// IMU vibration (m/s^2 RMS on the accelerometer; the gyro 0.02 rad/s per m/s^2), six tones per
+  /// axis in the platform's band: a drone's motors 100-250 Hz, otherwise 20-80 Hz.
+  double imu_vibration = 0.0;
+  double imu_scale_error = 0.0;   ///< each axis' scale factor off by N(0, this) (gyro and accelerometer)
+  double imu_misalignment = 0.0;  ///< each pair of axes misaligned by N(0, this) rad
+  /// A slow bias drift: the accelerometer's by N(0, this) m/s^2 per axis, the gyro's by N(0, this
+  /// / 20) rad/s, approached with a 120 s time constant.
+  double imu_bias_drift = 0.0;
+  double camera_exposure = 0.0;  ///< the gain swings by up to +-this over 3-8 s
+  double camera_blur_px = 0.0;   ///< each frame blurred by a Gaussian of up to this sigma (px)
+};
+
+/// The mix --imperfections realistic turns on: ranges noisier far away (2 cm + 1 mm/m), beams 1 cm
+/// and 0.05 degrees off, mixed returns at half the depth edges, vibration (a drone's motors 1 m/s^2,
+/// a vehicle's or a walker's 0.5 m/s^2), 0.2 % scale and 1 mrad misalignment errors, a bias drift
+/// of 0.02 m/s^2, exposure swinging +-25 %, blur up to 1 px.
+Imperfections RealisticImperfections();
+
 struct SimulatorOptions {
   std::string layout = "viral";
   ScenePreset scene = ScenePreset::kHall;
@@ -46,6 +70,7 @@ struct SimulatorOptions {
   /// once per laser from the seed), its points reported along the nominal one -- the kind of
   /// systematic error that makes real LiDAR odometry drift. 0: exact beams.
   double lidar_beam_error_deg = 0.0;
+  Imperfections imperfections;
   /// The translation of every LiDAR's extrinsic T_imu_lidar (m, IMU frame) instead of the
   /// layout's: a lever arm between the IMU and the LiDAR (the rotation stays the layout's).
   std::optional<Eigen::Vector3d> lidar_lever_arm;
@@ -82,11 +107,15 @@ class Simulator {
   const spline::CubicTrajectory& GroundTruth() const { return *truth_; }
   const Eigen::Vector3d& InitialGyroBias() const { return gyro_bias_; }
   const Eigen::Vector3d& InitialAccelBias() const { return accel_bias_; }
+  /// The IMU's drawn scale, misalignment, vibration and drift (Imperfections).
+  const ImuErrors& DrawnImuErrors() const { return imu_errors_; }
   /// Duration with complete data (s): the ground-truth range.
   double DurationS() const;
 
  private:
   bool Silent(const std::string& sensor, int64_t t_ns) const;
+  /// Draws and sets the sensors' imperfections (o_.imperfections).
+  void ApplyImperfections();
   void Chunk(int64_t begin_ns, int64_t end_ns, SimSink* sink);
 
   SimulatorOptions o_;
@@ -94,6 +123,7 @@ class Simulator {
   Scene scene_;
   std::optional<spline::CubicTrajectory> truth_;
   std::unique_ptr<ImuSimulator> imu_;
+  ImuErrors imu_errors_;
   std::unique_ptr<CameraRenderer> camera_;
   Eigen::Vector3d gyro_bias_ = Eigen::Vector3d::Zero();
   Eigen::Vector3d accel_bias_ = Eigen::Vector3d::Zero();
