@@ -6,6 +6,7 @@
 
 #include <random>
 
+#include "clic/common/time.h"
 #include "clic/lie/so3.h"
 
 namespace clic::estimator {
@@ -75,6 +76,47 @@ TEST(ImuInitializer, AMovingSensorIsNotStatic) {
   EXPECT_NE(status.find("never static"), std::string::npos) << status;
   EXPECT_NE(status.find("gyro std"), std::string::npos) << status;
   EXPECT_NE(status.find("800 samples"), std::string::npos) << status;
+}
+
+TEST(ImuInitializer, AVibratingSensorStandingStillIsStatic) {
+  // A drone standing with its motors running: 1.5 m/s^2 RMS of 100-250 Hz vibration on the
+  // accelerometer, 0.03 rad/s on the gyro, sampled at 400 Hz. The samples' deviations are far
+  // above the limits (0.3 m/s^2, 0.05 rad/s); those of 50 ms means are not.
+  std::mt19937 rng(9);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  struct Tone {
+    int axis;
+    double f, phase;
+  };
+  std::vector<Tone> tones;
+  for (int axis = 0; axis < 3; ++axis) {
+    for (int k = 0; k < 6; ++k) tones.push_back({axis, 100.0 + 150.0 * u(rng), 2 * M_PI * u(rng)});
+  }
+  const Eigen::Vector3d tilted = Eigen::AngleAxisd(0.1, Eigen::Vector3d::UnitX()).inverse() * Eigen::Vector3d(0, 0, kG);
+  const auto run = [&](double block_s) {
+    InitializerOptions o;
+    o.block_s = block_s;
+    ImuInitializer init(o, Logger(nullptr, LogLevel::kError));
+    for (int k = 0; k < 800; ++k) {
+      ImuSample s;
+      s.t_ns = 1000000000LL + k * 2500000LL;
+      s.accel = tilted;
+      s.gyro = Eigen::Vector3d(0.002, -0.001, 0.003);
+      for (const Tone& t : tones) {
+        const double v = std::sin(2 * M_PI * t.f * NsToSec(s.t_ns) + t.phase);
+        s.accel(t.axis) += 1.5 / std::sqrt(3.0) * v;
+        s.gyro(t.axis) += 0.03 / std::sqrt(3.0) * v;
+      }
+      if (auto state = init.Add(s)) return state;
+    }
+    return std::optional<InitialState>();
+  };
+  const auto state = run(0.05);
+  ASSERT_TRUE(state.has_value());
+  EXPECT_GT(state->accel_std.maxCoeff(), 1.0);  // the samples' own deviation stays what it was
+  EXPECT_LT(std::abs(state->accel_mean.normalized().dot(tilted.normalized()) - 1.0), 1e-4);
+  EXPECT_LT((state->gyro_bias - Eigen::Vector3d(0.002, -0.001, 0.003)).norm(), 2e-3);
+  EXPECT_FALSE(run(0.0).has_value());  // judged on the samples, never static
 }
 
 TEST(ImuInitializer, SaysWhyItHasNotInitialized) {

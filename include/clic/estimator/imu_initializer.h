@@ -16,11 +16,15 @@ namespace clic::estimator {
 /// Config section init. max_gyro_std, max_accel_std: a few times the discrete IMU noise of
 /// common sensors, far below any hand-held or vehicle motion. max_gyro_mean: a smooth, steady turn
 /// has a small standard deviation too (a drone yawing at 0.07-0.13 rad/s passed without it); well
-/// above the zero-rate offset of the common MEMS gyros (~0.02 rad/s).
+/// above the zero-rate offset of the common MEMS gyros (~0.02 rad/s). block_s: the deviations are
+/// those of the means of blocks this long, so that a platform's vibration (a drone's motors at
+/// 100-250 Hz, an engine at 20-80 Hz: 1 m/s^2 RMS and more on the raw samples) averages out while
+/// a motion, slower than that, does not.
 #define CLIC_INITIALIZER_OPTIONS(X)                                                                    \
   X(opt, double, window_s, 0.5, "s", x > 0, "length of the static window averaged")                   \
-  X(opt, double, max_gyro_std, 0.05, "rad/s", x > 0, "static if every gyro axis' standard deviation stays below this ...") \
-  X(opt, double, max_accel_std, 0.3, "m/s^2", x > 0, "... and every accelerometer axis' below this ...") \
+  X(opt, double, block_s, 0.05, "s", x >= 0, "the static test looks at the means of blocks this long (0: at the samples) ...") \
+  X(opt, double, max_gyro_std, 0.05, "rad/s", x > 0, "... static if on every gyro axis their standard deviation stays below this ...") \
+  X(opt, double, max_accel_std, 0.3, "m/s^2", x > 0, "... and on every accelerometer axis below this ...") \
   X(opt, double, max_gyro_mean, 0.05, "rad/s", x > 0, "... and the mean rate (the gyro bias it would be) below this on every axis") \
   X(opt, double, max_gravity_error, 0.5, "m/s^2", x > 0, "the mean specific force must be within this of the gravity magnitude") \
   X(opt, double, motion_sigmas, 4.0, "sigmas", x >= 0, "held still (zero velocity) until a window's mean gyro or specific force leaves the static period's by this many standard errors (0: not held)")

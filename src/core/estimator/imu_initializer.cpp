@@ -1,6 +1,7 @@
 #include "clic/estimator/imu_initializer.h"
 
 #include <sstream>
+#include <vector>
 
 #include <cmath>
 
@@ -20,6 +21,39 @@ void Stats(const std::deque<ImuSample>& w, bool gyro, Eigen::Vector3d* mean, Eig
   *stddev = (sq / n - mean->cwiseProduct(*mean)).cwiseMax(0.0).cwiseSqrt();
 }
 
+/// Per-axis standard deviation of the means of consecutive blocks of block_ns (from the first
+/// sample; the last, partial block left out unless it is the only one); block_ns 0: of the samples.
+Eigen::Vector3d BlockSpread(const std::deque<ImuSample>& w, bool gyro, int64_t block_ns) {
+  Eigen::Vector3d mean, stddev;
+  if (block_ns <= 0) {
+    Stats(w, gyro, &mean, &stddev);
+    return stddev;
+  }
+  std::vector<Eigen::Vector3d> means;
+  Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+  int count = 0;
+  int64_t block_end = w.front().t_ns + block_ns;
+  for (const ImuSample& x : w) {
+    if (x.t_ns >= block_end && count > 0) {
+      means.push_back(sum / count);
+      sum.setZero();
+      count = 0;
+      while (block_end <= x.t_ns) block_end += block_ns;
+    }
+    sum += gyro ? x.gyro : x.accel;
+    ++count;
+  }
+  if (means.empty() && count > 0) means.push_back(sum / count);
+  Eigen::Vector3d s = Eigen::Vector3d::Zero(), sq = Eigen::Vector3d::Zero();
+  for (const Eigen::Vector3d& m : means) {
+    s += m;
+    sq += m.cwiseProduct(m);
+  }
+  const double n = static_cast<double>(means.size());
+  mean = s / n;
+  return (sq / n - mean.cwiseProduct(mean)).cwiseMax(0.0).cwiseSqrt();
+}
+
 }  // namespace
 
 ImuInitializer::ImuInitializer(const InitializerOptions& options, Logger logger) : o_(options), log_(std::move(logger)) {}
@@ -34,19 +68,21 @@ std::optional<InitialState> ImuInitializer::Add(const ImuSample& s) {
   Eigen::Vector3d gyro_mean, gyro_std, acc_mean, acc_std;
   Stats(window_, true, &gyro_mean, &gyro_std);
   Stats(window_, false, &acc_mean, &acc_std);
-  const bool still = gyro_std.maxCoeff() < o_.max_gyro_std && acc_std.maxCoeff() < o_.max_accel_std &&
+  const int64_t block_ns = static_cast<int64_t>(o_.block_s * 1e9);
+  const Eigen::Vector3d gyro_spread = BlockSpread(window_, true, block_ns), acc_spread = BlockSpread(window_, false, block_ns);
+  const bool still = gyro_spread.maxCoeff() < o_.max_gyro_std && acc_spread.maxCoeff() < o_.max_accel_std &&
                      gyro_mean.cwiseAbs().maxCoeff() < o_.max_gyro_mean &&
                      std::abs(acc_mean.norm() - o_.gravity) < o_.max_gravity_error;
   if (!still) {
     std::ostringstream why;
-    why << "gyro std " << gyro_std.maxCoeff() << " rad/s (limit " << o_.max_gyro_std << "), mean rate "
-        << gyro_mean.cwiseAbs().maxCoeff() << " rad/s (limit " << o_.max_gyro_mean << "), accel std " << acc_std.maxCoeff()
+    why << "gyro std " << gyro_spread.maxCoeff() << " rad/s (limit " << o_.max_gyro_std << "), mean rate "
+        << gyro_mean.cwiseAbs().maxCoeff() << " rad/s (limit " << o_.max_gyro_mean << "), accel std " << acc_spread.maxCoeff()
         << " m/s^2 (limit " << o_.max_accel_std << "), |f| " << acc_mean.norm() << " m/s^2 (gravity " << o_.gravity
-        << " +- " << o_.max_gravity_error << ")";
+        << " +- " << o_.max_gravity_error << "); the deviations are of " << o_.block_s << " s means";
     last_rejection_ = why.str();
     if (rejections_++ == 0 || rejections_ % 20 == 0) {
-      log_.Warn("IMU initialization: the sensor is not static (gyro std ", gyro_std.maxCoeff(), " rad/s, mean rate ",
-                gyro_mean.cwiseAbs().maxCoeff(), " rad/s, accel std ", acc_std.maxCoeff(), " m/s^2, |f| ",
+      log_.Warn("IMU initialization: the sensor is not static (gyro std ", gyro_spread.maxCoeff(), " rad/s, mean rate ",
+                gyro_mean.cwiseAbs().maxCoeff(), " rad/s, accel std ", acc_spread.maxCoeff(), " m/s^2, |f| ",
                 acc_mean.norm(), " m/s^2); waiting for a static period of ", o_.window_s, " s");
     }
     while (!window_.empty() && window_.back().t_ns - window_.front().t_ns > span / 2) window_.pop_front();
