@@ -468,6 +468,29 @@ void BuildStreets(Builder& b, Scene* scene, double clearance) {
   }
 }
 
+/// The texture of a surface: base, cell contrast, cell size, noise contrast, noise scale.
+struct Look {
+  double base, cell_contrast, cell_size, noise_contrast, noise_scale;
+};
+
+/// A tube of constant cross-section along x over [x0, x1], centred on y = yc: a wall each side of
+/// [yc - half_width, yc + half_width] and a ceiling at `height`, th thick (the ground is the
+/// floor). Materials drawn in order: the +y wall's, the -y wall's, the ceiling's.
+void AddTube(Builder& b, double x0, double x1, double yc, double half_width, double height, double th, const Look& wall,
+             const Look& ceiling, double clearance) {
+  const Eigen::Vector3d center(0.5 * (x0 + x1), yc, 0.5 * height);
+  const Eigen::Vector3d wall_half(0.5 * (x1 - x0), th, 0.5 * height);
+  for (const double side : {1.0, -1.0}) {
+    b.TryAdd(b.Box(center + Eigen::Vector3d(0, side * (half_width + th), 0), wall_half, 0.0,
+                   b.NewMaterial(wall.base, wall.cell_contrast, wall.cell_size, wall.noise_contrast, wall.noise_scale)),
+             clearance);
+  }
+  b.TryAdd(b.Box(Eigen::Vector3d(center.x(), yc, height + th), Eigen::Vector3d(wall_half.x(), half_width + 2 * th, th), 0.0,
+                 b.NewMaterial(ceiling.base, ceiling.cell_contrast, ceiling.cell_size, ceiling.noise_contrast,
+                               ceiling.noise_scale)),
+           clearance);
+}
+
 /// A straight tunnel along x around the path (a vehicle's straight drive): 10 m wide, 6 m high,
 /// constant cross-section, open at both ends 200 m past the path (beyond a LiDAR's range), and a
 /// few sparse features: a cabinet against a wall every 30-45 m, alternating sides. Along its
@@ -479,16 +502,7 @@ void BuildTunnel(Builder& b, Scene* scene) {
   const double x0 = lo.x() - 200.0, x1 = hi.x() + 200.0, yc = 0.5 * (lo.y() + hi.y());
   const double half_width = 5.0, height = 6.0, th = 0.3;
   scene->SetGround(b.NewMaterial(0.35, 0.25, 0.7, 0.2, 0.1));
-  const Eigen::Vector3d center(0.5 * (x0 + x1), yc, 0.5 * height);
-  const Eigen::Vector3d wall_half(0.5 * (x1 - x0), th, 0.5 * height);
-  for (const double side : {1.0, -1.0}) {
-    b.TryAdd(b.Box(center + Eigen::Vector3d(0, side * (half_width + th), 0), wall_half, 0.0,
-                   b.NewMaterial(0.5, 0.35, 0.9, 0.15, 0.2)),
-             1.0);
-  }
-  b.TryAdd(b.Box(Eigen::Vector3d(center.x(), yc, height + th), Eigen::Vector3d(wall_half.x(), half_width + 2 * th, th), 0.0,
-                 b.NewMaterial(0.45, 0.2, 1.5, 0.1, 0.3)),
-           1.0);
+  AddTube(b, x0, x1, yc, half_width, height, th, {0.5, 0.35, 0.9, 0.15, 0.2}, {0.45, 0.2, 1.5, 0.1, 0.3}, 1.0);
   double side = 1.0;
   for (double x = x0 + b.Uniform(0.0, 30.0); x < x1; x += b.Uniform(30.0, 45.0), side = -side) {
     const Eigen::Vector3d h(0.5, 0.25, 0.6);
@@ -497,7 +511,6 @@ void BuildTunnel(Builder& b, Scene* scene) {
              1.0);
   }
 }
-
 
 /// An indoor corridor along x around the path (a drone's flight along it): 8 m wide, 3.5 m high,
 /// constant cross-section, open at both ends 150 m past the path (beyond a 16-beam Ouster's useful
@@ -511,16 +524,7 @@ void BuildCorridor(Builder& b, Scene* scene) {
   const double x0 = lo.x() - 150.0, x1 = hi.x() + 150.0, yc = 0.5 * (lo.y() + hi.y());
   const double half_width = 4.0, height = 3.5, th = 0.2;
   scene->SetGround(b.NewMaterial(0.45, 0.3, 0.6, 0.2, 0.1));
-  const Eigen::Vector3d center(0.5 * (x0 + x1), yc, 0.5 * height);
-  const Eigen::Vector3d wall_half(0.5 * (x1 - x0), th, 0.5 * height);
-  for (const double side : {1.0, -1.0}) {
-    b.TryAdd(b.Box(center + Eigen::Vector3d(0, side * (half_width + th), 0), wall_half, 0.0,
-                   b.NewMaterial(0.55, 0.35, 0.8, 0.15, 0.15)),
-             0.5);
-  }
-  b.TryAdd(b.Box(Eigen::Vector3d(center.x(), yc, height + th), Eigen::Vector3d(wall_half.x(), half_width + 2 * th, th), 0.0,
-                 b.NewMaterial(0.6, 0.25, 1.2, 0.1, 0.3)),
-           0.5);
+  AddTube(b, x0, x1, yc, half_width, height, th, {0.55, 0.35, 0.8, 0.15, 0.15}, {0.6, 0.25, 1.2, 0.1, 0.3}, 0.5);
   double side = 1.0;
   for (double x = x0 + b.Uniform(0.0, 12.0); x < x1; x += b.Uniform(12.0, 20.0), side = -side) {
     const Eigen::Vector3d h(0.25, 0.2, 0.5 * height);

@@ -9,8 +9,8 @@
 namespace clic::sim {
 namespace {
 
-Simulator MakeSim(const std::string& layout, ScenePreset scene, MotionKind motion, double duration, bool noise,
-                  bool camera = false) {
+SimulatorOptions Options(const std::string& layout, ScenePreset scene, MotionKind motion, double duration, bool noise,
+                         bool camera) {
   SimulatorOptions o;
   o.layout = layout;
   o.scene = scene;
@@ -19,6 +19,12 @@ Simulator MakeSim(const std::string& layout, ScenePreset scene, MotionKind motio
   o.noise = noise;
   o.camera = camera;
   o.seed = 5;
+  return o;
+}
+
+Simulator MakeSim(const std::string& layout, ScenePreset scene, MotionKind motion, double duration, bool noise,
+                  bool camera = false) {
+  const SimulatorOptions o = Options(layout, scene, motion, duration, noise, camera);
   Simulator sim;
   std::string error;
   EXPECT_TRUE(sim.Init(o, &error)) << error;
@@ -463,14 +469,7 @@ struct Pair {
   Recorder a, b;
   Pair(const std::string& layout, ScenePreset scene, MotionKind motion, double duration, bool noise, bool camera,
        const Imperfections& im) {
-    SimulatorOptions o;
-    o.layout = layout;
-    o.scene = scene;
-    o.motion.kind = motion;
-    o.motion.duration_s = duration;
-    o.noise = noise;
-    o.camera = camera;
-    o.seed = 5;
+    SimulatorOptions o = Options(layout, scene, motion, duration, noise, camera);
     std::string error;
     EXPECT_TRUE(ideal.Init(o, &error)) << error;
     o.imperfections = im;
