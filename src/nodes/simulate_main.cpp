@@ -39,11 +39,6 @@ const std::vector<ImperfectionOption>& ImperfectionTable() {
   };
   return table;
 }
-std::vector<std::pair<std::string, std::string>> ImperfectionOptions() {
-  std::vector<std::pair<std::string, std::string>> out;
-  for (const auto& o : ImperfectionTable()) out.emplace_back(o.name, o.doc);
-  return out;
-}
 
 ArgParser MakeParser() {
   ArgParser p("clic_simulate", "Simulates a LiDAR-inertial-camera dataset with exact ground truth.");
@@ -73,7 +68,7 @@ ArgParser MakeParser() {
            "its points reported along the nominal one (0: exact)", std::string("0"));
   p.Option("imperfections", "none, or realistic: a dataset-like mix of the imperfections below (each of them "
            "overrides the mix; docs/simulator.md)", std::string("none"));
-  for (const auto& [name, doc] : ImperfectionOptions()) p.Option(name, doc, std::string(""));
+  for (const ImperfectionOption& o : ImperfectionTable()) p.Option(o.name, o.doc, std::string(""));
   p.Option("lidar-lever-arm", "X,Y,Z: the translation of every LiDAR's T_imu_lidar (m, IMU frame) instead of the "
            "layout's (its rotation stays)", std::string(""));
   p.Option("clearance", "open_field: only ground within this distance of the path (m; 0: LiDAR range + 10)",
@@ -263,8 +258,8 @@ void WriteSummary(const clic::sim::Simulator& sim, const ArgParser& args, const 
                         "lidar-lever-arm", "imperfections", "start-stamp"}) {
     y << YAML::Key << k << YAML::Value << args.Get(k);
   }
-  for (const auto& [k, doc] : ImperfectionOptions()) {
-    if (!args.Get(k).empty()) y << YAML::Key << k << YAML::Value << args.Get(k);
+  for (const ImperfectionOption& o : ImperfectionTable()) {
+    if (!args.Get(o.name).empty()) y << YAML::Key << o.name << YAML::Value << args.Get(o.name);
   }
   y << YAML::Key << "no-camera" << YAML::Value << args.FlagSet("no-camera") << YAML::Key << "noise-free"
     << YAML::Value << args.FlagSet("noise-free") << YAML::Key << "dropout" << YAML::Value << YAML::Flow

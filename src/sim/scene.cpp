@@ -491,6 +491,18 @@ void AddTube(Builder& b, double x0, double x1, double yc, double half_width, dou
            clearance);
 }
 
+/// Boxes of half extents `half` standing against the walls of a tube (AddTube), alternating sides,
+/// the first within `gap_min` of x0 and then every gap_min-gap_max m to x1; each its own grey.
+void AddAgainstWalls(Builder& b, double x0, double x1, double yc, double half_width, double gap_min, double gap_max,
+                     const Eigen::Vector3d& half, double cell_size, double clearance) {
+  double side = 1.0;
+  for (double x = x0 + b.Uniform(0.0, gap_min); x < x1; x += b.Uniform(gap_min, gap_max), side = -side) {
+    b.TryAdd(b.Box(Eigen::Vector3d(x, yc + side * (half_width - half.y()), half.z()), half, 0.0,
+                   b.NewMaterial(b.Uniform(0.3, 0.7), 0.4, cell_size, 0.1, 0.05)),
+             clearance);
+  }
+}
+
 /// A straight tunnel along x around the path (a vehicle's straight drive): 10 m wide, 6 m high,
 /// constant cross-section, open at both ends 200 m past the path (beyond a LiDAR's range), and a
 /// few sparse features: a cabinet against a wall every 30-45 m, alternating sides. Along its
@@ -503,13 +515,7 @@ void BuildTunnel(Builder& b, Scene* scene) {
   const double half_width = 5.0, height = 6.0, th = 0.3;
   scene->SetGround(b.NewMaterial(0.35, 0.25, 0.7, 0.2, 0.1));
   AddTube(b, x0, x1, yc, half_width, height, th, {0.5, 0.35, 0.9, 0.15, 0.2}, {0.45, 0.2, 1.5, 0.1, 0.3}, 1.0);
-  double side = 1.0;
-  for (double x = x0 + b.Uniform(0.0, 30.0); x < x1; x += b.Uniform(30.0, 45.0), side = -side) {
-    const Eigen::Vector3d h(0.5, 0.25, 0.6);
-    b.TryAdd(b.Box(Eigen::Vector3d(x, yc + side * (half_width - h.y()), h.z()), h, 0.0,
-                   b.NewMaterial(b.Uniform(0.3, 0.7), 0.4, 0.2, 0.1, 0.05)),
-             1.0);
-  }
+  AddAgainstWalls(b, x0, x1, yc, half_width, 30.0, 45.0, Eigen::Vector3d(0.5, 0.25, 0.6), 0.2, 1.0);
 }
 
 /// An indoor corridor along x around the path (a drone's flight along it): 8 m wide, 3.5 m high,
@@ -525,13 +531,7 @@ void BuildCorridor(Builder& b, Scene* scene) {
   const double half_width = 4.0, height = 3.5, th = 0.2;
   scene->SetGround(b.NewMaterial(0.45, 0.3, 0.6, 0.2, 0.1));
   AddTube(b, x0, x1, yc, half_width, height, th, {0.55, 0.35, 0.8, 0.15, 0.15}, {0.6, 0.25, 1.2, 0.1, 0.3}, 0.5);
-  double side = 1.0;
-  for (double x = x0 + b.Uniform(0.0, 12.0); x < x1; x += b.Uniform(12.0, 20.0), side = -side) {
-    const Eigen::Vector3d h(0.25, 0.2, 0.5 * height);
-    b.TryAdd(b.Box(Eigen::Vector3d(x, yc + side * (half_width - h.y()), h.z()), h, 0.0,
-                   b.NewMaterial(b.Uniform(0.3, 0.7), 0.4, 0.3, 0.1, 0.05)),
-             0.8);
-  }
+  AddAgainstWalls(b, x0, x1, yc, half_width, 12.0, 20.0, Eigen::Vector3d(0.25, 0.2, 0.5 * height), 0.3, 0.8);
   for (double x = x0 + b.Uniform(0.0, 25.0); x < x1; x += b.Uniform(25.0, 40.0)) {
     const int frame = b.NewMaterial(b.Uniform(0.25, 0.6), 0.2, 0.2, 0.1, 0.05);
     const double s = b.Uniform(0.0, 1.0) < 0.5 ? 1.0 : -1.0;

@@ -77,14 +77,6 @@ bool Simulator::Init(const SimulatorOptions& options, std::string* error) {
   for (size_t k = 0; k < platform.size(); k += 40) scene.path.push_back(platform[k].p_w_b);
   scene_ = BuildScene(scene, error);
   if (scene_.NumPrimitives() == 0 && !scene_.HasGround()) return false;
-  if (o_.lidar_beam_error_deg > 0.0) {
-    std::mt19937_64 beams(o_.seed * 0x9E3779B97F4A7C15ULL + 11);  // its own draws: the others stay as they were
-    std::normal_distribution<double> e(0.0, o_.lidar_beam_error_deg * M_PI / 180.0);
-    for (LidarSpec& l : layout_.lidars) {
-      l.elevation_error.clear();
-      for (int k = 0; k < GeometryOf(l.model).lasers; ++k) l.elevation_error.push_back(e(beams));
-    }
-  }
   ApplyImperfections();
   std::mt19937_64 rng(o_.seed * 0x2545F4914F6CDD1DULL + 7);
   std::normal_distribution<double> n(0.0, 1.0);
@@ -119,6 +111,14 @@ Imperfections RealisticImperfections() {
 
 void Simulator::ApplyImperfections() {
   const Imperfections& im = o_.imperfections;
+  if (o_.lidar_beam_error_deg > 0.0) {
+    std::mt19937_64 beams(o_.seed * 0x9E3779B97F4A7C15ULL + 11);  // its own draws: the others stay as they were
+    std::normal_distribution<double> e(0.0, o_.lidar_beam_error_deg * M_PI / 180.0);
+    for (LidarSpec& l : layout_.lidars) {
+      l.elevation_error.clear();
+      for (int k = 0; k < GeometryOf(l.model).lasers; ++k) l.elevation_error.push_back(e(beams));
+    }
+  }
   // Their own draws: a sequence without imperfections stays as it was.
   std::mt19937_64 rng(o_.seed * 0xD1B54A32D192ED03ULL + 23);
   std::normal_distribution<double> n(0.0, 1.0);

@@ -27,7 +27,7 @@ class DegeneracyMonitor {
   void Update(const lidar::Localizability& l, int64_t begin_ns, int64_t end_ns, int64_t t0_ns, Timing* timing);
   /// The last judged window was degenerate along this direction (world frame, unit).
   std::optional<Eigen::Vector3d> Axis() const {
-    return weak_directions_ > 0 ? std::optional<Eigen::Vector3d>(axis_) : std::nullopt;
+    return degenerate_ ? std::optional<Eigen::Vector3d>(axis_) : std::nullopt;
   }
 
  private:
@@ -36,7 +36,7 @@ class DegeneracyMonitor {
   Logger log_;
   bool open_ = false;  ///< a span is under way (the last of Timing::degenerate_spans)
   Eigen::Vector3d axis_ = Eigen::Vector3d::UnitX();  ///< the last degenerate window's direction
-  int weak_directions_ = 0;  ///< the last judged window's directions below min_ratio
+  bool degenerate_ = false;  ///< the last judged window had a direction below min_ratio
   int constrained_in_a_row_ = 0;  ///< windows since the last degenerate one (while open_)
 };
 

@@ -114,7 +114,7 @@ class Simulator {
 
  private:
   bool Silent(const std::string& sensor, int64_t t_ns) const;
-  /// Draws and sets the sensors' imperfections (o_.imperfections).
+  /// Draws and sets the sensors' imperfections (o_.imperfections, o_.lidar_beam_error_deg).
   void ApplyImperfections();
   void Chunk(int64_t begin_ns, int64_t end_ns, SimSink* sink);
 

@@ -26,9 +26,8 @@ void DegeneracyMonitor::Update(const lidar::Localizability& l, int64_t begin_ns,
                                Timing* timing) {
   if (min_ratio_ <= 0.0 || l.points < min_points_) return;
   timing->min_translation_ratio = std::min(timing->min_translation_ratio, l.translation.ratio);
-  weak_directions_ = static_cast<int>(lidar::DegenerateTranslations(l, min_ratio_).cols());
-  const bool degenerate = weak_directions_ > 0;
-  if (degenerate) {
+  degenerate_ = lidar::DegenerateTranslations(l, min_ratio_).cols() > 0;
+  if (degenerate_) {
     ++timing->degenerate_windows;
     axis_ = l.translation.axis;
     constrained_in_a_row_ = 0;

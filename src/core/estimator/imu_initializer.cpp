@@ -1,57 +1,53 @@
 #include "clic/estimator/imu_initializer.h"
 
 #include <sstream>
-#include <vector>
 
 #include <cmath>
 
 namespace clic::estimator {
 namespace {
 
+/// Per-axis mean and standard deviation of the vectors added.
+struct Moments {
+  Eigen::Vector3d sum = Eigen::Vector3d::Zero(), sq = Eigen::Vector3d::Zero();
+  int n = 0;
+  void Add(const Eigen::Vector3d& v) {
+    sum += v;
+    sq += v.cwiseProduct(v);
+    ++n;
+  }
+  Eigen::Vector3d Mean() const { return sum / n; }
+  Eigen::Vector3d Std() const { return (sq / n - Mean().cwiseProduct(Mean())).cwiseMax(0.0).cwiseSqrt(); }
+};
+
 /// Mean and per-axis standard deviation.
 void Stats(const std::deque<ImuSample>& w, bool gyro, Eigen::Vector3d* mean, Eigen::Vector3d* stddev) {
-  Eigen::Vector3d s = Eigen::Vector3d::Zero(), sq = Eigen::Vector3d::Zero();
-  for (const ImuSample& x : w) {
-    const Eigen::Vector3d v = gyro ? x.gyro : x.accel;
-    s += v;
-    sq += v.cwiseProduct(v);
-  }
-  const double n = static_cast<double>(w.size());
-  *mean = s / n;
-  *stddev = (sq / n - mean->cwiseProduct(*mean)).cwiseMax(0.0).cwiseSqrt();
+  Moments m;
+  for (const ImuSample& x : w) m.Add(gyro ? x.gyro : x.accel);
+  *mean = m.Mean();
+  *stddev = m.Std();
 }
 
 /// Per-axis standard deviation of the means of consecutive blocks of block_ns (from the first
 /// sample; the last, partial block left out unless it is the only one); block_ns 0: of the samples.
 Eigen::Vector3d BlockSpread(const std::deque<ImuSample>& w, bool gyro, int64_t block_ns) {
-  Eigen::Vector3d mean, stddev;
   if (block_ns <= 0) {
+    Eigen::Vector3d mean, stddev;
     Stats(w, gyro, &mean, &stddev);
     return stddev;
   }
-  std::vector<Eigen::Vector3d> means;
-  Eigen::Vector3d sum = Eigen::Vector3d::Zero();
-  int count = 0;
+  Moments blocks, block;
   int64_t block_end = w.front().t_ns + block_ns;
   for (const ImuSample& x : w) {
-    if (x.t_ns >= block_end && count > 0) {
-      means.push_back(sum / count);
-      sum.setZero();
-      count = 0;
+    if (x.t_ns >= block_end && block.n > 0) {
+      blocks.Add(block.Mean());
+      block = Moments();
       while (block_end <= x.t_ns) block_end += block_ns;
     }
-    sum += gyro ? x.gyro : x.accel;
-    ++count;
+    block.Add(gyro ? x.gyro : x.accel);
   }
-  if (means.empty() && count > 0) means.push_back(sum / count);
-  Eigen::Vector3d s = Eigen::Vector3d::Zero(), sq = Eigen::Vector3d::Zero();
-  for (const Eigen::Vector3d& m : means) {
-    s += m;
-    sq += m.cwiseProduct(m);
-  }
-  const double n = static_cast<double>(means.size());
-  mean = s / n;
-  return (sq / n - mean.cwiseProduct(mean)).cwiseMax(0.0).cwiseSqrt();
+  if (blocks.n == 0 && block.n > 0) blocks.Add(block.Mean());
+  return blocks.Std();
 }
 
 }  // namespace
