@@ -36,6 +36,10 @@ const std::vector<ImperfectionOption>& ImperfectionTable() {
       {"imu-bias-drift", "slow accelerometer bias drift N(0, this) m/s^2 (gyro / 20 rad/s)", &I::imu_bias_drift, 1.0},
       {"camera-exposure", "auto-exposure gain swinging +-this over 3-8 s", &I::camera_exposure, 0.9},
       {"camera-blur", "blur of up to this Gaussian sigma per frame (px)", &I::camera_blur_px, 10.0},
+      {"terrain", "uneven ground: heights within +-this (m), waves 8-40 m long; vehicles and walkers follow it", &I::terrain_amplitude, 2.0},
+      {"vegetation", "tree crowns and hedges as volumes of leaves, this many per m of ray (0: solid crowns)", &I::vegetation_density, 50.0},
+      {"cars", "this many cars 4 m beside the route, 3-8 m/s back and forth", &I::cars, 100.0},
+      {"people", "this many pedestrians 2-4 m beside the route, 1-1.6 m/s back and forth", &I::people, 200.0},
   };
   return table;
 }
@@ -81,7 +85,7 @@ ArgParser MakeParser() {
 bool ParseImperfections(const ArgParser& p, SimulatorOptions* o, std::string* error) {
   const std::string preset = p.Get("imperfections");
   if (preset == "realistic") {
-    o->imperfections = clic::sim::RealisticImperfections();
+    o->imperfections = clic::sim::RealisticImperfections(o->scene);
     if (p.Get("lidar-beam-error") == "0") o->lidar_beam_error_deg = 0.05;
   } else if (preset != "none") {
     *error = "--imperfections: '" + preset + "' is not none or realistic";

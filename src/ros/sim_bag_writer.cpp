@@ -31,7 +31,8 @@ void Put(uint8_t* dst, T value) {
 }
 
 /// Ouster OS1 (ouster_example 1.x driver): x y z _ intensity t reflectivity ring _ noise _ range,
-/// 48 bytes a point, organized rows = rings, missing returns all zero.
+/// 48 bytes a point, organized rows = rings, missing returns all zero. A labelled scan also has
+/// the ground truth "label" (uint8: 0 static, 1 vegetation, 2 moving) in the padding byte 27.
 void FillOuster(const sim::LidarScan& scan, sensor_msgs::PointCloud2* cloud) {
   AddField(cloud, "x", 0, PointField::FLOAT32);
   AddField(cloud, "y", 4, PointField::FLOAT32);
@@ -42,6 +43,7 @@ void FillOuster(const sim::LidarScan& scan, sensor_msgs::PointCloud2* cloud) {
   AddField(cloud, "ring", 26, PointField::UINT8);
   AddField(cloud, "noise", 28, PointField::UINT16);
   AddField(cloud, "range", 32, PointField::UINT32);
+  if (scan.labelled) AddField(cloud, "label", 27, PointField::UINT8);
   cloud->point_step = 48;
   cloud->height = scan.height;
   cloud->width = scan.width;
@@ -59,11 +61,13 @@ void FillOuster(const sim::LidarScan& scan, sensor_msgs::PointCloud2* cloud) {
     Put(d + 26, static_cast<uint8_t>(p.ring));
     Put(d + 28, p.ambient);
     Put(d + 32, p.range_mm);
+    if (scan.labelled) Put(d + 27, static_cast<uint8_t>(p.label));
   }
 }
 
 /// Velodyne (velodyne_pointcloud XYZIRT): packed x y z intensity ring(uint16) time(float32, s after
-/// the header stamp), 22 bytes a point, unorganized, no-returns dropped.
+/// the header stamp), 22 bytes a point, unorganized, no-returns dropped. A labelled scan has a
+/// 23rd byte, the ground truth "label" (uint8: 0 static, 1 vegetation, 2 moving).
 void FillVelodyne(const sim::LidarScan& scan, int64_t scan_stamp_true_ns, sensor_msgs::PointCloud2* cloud) {
   AddField(cloud, "x", 0, PointField::FLOAT32);
   AddField(cloud, "y", 4, PointField::FLOAT32);
@@ -71,7 +75,8 @@ void FillVelodyne(const sim::LidarScan& scan, int64_t scan_stamp_true_ns, sensor
   AddField(cloud, "intensity", 12, PointField::FLOAT32);
   AddField(cloud, "ring", 16, PointField::UINT16);
   AddField(cloud, "time", 18, PointField::FLOAT32);
-  cloud->point_step = 22;
+  if (scan.labelled) AddField(cloud, "label", 22, PointField::UINT8);
+  cloud->point_step = scan.labelled ? 23 : 22;
   cloud->height = 1;
   cloud->width = static_cast<uint32_t>(scan.points.size());
   cloud->is_dense = true;
@@ -85,6 +90,7 @@ void FillVelodyne(const sim::LidarScan& scan, int64_t scan_stamp_true_ns, sensor
     Put(d + 12, p.intensity);
     Put(d + 16, p.ring);
     Put(d + 18, static_cast<float>(NsToSec(p.t_ns - scan_stamp_true_ns)));
+    if (scan.labelled) Put(d + 22, static_cast<uint8_t>(p.label));
   }
 }
 

@@ -155,6 +155,7 @@ void CameraRenderer::RenderTile(const Scene& scene, const Tile& tile, const Eige
   const int w = frame->width;
   Ray ray;
   ray.origin = o;
+  ray.time = NsToSec(frame->t_ns);  // a global shutter
   SurfaceHit hit;
   for (int v = tile.v0; v < tile.v1; ++v) {
     for (int u = tile.u0; u < tile.u1; ++u) {

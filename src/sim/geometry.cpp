@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
+#include <random>
 
 namespace clic::sim {
 namespace {
@@ -122,6 +124,66 @@ bool IntersectSphere(const Primitive& s, const Ray& ray, double t_min, double t_
   return true;
 }
 
+/// The part (t0, t1) of the ray inside a box or a sphere; false if it misses.
+bool Chord(const Primitive& p, const Ray& ray, double* t0, double* t1) {
+  if (p.shape == Shape::kSphere) {
+    const Eigen::Vector3d o = ray.origin - p.center;
+    const double b = o.dot(ray.dir), disc = b * b - (o.squaredNorm() - p.radius * p.radius);
+    if (disc < 0.0) return false;
+    *t0 = -b - std::sqrt(disc);
+    *t1 = -b + std::sqrt(disc);
+    return true;
+  }
+  const Eigen::Vector3d o = p.rotation.transpose() * (ray.origin - p.center);
+  const Eigen::Vector3d d = p.rotation.transpose() * ray.dir;
+  *t0 = -std::numeric_limits<double>::infinity();
+  *t1 = std::numeric_limits<double>::infinity();
+  for (int k = 0; k < 3; ++k) {
+    if (std::abs(d[k]) < kParallel) {
+      if (std::abs(o[k]) > p.half[k]) return false;
+      continue;
+    }
+    double a = (-p.half[k] - o[k]) / d[k], b = (p.half[k] - o[k]) / d[k];
+    if (a > b) std::swap(a, b);
+    *t0 = std::max(*t0, a);
+    *t1 = std::min(*t1, b);
+  }
+  return *t0 <= *t1;
+}
+
+uint64_t Mix(uint64_t h, double v) {
+  uint64_t bits;
+  std::memcpy(&bits, &v, sizeof bits);
+  h ^= bits + 0x9e3779b97f4a7c15ULL + (h << 6) + (h >> 2);
+  h ^= h >> 31;
+  h *= 0xbf58476d1ce4e5b9ULL;
+  return h ^ (h >> 29);
+}
+
+/// A volume of scatterers: the free path is drawn from the ray and the volume, a uniform in (0, 1]
+/// from a hash of their numbers.
+bool IntersectScatter(const Primitive& p, const Ray& ray, double t_min, double t_max, SurfaceHit* hit) {
+  double t0, t1;
+  if (!Chord(p, ray, &t0, &t1)) return false;
+  t0 = std::max(t0, t_min);
+  t1 = std::min(t1, t_max);
+  if (t0 >= t1) return false;
+  uint64_t h = 0x2545f4914f6cdd1dULL;
+  for (int k = 0; k < 3; ++k) h = Mix(Mix(Mix(h, ray.origin[k]), ray.dir[k]), p.center[k]);
+  const double u = (static_cast<double>(h >> 11) + 1.0) * 0x1.0p-53;  // (0, 1]
+  const double t = t0 + -std::log(u) / p.scatter_density;
+  if (t >= t1) return false;
+  const Eigen::Vector3d x = ray.origin + t * ray.dir;
+  hit->t = t;
+  // A leaf faces anywhere: its normal is the ray's tilted by up to 60 degrees.
+  const Eigen::Vector3d a = ray.dir.unitOrthogonal(), b = ray.dir.cross(a);
+  const double phi = 2.0 * M_PI * static_cast<double>((h >> 3) & 0xffff) / 65536.0;
+  hit->normal = (-ray.dir + 1.7 * ((h >> 19) & 0xff) / 255.0 * (std::cos(phi) * a + std::sin(phi) * b)).normalized();
+  hit->uv = Eigen::Vector2d(x.x() + x.z(), x.y() - x.z());
+  hit->face = static_cast<int>((h >> 27) & 7);
+  return true;
+}
+
 }  // namespace
 
 Aabb Primitive::Bounds() const {
@@ -138,6 +200,7 @@ Aabb Primitive::Bounds() const {
 }
 
 bool Primitive::Intersect(const Ray& ray, double t_min, double t_max, SurfaceHit* hit) const {
+  if (scatter_density > 0.0) return IntersectScatter(*this, ray, t_min, t_max, hit);
   switch (shape) {
     case Shape::kBox: return IntersectBox(*this, ray, t_min, t_max, hit);
     case Shape::kCylinder: return IntersectCylinder(*this, ray, t_min, t_max, hit);
@@ -169,6 +232,91 @@ bool IntersectGround(const Ray& ray, double t_min, double t_max, SurfaceHit* hit
   const Eigen::Vector3d p = ray.origin + t * ray.dir;
   hit->t = t;
   hit->normal = FacingOrigin(Eigen::Vector3d::UnitZ(), ray);
+  hit->uv = p.head<2>();
+  hit->face = 0;
+  hit->primitive = -1;
+  return true;
+}
+
+Terrain::Terrain(std::vector<Wave> waves) : waves_(std::move(waves)) {
+  for (const Wave& w : waves_) {
+    max_height_ += std::abs(w.amplitude);
+    max_slope_ += std::abs(w.amplitude) * w.k.norm();
+  }
+}
+
+Terrain Terrain::Random(double amplitude, double min_wavelength, double max_wavelength, uint64_t seed) {
+  if (amplitude <= 0.0) return Terrain();
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  constexpr int kWaves = 6;
+  std::vector<Wave> waves(kWaves);
+  double sum = 0.0;
+  for (Wave& w : waves) {
+    // Log-uniform wavelengths; the longer waves carry more of the height, as on real ground.
+    const double lambda = min_wavelength * std::pow(max_wavelength / min_wavelength, u(rng));
+    const double dir = 2.0 * M_PI * u(rng);
+    w.k = 2.0 * M_PI / lambda * Eigen::Vector2d(std::cos(dir), std::sin(dir));
+    w.amplitude = lambda;
+    w.phase = 2.0 * M_PI * u(rng);
+    sum += lambda;
+  }
+  for (Wave& w : waves) w.amplitude *= amplitude / sum;
+  return Terrain(std::move(waves));
+}
+
+double Terrain::Height(const Eigen::Vector2d& xy) const {
+  double h = 0.0;
+  for (const Wave& w : waves_) h += w.amplitude * std::sin(w.k.dot(xy) + w.phase);
+  return h;
+}
+
+Eigen::Vector2d Terrain::Gradient(const Eigen::Vector2d& xy) const {
+  Eigen::Vector2d g = Eigen::Vector2d::Zero();
+  for (const Wave& w : waves_) g += w.amplitude * std::cos(w.k.dot(xy) + w.phase) * w.k;
+  return g;
+}
+
+Eigen::Vector3d Terrain::Normal(const Eigen::Vector2d& xy) const {
+  const Eigen::Vector2d g = Gradient(xy);
+  return Eigen::Vector3d(-g.x(), -g.y(), 1.0).normalized();
+}
+
+bool Terrain::Intersect(const Ray& ray, double t_min, double t_max, SurfaceHit* hit) const {
+  if (Flat()) return IntersectGround(ray, t_min, t_max, hit);
+  const Eigen::Vector3d& o = ray.origin;
+  const Eigen::Vector3d& d = ray.dir;
+  // Only the slab |z| <= max_height_ can hold the ground.
+  double t0 = t_min, t1 = t_max;
+  if (std::abs(d.z()) < kParallel) {
+    if (std::abs(o.z()) > max_height_) return false;
+  } else {
+    double a = (-max_height_ - o.z()) / d.z(), b = (max_height_ - o.z()) / d.z();
+    if (a > b) std::swap(a, b);
+    t0 = std::max(t0, a);
+    t1 = std::min(t1, b);
+  }
+  if (t0 >= t1) return false;
+  const auto g = [&](double t) { return o.z() + t * d.z() - Height((o + t * d).head<2>()); };
+  const double bound = std::abs(d.z()) + max_slope_ * d.head<2>().norm();  // >= |g'(t)|
+  double t = t0, gt = g(t);
+  if (gt < 0.0) return false;  // starting under the ground: it is seen from above only
+  constexpr double kNear = 1e-6;
+  for (int i = 0; i < 100000 && gt > kNear; ++i) {
+    t += gt / bound;
+    if (t >= t1) return false;
+    gt = g(t);
+  }
+  for (int i = 0; i < 4; ++i) {  // Newton from just above the root
+    const Eigen::Vector2d xy = (o + t * d).head<2>();
+    const double slope = d.z() - Gradient(xy).dot(d.head<2>());
+    if (std::abs(slope) < 1e-12) break;
+    t -= g(t) / slope;
+  }
+  if (t <= t_min || t >= t_max) return false;
+  const Eigen::Vector3d p = o + t * d;
+  hit->t = t;
+  hit->normal = FacingOrigin(Normal(p.head<2>()), ray);
   hit->uv = p.head<2>();
   hit->face = 0;
   hit->primitive = -1;

@@ -3,6 +3,7 @@
 #include <thread>
 
 #include "clic/common/assert.h"
+#include "clic/common/time.h"
 #include "clic/sim/sensors.h"
 
 namespace clic::sim {
@@ -36,7 +37,7 @@ double MixedPixel(const Scene& scene, const Ray& ray, double t, const LidarSpec&
   std::uniform_real_distribution<double> uniform(0.0, 1.0);
   const double phi = 2.0 * M_PI * uniform(rng), u = uniform(rng), mix = uniform(rng);
   const Eigen::Vector3d a = ray.dir.unitOrthogonal(), b = ray.dir.cross(a);
-  Ray edge = ray;
+  Ray edge = ray;  // same time
   edge.dir = (ray.dir + kBeamDivergence * (std::cos(phi) * a + std::sin(phi) * b)).normalized();
   SurfaceHit other;
   if (!scene.Intersect(edge, 1e-3, spec.max_range + 1.0, &other)) return t;  // the sky: no second peak
@@ -71,6 +72,7 @@ void CastColumn(const Scene& scene, const spline::CubicTrajectory& traj, const L
     Ray ray;
     ray.origin = T_w_l.translation();
     ray.dir = T_w_l.linear() * dir_fired;
+    ray.time = NsToSec(pt.t_ns);
     SurfaceHit hit;
     int& hint = (*hints)[l];
     const double ambient_noise = noise ? 5.0 * gauss(rng) : 0.0;
@@ -87,6 +89,7 @@ void CastColumn(const Scene& scene, const spline::CubicTrajectory& traj, const L
     if (range < spec.min_range || range > spec.max_range || dropped) continue;
     pt.p = (dir_l * range).cast<float>();
     pt.valid = true;
+    pt.label = hit.label;
     SetReturn(scene, hit, ray, range, spec.model, ambient_noise, &pt);
   }
 }
@@ -141,6 +144,7 @@ LidarScan CastLidarScan(const Scene& scene, const spline::CubicTrajectory& traj,
   scan.index = scan_index;
   scan.start_ns = start_ns;
   scan.end_ns = start_ns + period_ns;
+  scan.labelled = scene.HasLabels();
   std::vector<std::vector<LidarPoint>> columns(g.columns, std::vector<LidarPoint>(g.lasers));
   // Each laser's previous hit is the next column's first candidate (neighbouring rays).
   std::vector<std::vector<int>> hints(std::max(1, threads), std::vector<int>(g.lasers, -2));

@@ -118,19 +118,48 @@ int Scene::BuildNode(int first, int count, int depth) {
   return index;
 }
 
-bool Scene::Intersect(const Ray& ray, double t_min, double t_max, SurfaceHit* hit, int* hint) const {
+bool Scene::IntersectGroundOrMovers(const Ray& ray, double t_min, double t_max, SurfaceHit* hit) const {
   bool found = false;
   double best = t_max;
-  if (ground_material_ >= 0 && IntersectGround(ray, t_min, best, hit)) {
+  if (ground_material_ >= 0 && terrain_.Intersect(ray, t_min, best, hit)) {
     best = hit->t;
     found = true;
   }
-  if (hint && *hint >= 0 && prims_[*hint].Intersect(ray, t_min, best, hit)) {
+  SurfaceHit h;
+  for (size_t m = 0; m < movers_.size(); ++m) {
+    if (movers_[m].At(ray.time, terrain_).Intersect(ray, t_min, best, &h)) {
+      h.primitive = static_cast<int>(prims_.size() + m);
+      *hit = h;
+      best = h.t;
+      found = true;
+    }
+  }
+  return found;
+}
+
+void Scene::Label(SurfaceHit* hit) const {
+  if (hit->primitive >= static_cast<int>(prims_.size())) {
+    hit->label = HitLabel::kMoving;
+  } else if (hit->primitive >= 0 && prims_[hit->primitive].scatter_density > 0.0) {
+    hit->label = HitLabel::kVegetation;
+  } else {
+    hit->label = HitLabel::kStatic;
+  }
+}
+
+bool Scene::Intersect(const Ray& ray, double t_min, double t_max, SurfaceHit* hit, int* hint) const {
+  bool found = IntersectGroundOrMovers(ray, t_min, t_max, hit);
+  double best = found ? hit->t : t_max;
+  if (hint && *hint >= 0 && *hint < static_cast<int>(prims_.size()) && prims_[*hint].Intersect(ray, t_min, best, hit)) {
     hit->primitive = *hint;
     best = hit->t;
     found = true;
   }
-  if (nodes_.empty()) return found;
+  if (nodes_.empty()) {
+    if (found) Label(hit);
+    if (hint) *hint = found ? hit->primitive : -2;
+    return found;
+  }
   // A ray climbing above every solid (the sky) can stop at the top of the scene.
   if (ray.dir.z() > 1e-9) best = std::min(best, (bounds_.max.z() - ray.origin.z()) / ray.dir.z() + 1e-3);
   const SlabRay slab(ray);
@@ -177,18 +206,15 @@ bool Scene::Intersect(const Ray& ray, double t_min, double t_max, SurfaceHit* hi
       stack[top++] = {node.right, tr};
     }
   }
+  if (found) Label(hit);
   if (hint) *hint = found ? hit->primitive : -2;
   return found;
 }
 
 bool Scene::IntersectCandidates(const Ray& ray, double t_min, double t_max, const std::vector<int>& ids,
                                 const std::vector<double>& near, SurfaceHit* hit) const {
-  bool found = false;
-  double best = t_max;
-  if (ground_material_ >= 0 && IntersectGround(ray, t_min, best, hit)) {
-    best = hit->t;
-    found = true;
-  }
+  bool found = IntersectGroundOrMovers(ray, t_min, t_max, hit);
+  double best = found ? hit->t : t_max;
   SurfaceHit h;
   for (size_t i = 0; i < ids.size() && near[i] < best; ++i) {
     if (prims_[ids[i]].Intersect(ray, t_min, best, &h)) {
@@ -198,11 +224,66 @@ bool Scene::IntersectCandidates(const Ray& ray, double t_min, double t_max, cons
       found = true;
     }
   }
+  if (found) Label(hit);
   return found;
 }
 
 const Material& Scene::MaterialOf(const SurfaceHit& hit) const {
-  return materials_[hit.primitive < 0 ? ground_material_ : prims_[hit.primitive].material];
+  if (hit.primitive < 0) return materials_[ground_material_];
+  const size_t i = static_cast<size_t>(hit.primitive);
+  return materials_[i < prims_.size() ? prims_[i].material : movers_[i - prims_.size()].body.material];
+}
+
+void Scene::SetTerrain(const Terrain& terrain) {
+  terrain_ = terrain;
+  const double low = terrain.MaxHeight();
+  for (Primitive& p : prims_) {
+    if (std::abs(p.Bounds().min.z()) > 0.01 || p.scatter_density > 0.0) continue;  // not standing on the ground
+    if (p.shape == Shape::kBox && p.rotation.col(2).isApprox(Eigen::Vector3d::UnitZ())) {
+      p.half.z() += 0.5 * low;
+      p.center.z() -= 0.5 * low;
+    } else if (p.shape == Shape::kCylinder) {
+      p.half_height += 0.5 * low;
+      p.center.z() -= 0.5 * low;
+    }
+  }
+  Build();
+}
+
+void Scene::AddMover(Mover m) {
+  m.Prepare();
+  movers_.push_back(std::move(m));
+}
+
+bool Scene::HasLabels() const {
+  if (!movers_.empty()) return true;
+  for (const Primitive& p : prims_) {
+    if (p.scatter_density > 0.0) return true;
+  }
+  return false;
+}
+
+void Mover::Prepare() {
+  arc_.assign(1, 0.0);
+  for (size_t i = 1; i < path.size(); ++i) arc_.push_back(arc_.back() + (path[i] - path[i - 1]).norm());
+}
+
+Primitive Mover::At(double t, const Terrain& ground) const {
+  const double length = arc_.back();
+  double s = std::fmod(start + speed * t, 2.0 * length);
+  if (s < 0.0) s += 2.0 * length;
+  const bool back = s > length;
+  if (back) s = 2.0 * length - s;
+  const size_t i = std::min<size_t>(arc_.size() - 2, std::upper_bound(arc_.begin(), arc_.end(), s) - arc_.begin() - 1);
+  const double seg = std::max(1e-9, arc_[i + 1] - arc_[i]);
+  const Eigen::Vector2d dir = (path[i + 1] - path[i]) / seg;
+  const Eigen::Vector2d xy = path[i] + (s - arc_[i]) * dir;
+  const double yaw = std::atan2(back ? -dir.y() : dir.y(), back ? -dir.x() : dir.x());
+  const Eigen::Matrix3d R = Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  Primitive p = body;
+  p.center = Eigen::Vector3d(xy.x(), xy.y(), ground.Flat() ? 0.0 : ground.Height(xy)) + R * body.center;
+  p.rotation = R * body.rotation;
+  return p;
 }
 
 double Scene::Albedo(const SurfaceHit& hit, double footprint) const {
@@ -210,7 +291,8 @@ double Scene::Albedo(const SurfaceHit& hit, double footprint) const {
 }
 
 double Scene::DistanceToSurface(const Eigen::Vector3d& p) const {
-  double d = ground_material_ >= 0 ? std::abs(p.z()) : std::numeric_limits<double>::infinity();
+  double d = ground_material_ >= 0 ? std::abs(p.z() - (terrain_.Flat() ? 0.0 : terrain_.Height(p.head<2>())))
+                                   : std::numeric_limits<double>::infinity();
   for (const Primitive& prim : prims_) d = std::min(d, std::abs(prim.SignedDistance(p)));
   return d;
 }
@@ -224,7 +306,8 @@ std::string Scene::Summary() const {
   }
   std::ostringstream os;
   os << prims_.size() << " solids (" << boxes << " boxes, " << cylinders << " cylinders, " << spheres
-     << " spheres)" << (HasGround() ? " over a ground plane" : "");
+     << " spheres)" << (HasGround() ? (terrain_.Flat() ? " over a ground plane" : " over uneven ground") : "");
+  if (!movers_.empty()) os << ", " << movers_.size() << " moving";
   return os.str();
 }
 
@@ -306,7 +389,8 @@ class Builder {
     const int bark = NewMaterial(Uniform(0.25, 0.4), 0.3, 0.15, 0.2, 0.05);
     const int leaves = NewMaterial(Uniform(0.3, 0.5), 0.35, 0.35, 0.3, 0.1);
     const Primitive trunk = Cylinder(Eigen::Vector3d(xy.x(), xy.y(), 0.5 * trunk_h), trunk_r, 0.5 * trunk_h, bark);
-    const Primitive crown = Sphere(Eigen::Vector3d(xy.x(), xy.y(), trunk_h + 0.7 * crown_r), crown_r, leaves);
+    Primitive crown = Sphere(Eigen::Vector3d(xy.x(), xy.y(), trunk_h + 0.7 * crown_r), crown_r, leaves);
+    crown.scatter_density = o_.vegetation_density;
     if (TryAdd(trunk, clearance, min_horizontal)) TryAdd(crown, clearance, min_horizontal);
   }
 
@@ -324,6 +408,25 @@ class Builder {
   /// A random path point (for placing objects near the route).
   Eigen::Vector3d PathPoint() {
     return o_.path[std::uniform_int_distribution<size_t>(0, o_.path.size() - 1)(rng_)];
+  }
+
+  /// Vegetation on: n hedges (volumes of leaves, 0.8-1.4 m tall, 3-8 m long) beside the route,
+  /// 3-6 m from it and along it.
+  void Hedges(int n) {
+    if (o_.vegetation_density <= 0.0 || o_.path.size() < 2) return;
+    const int leaves = NewMaterial(0.35, 0.35, 0.3, 0.3, 0.08);
+    for (int i = 0; i < n; ++i) {
+      const size_t k = std::uniform_int_distribution<size_t>(0, o_.path.size() - 2)(rng_);
+      const Eigen::Vector2d q = o_.path[k].head<2>(), ahead = o_.path[k + 1].head<2>() - q;
+      if (ahead.norm() < 1e-6) continue;
+      const Eigen::Vector2d along = ahead.normalized(), side(-along.y(), along.x());
+      const double dist = Uniform(3.0, 6.0) * (Uniform(0.0, 1.0) < 0.5 ? -1.0 : 1.0);
+      const Eigen::Vector3d h(Uniform(1.5, 4.0), Uniform(0.4, 0.6), Uniform(0.4, 0.7));
+      const Eigen::Vector2d c = q + dist * side;
+      Primitive hedge = Box(Eigen::Vector3d(c.x(), c.y(), h.z()), h, std::atan2(along.y(), along.x()), leaves);
+      hedge.scatter_density = o_.vegetation_density;
+      TryAdd(hedge, 2.0);
+    }
   }
 
  private:
@@ -413,6 +516,7 @@ void BuildCampus(Builder& b, Scene* scene) {
     b.TryAdd(b.Box(p, h, b.Uniform(0, M_PI), b.NewMaterial(b.Uniform(0.3, 0.7), 0.4, car ? 0.4 : 0.3, 0.1, 0.05)), 2.5,
              0.0, true);
   }
+  b.Hedges(30);
 }
 
 /// Open field: only ground near the path; buildings and trees far away (beyond the LiDAR range).

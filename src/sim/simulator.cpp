@@ -28,6 +28,29 @@ int64_t FirstTick(int64_t t_ns, double rate_hz, double phase_s) {
   return k;
 }
 
+/// Ground motions on uneven ground: every pose is lifted by the ground's height; a vehicle's is
+/// also tilted with the ground's normal (a walker stays upright).
+void FollowTerrain(const Terrain& terrain, MotionKind kind, std::vector<spline::TimedPose>* poses) {
+  if (terrain.Flat() || kind == MotionKind::kDrone || kind == MotionKind::kDroneStraight) return;
+  const bool vehicle = kind == MotionKind::kVehicle || kind == MotionKind::kHairpin || kind == MotionKind::kStraight;
+  for (spline::TimedPose& p : *poses) {
+    const Eigen::Vector2d xy = p.p_w_b.head<2>();
+    p.p_w_b.z() += terrain.Height(xy);
+    if (vehicle) p.q_w_b = (Eigen::Quaterniond::FromTwoVectors(Eigen::Vector3d::UnitZ(), terrain.Normal(xy)) * p.q_w_b).normalized();
+  }
+}
+
+/// The route's points at least 1 m apart, each with its unit direction (for placing movers).
+std::vector<std::pair<Eigen::Vector2d, Eigen::Vector2d>> Route(const std::vector<spline::TimedPose>& platform) {
+  std::vector<Eigen::Vector2d> pts;
+  for (const spline::TimedPose& p : platform) {
+    if (pts.empty() || (p.p_w_b.head<2>() - pts.back()).norm() >= 1.0) pts.push_back(p.p_w_b.head<2>());
+  }
+  std::vector<std::pair<Eigen::Vector2d, Eigen::Vector2d>> route;
+  for (size_t i = 0; i + 1 < pts.size(); ++i) route.emplace_back(pts[i], (pts[i + 1] - pts[i]).normalized());
+  return route;
+}
+
 std::vector<spline::TimedPose> ImuPoses(const std::vector<spline::TimedPose>& platform, const Eigen::Isometry3d& T_p_i) {
   std::vector<spline::TimedPose> out = platform;
   const Eigen::Quaterniond q_p_i(T_p_i.linear());
@@ -58,8 +81,10 @@ bool Simulator::Init(const SimulatorOptions& options, std::string* error) {
   }
   MotionOptions motion = o_.motion;
   motion.seed = o_.seed;
-  const auto platform = GeneratePlatformMotion(motion, kPlatformRateHz, error);
+  auto platform = GeneratePlatformMotion(motion, kPlatformRateHz, error);
   if (platform.empty()) return false;
+  const Terrain terrain = Terrain::Random(o_.imperfections.terrain_amplitude, 8.0, 40.0, o_.seed * 0x94D049BB133111EBULL + 3);
+  FollowTerrain(terrain, o_.motion.kind, &platform);
   spline::FitOptions fit;
   fit.dt_ns = SecToNs(o_.truth_knot_dt);
   truth_ = spline::FitTrajectory(ImuPoses(platform, layout_.T_platform_imu), fit);
@@ -75,8 +100,11 @@ bool Simulator::Init(const SimulatorOptions& options, std::string* error) {
   scene.open_field_min_distance = o_.open_field_clearance > 0.0 ? o_.open_field_clearance : max_range + 10.0;
   scene.clearance = o_.scene == ScenePreset::kHall ? 1.2 : 2.5;
   for (size_t k = 0; k < platform.size(); k += 40) scene.path.push_back(platform[k].p_w_b);
+  scene.vegetation_density = o_.imperfections.vegetation_density;
   scene_ = BuildScene(scene, error);
   if (scene_.NumPrimitives() == 0 && !scene_.HasGround()) return false;
+  if (!terrain.Flat() && scene_.HasGround()) scene_.SetTerrain(terrain);
+  AddMovers(Route(platform));
   ApplyImperfections();
   std::mt19937_64 rng(o_.seed * 0x2545F4914F6CDD1DULL + 7);
   std::normal_distribution<double> n(0.0, 1.0);
@@ -95,8 +123,14 @@ bool Simulator::Init(const SimulatorOptions& options, std::string* error) {
   return true;
 }
 
-Imperfections RealisticImperfections() {
+Imperfections RealisticImperfections(ScenePreset scene) {
+  using S = ScenePreset;
   Imperfections i;
+  i.terrain_amplitude = scene == S::kCampus || scene == S::kOpenField || scene == S::kStreets ? 0.15 : 0.0;
+  i.vegetation_density = 2.0;
+  i.cars = scene == S::kCampus || scene == S::kStreets || scene == S::kTunnel || scene == S::kHighway ? 4 : 0;
+  i.people = scene == S::kHall || scene == S::kCampus || scene == S::kCorridor || scene == S::kStreets ||
+                     scene == S::kOpenField ? 6 : 0;
   i.lidar_range_noise_per_m = 0.001;
   i.lidar_beam_range_error = 0.01;
   i.lidar_mixed_pixels = 0.5;
@@ -158,6 +192,49 @@ void Simulator::ApplyImperfections() {
   imu_errors_.gyro_drift = im.imu_bias_drift / 20.0 * Eigen::Vector3d(n(rng), n(rng), n(rng));
   layout_.camera.exposure_swing = im.camera_exposure;
   layout_.camera.blur_px = im.camera_blur_px;
+}
+
+void Simulator::AddMovers(const std::vector<std::pair<Eigen::Vector2d, Eigen::Vector2d>>& route) {
+  const int cars = static_cast<int>(std::lround(o_.imperfections.cars));
+  const int people = static_cast<int>(std::lround(o_.imperfections.people));
+  if (route.size() < 2 || cars + people == 0) return;
+  std::mt19937_64 rng(o_.seed * 0xBF58476D1CE4E5B9ULL + 29);  // its own draws
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  const auto material = [&](double base) {
+    Material m;
+    m.seed = static_cast<uint32_t>(rng());
+    m.base = base;
+    m.cell_size = 0.3;
+    return scene_.AddMaterial(m);
+  };
+  for (int i = 0; i < cars; ++i) {
+    Mover car;
+    car.body.shape = Shape::kBox;
+    car.body.half = Eigen::Vector3d(2.2, 0.9, 0.7);
+    car.body.center = Eigen::Vector3d(0.0, 0.0, 0.85);
+    car.body.material = material(0.2 + 0.6 * u(rng));
+    const double side = i % 2 == 0 ? 4.0 : -4.0;
+    for (const auto& [p, dir] : route) car.path.push_back(p + side * Eigen::Vector2d(-dir.y(), dir.x()));
+    car.speed = 3.0 + 5.0 * u(rng);
+    car.start = 2.0 * u(rng) * static_cast<double>(route.size());  // about the route's length in m, twice
+    scene_.AddMover(std::move(car));
+  }
+  for (int i = 0; i < people; ++i) {
+    const auto& [p, dir] = route[std::min(route.size() - 1, static_cast<size_t>(u(rng) * route.size()))];
+    const Eigen::Vector2d side(-dir.y(), dir.x());
+    const Eigen::Vector2d c = p + (2.0 + 2.0 * u(rng)) * (u(rng) < 0.5 ? -1.0 : 1.0) * side;
+    const double half_length = 4.0 + 4.0 * u(rng);
+    Mover person;
+    person.body.shape = Shape::kCylinder;
+    person.body.radius = 0.25;
+    person.body.half_height = 0.87;
+    person.body.center = Eigen::Vector3d(0.0, 0.0, 0.87);
+    person.body.material = material(0.2 + 0.5 * u(rng));
+    person.path = {c - half_length * dir, c + half_length * dir};
+    person.speed = 1.0 + 0.6 * u(rng);
+    person.start = 4.0 * half_length * u(rng);
+    scene_.AddMover(std::move(person));
+  }
 }
 
 double Simulator::DurationS() const { return NsToSec(truth_->MaxTimeNs()); }

@@ -1,6 +1,6 @@
 #pragma once
-/// A seeded scene of textured solids over a textured ground plane, with a bounding-volume
-/// hierarchy for ray casting, and the four presets of the simulator.
+/// A seeded scene of textured solids over a textured ground (flat or uneven), with a
+/// bounding-volume hierarchy for ray casting, objects that move, and the presets of the simulator.
 #include <string>
 #include <vector>
 
@@ -8,6 +8,22 @@
 #include "clic/sim/texture.h"
 
 namespace clic::sim {
+
+/// A solid that moves: a car or a pedestrian going back and forth along a polyline on the
+/// ground at a constant speed, heading along it.
+struct Mover {
+  Primitive body;  ///< in the mover's frame: x ahead, z up, origin on the ground
+  std::vector<Eigen::Vector2d> path;  ///< at least two points
+  double speed = 1.0;  ///< m/s
+  double start = 0.0;  ///< distance travelled at t = 0 (m; beyond the path's length it is on its way back)
+  /// The body where it is at time t (s), standing on `ground`.
+  Primitive At(double t, const Terrain& ground) const;
+  /// Index the path once (after the path is set).
+  void Prepare();
+
+ private:
+  std::vector<double> arc_;  ///< cumulative length at each path point
+};
 
 class Scene {
  public:
@@ -17,6 +33,15 @@ class Scene {
   void Add(const Primitive& p);
   /// The ground plane z = 0 with a material (-1: no ground).
   void SetGround(int material) { ground_material_ = material; }
+  /// Makes the ground uneven; solids standing on it are lengthened down to its lowest point.
+  /// Rebuilds the hierarchy.
+  void SetTerrain(const Terrain& terrain);
+  const Terrain& GetTerrain() const { return terrain_; }
+  /// Adds a moving solid (its material must exist); each ray sees it where it is at ray.time.
+  void AddMover(Mover m);
+  const std::vector<Mover>& Movers() const { return movers_; }
+  /// True if some return can be other than static (vegetation or moving objects).
+  bool HasLabels() const;
   /// Builds the bounding-volume hierarchy.
   void Build();
 
@@ -34,7 +59,8 @@ class Scene {
   /// Albedo of a hit for a footprint (m).
   double Albedo(const SurfaceHit& hit, double footprint) const;
   const Material& MaterialOf(const SurfaceHit& hit) const;
-  /// Distance from p to the nearest surface (|signed distance|, ground included); for tests.
+  /// Distance from p to the nearest static surface (|signed distance|, the ground's measured
+  /// vertically; moving objects not included); for tests.
   double DistanceToSurface(const Eigen::Vector3d& p) const;
 
   size_t NumPrimitives() const { return prims_.size(); }
@@ -49,6 +75,8 @@ class Scene {
     int first = 0, count = 0;   // primitive range in order_ (leaf when count > 0)
   };
   int BuildNode(int first, int count, int depth);
+  bool IntersectGroundOrMovers(const Ray& ray, double t_min, double t_max, SurfaceHit* hit) const;
+  void Label(SurfaceHit* hit) const;
 
   std::vector<Material> materials_;
   std::vector<Primitive> prims_;
@@ -57,6 +85,8 @@ class Scene {
   std::vector<Eigen::Vector4d> spheres_;
   Aabb bounds_;
   int ground_material_ = -1;
+  Terrain terrain_;
+  std::vector<Mover> movers_;
 };
 
 /// kStreets: laid out for the hairpin motion (lanes y = 0 and y = -12), structures that repeat
@@ -76,6 +106,9 @@ struct SceneOptions {
   /// Open field only: solids stay at least this far (horizontally) from every path point, so a
   /// LiDAR with a shorter range sees only ground while the camera sees the solids far away.
   double open_field_min_distance = 110.0;
+  /// Vegetation (> 0): tree crowns are volumes of scatterers with this many leaves per metre of
+  /// ray, and hedges line the campus route.
+  double vegetation_density = 0.0;
 };
 
 /// Builds a preset scene around the path; returns an empty scene and sets *error on bad input.

@@ -70,6 +70,7 @@ struct LidarPoint {
   uint16_t ring = 0;
   int64_t t_ns = 0;  ///< true time of the return
   bool valid = false;
+  HitLabel label = HitLabel::kStatic;  ///< what the return came from
 };
 
 /// One revolution. Organized scans hold height x width points, row = ring, no-returns zeroed;
@@ -82,6 +83,7 @@ struct LidarScan {
   int width = 0;
   int height = 1;
   std::vector<LidarPoint> points;
+  bool labelled = false;  ///< the scene has returns other than static (vegetation, movers)
 };
 
 /// Casts one scan: every point from the sensor pose T_w_imu(t) T_imu_lidar at its own time t.

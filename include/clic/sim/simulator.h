@@ -4,6 +4,7 @@
 #include <functional>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "clic/sim/layout.h"
@@ -34,13 +35,25 @@ struct Imperfections {
   double imu_bias_drift = 0.0;
   double camera_exposure = 0.0;  ///< the gain swings by up to +-this over 3-8 s
   double camera_blur_px = 0.0;   ///< each frame blurred by a Gaussian of up to this sigma (px)
+  /// Uneven ground: a smooth heightfield within +-this (m), waves 8-40 m long; vehicles follow it
+  /// (height and tilt), walkers its height. Scenes with a ground only.
+  double terrain_amplitude = 0.0;
+  /// Vegetation: tree crowns (and hedges along the campus route) are volumes of leaves, this many
+  /// per metre of ray on average (0: solid crowns, no hedges).
+  double vegetation_density = 0.0;
+  /// Moving objects, seen by each ray at its own time: cars 4 m beside the route at 3-8 m/s, and
+  /// pedestrians 2-4 m beside it at 1-1.6 m/s, each going back and forth.
+  double cars = 0.0;
+  double people = 0.0;
 };
 
 /// The mix --imperfections realistic turns on: ranges noisier far away (2 cm + 1 mm/m), beams 1 cm
 /// and 0.05 degrees off, mixed returns at half the depth edges, vibration (a drone's motors 1 m/s^2,
 /// a vehicle's or a walker's 0.5 m/s^2), 0.2 % scale and 1 mrad misalignment errors, a bias drift
-/// of 0.02 m/s^2, exposure swinging +-25 %, blur up to 1 px.
-Imperfections RealisticImperfections();
+/// of 0.02 m/s^2, exposure swinging +-25 %, blur up to 1 px; crowns and hedges of 2 leaves per m;
+/// where the scene has them, uneven ground of +-0.15 m (campus, open field, streets), 4 cars
+/// (campus, streets, tunnel, highway) and 6 pedestrians (hall, campus, corridor, streets, open field).
+Imperfections RealisticImperfections(ScenePreset scene);
 
 struct SimulatorOptions {
   std::string layout = "viral";
@@ -116,6 +129,8 @@ class Simulator {
   bool Silent(const std::string& sensor, int64_t t_ns) const;
   /// Draws and sets the sensors' imperfections (o_.imperfections, o_.lidar_beam_error_deg).
   void ApplyImperfections();
+  /// The cars and pedestrians of o_.imperfections beside the route (points 1 m apart, directions).
+  void AddMovers(const std::vector<std::pair<Eigen::Vector2d, Eigen::Vector2d>>& route);
   void Chunk(int64_t begin_ns, int64_t end_ns, SimSink* sink);
 
   SimulatorOptions o_;
