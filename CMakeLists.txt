@@ -93,6 +93,7 @@ add_library(clic_core
   src/core/lidar/deskew.cpp
   src/core/lidar/feature_extractor.cpp
   src/core/lidar/global_map.cpp
+  src/core/lidar/free_space.cpp
   src/core/lidar/local_map.cpp
   src/core/spline/fit.cpp
   src/core/visual/camera_model.cpp

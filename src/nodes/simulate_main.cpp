@@ -9,7 +9,10 @@
 #include <iostream>
 #include <unistd.h>
 
+#include <Eigen/Geometry>
+
 #include "clic/common/cli.h"
+#include "clic/lidar/global_map.h"
 #include "clic/ros/sim_bag_writer.h"
 
 namespace {
@@ -79,6 +82,9 @@ ArgParser MakeParser() {
            std::string("0"));
   p.Option("threads", "worker threads for ray casting", std::string("2"));
   p.Option("start-stamp", "header stamp (s) of the first instant", std::string("1600000000"));
+  p.Option("check-map", "RUN: instead of simulating, score RUN/map.pcd (aligned by RUN/trajectory.tum to the "
+           "ground truth in --out) against the world of these options: the shares of points on static surfaces, "
+           "where moving objects went, and elsewhere (scripts/check_map)", std::string(""));
   return p;
 }
 
@@ -277,6 +283,69 @@ void WriteSummary(const clic::sim::Simulator& sim, const ArgParser& args, const 
   std::ofstream(path) << y.c_str() << "\n";
 }
 
+/// TUM file: time (s) -> pose.
+std::vector<std::pair<double, Eigen::Isometry3d>> ReadTum(const std::string& path) {
+  std::vector<std::pair<double, Eigen::Isometry3d>> out;
+  std::ifstream in(path);
+  std::string line;
+  while (std::getline(in, line)) {
+    if (line.empty() || line[0] == '#') continue;
+    double t, x, y, z, qx, qy, qz, qw;
+    if (std::sscanf(line.c_str(), "%lf %lf %lf %lf %lf %lf %lf %lf", &t, &x, &y, &z, &qx, &qy, &qz, &qw) != 8) continue;
+    Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+    T.linear() = Eigen::Quaterniond(qw, qx, qy, qz).normalized().toRotationMatrix();
+    T.translation() = Eigen::Vector3d(x, y, z);
+    out.emplace_back(t, T);
+  }
+  return out;
+}
+
+/// The map's points in the simulator's world: the estimate aligned to the truth (rigid, on the
+/// positions at the estimate's times), then each point classified.
+int CheckMap(const clic::sim::Simulator& sim, const std::filesystem::path& run, const std::filesystem::path& seq) {
+  std::vector<Eigen::Vector3f> points;
+  const std::string map_path = std::filesystem::exists(run / "map.pcd") ? (run / "map.pcd").string() : (run / "map_0.pcd").string();
+  if (!clic::lidar::ReadPcd(map_path, &points)) {
+    std::cerr << "clic_simulate: cannot read " << map_path << "\n";
+    return 1;
+  }
+  const auto est = ReadTum((run / "trajectory.tum").string());
+  const auto truth = ReadTum((seq / "ground_truth.tum").string());
+  if (est.size() < 10 || truth.size() < 10) {
+    std::cerr << "clic_simulate: too few poses in " << (run / "trajectory.tum") << " or " << (seq / "ground_truth.tum") << "\n";
+    return 1;
+  }
+  Eigen::Matrix3Xd src(3, est.size()), dst(3, est.size());
+  size_t j = 0;
+  for (size_t i = 0; i < est.size(); ++i) {
+    while (j + 1 < truth.size() && truth[j + 1].first <= est[i].first) ++j;
+    src.col(i) = est[i].second.translation();
+    dst.col(i) = truth[j].second.translation();
+  }
+  const Eigen::Matrix4d T_gt_est = Eigen::umeyama(src, dst, false);
+  const clic::sim::Scene& scene = sim.GetScene();
+  size_t on_static = 0, on_movers = 0, on_cars = 0;
+  for (const Eigen::Vector3f& pf : points) {
+    const Eigen::Vector3d p = (T_gt_est * pf.cast<double>().homogeneous()).head<3>();
+    if (scene.DistanceToSurface(p) <= 0.15) {
+      ++on_static;
+      continue;
+    }
+    for (const clic::sim::Mover& m : scene.Movers()) {
+      if (m.Sweeps(p, scene.GetTerrain(), 0.25)) {
+        ++on_movers;
+        on_cars += m.body.shape == clic::sim::Shape::kBox;
+        break;
+      }
+    }
+  }
+  const double n = std::max<size_t>(1, points.size());
+  std::printf("%s: %zu points: %.2f %% within 0.15 m of static surfaces, %.2f %% where moving objects went (cars %.2f %%), "
+              "%.2f %% elsewhere\n", map_path.c_str(), points.size(), 100.0 * on_static / n, 100.0 * on_movers / n, 100.0 * on_cars / n,
+              100.0 * (points.size() - on_static - on_movers) / n);
+  return 0;
+}
+
 int Run(const ArgParser& args) {
   SimulatorOptions options;
   std::string error;
@@ -291,6 +360,7 @@ int Run(const ArgParser& args) {
     return 1;
   }
   const std::filesystem::path out = args.Get("out");
+  if (!args.Get("check-map").empty()) return CheckMap(sim, args.Get("check-map"), out);
   std::filesystem::create_directories(out);
   std::cerr << "clic_simulate: " << options.layout << ", " << sim.GetScene().Summary() << ", " << sim.DurationS()
             << " s\n";

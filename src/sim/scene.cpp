@@ -268,6 +268,24 @@ void Mover::Prepare() {
   for (size_t i = 1; i < path.size(); ++i) arc_.push_back(arc_.back() + (path[i] - path[i - 1]).norm());
 }
 
+bool Mover::Sweeps(const Eigen::Vector3d& p, const Terrain& ground, double margin) const {
+  const Aabb b = body.Bounds();  // in its frame: x ahead, the half width is |y|
+  const double h = p.z() - (ground.Flat() ? 0.0 : ground.Height(p.head<2>()));
+  if (h < b.min.z() - margin || h > b.max.z() + margin) return false;
+  const double half_width = std::max(std::abs(b.min.y()), std::abs(b.max.y())) + margin;
+  const double half_length = std::max(std::abs(b.min.x()), std::abs(b.max.x())) + margin;
+  const Eigen::Vector2d q = p.head<2>();
+  for (size_t i = 0; i + 1 < path.size(); ++i) {
+    const Eigen::Vector2d a = path[i], d = path[i + 1] - a;
+    const double len = d.norm();
+    if (len < 1e-9) continue;
+    const Eigen::Vector2d u = d / len;
+    const double along = (q - a).dot(u), across = std::abs(u.x() * (q - a).y() - u.y() * (q - a).x());
+    if (across <= half_width && along >= -half_length && along <= len + half_length) return true;
+  }
+  return false;
+}
+
 Primitive Mover::At(double t, const Terrain& ground) const {
   const double length = arc_.back();
   double s = std::fmod(start + speed * t, 2.0 * length);
@@ -293,7 +311,10 @@ double Scene::Albedo(const SurfaceHit& hit, double footprint) const {
 double Scene::DistanceToSurface(const Eigen::Vector3d& p) const {
   double d = ground_material_ >= 0 ? std::abs(p.z() - (terrain_.Flat() ? 0.0 : terrain_.Height(p.head<2>())))
                                    : std::numeric_limits<double>::infinity();
-  for (const Primitive& prim : prims_) d = std::min(d, std::abs(prim.SignedDistance(p)));
+  for (const Primitive& prim : prims_) {
+    const double sd = prim.SignedDistance(p);
+    d = std::min(d, prim.scatter_density > 0.0 ? std::max(0.0, sd) : std::abs(sd));  // leaves fill their volume
+  }
   return d;
 }
 

@@ -29,6 +29,8 @@ class DegeneracyMonitor {
   std::optional<Eigen::Vector3d> Axis() const {
     return degenerate_ ? std::optional<Eigen::Vector3d>(axis_) : std::nullopt;
   }
+  /// A span is under way (it ends after 8 windows that constrain every direction).
+  bool InSpan() const { return open_; }
 
  private:
   double min_ratio_;

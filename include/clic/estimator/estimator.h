@@ -116,6 +116,8 @@ class Estimator {
   using NewKeyscan = estimator::NewKeyscan;
   /// The keyscans that entered the local map since the last call.
   std::vector<NewKeyscan> TakeNewKeyscans() { return mapper_.TakeNewKeyscans(); }
+  /// The keyscans still waiting for later views go to TakeNewKeyscans (at the end of a run).
+  void FlushKeyscans() { mapper_.FlushKeyscans(); }
   /// The most recent scan with final poses, deskewed into the world frame (each point with the
   /// pose at its own time), and its end time.
   const std::vector<Eigen::Vector3d>& LastScanWorld() const { return mapper_.LastScanWorld(); }

@@ -61,6 +61,10 @@ struct Timing {
   /// health.max_imu_gap_s, windows a LiDAR or the camera was silent in, scans and images dropped
   /// for a clock far off the IMU's.
   int64_t imu_gaps = 0, lidar_silent_windows = 0, camera_silent_windows = 0, clock_skew_drops = 0;
+  /// Moving objects (map.dynamic): keyscan points kept out of the local map as they lay in space
+  /// recent views saw through, map points taken out as a view saw through them, and the windows'
+  /// points refused a plane for the same reason.
+  int64_t dynamic_held_back = 0, dynamic_removed = 0, dynamic_window_points = 0;
   /// Windows whose LiDAR left a translation direction unconstrained (DegeneracyMonitor), and
   /// their spans: from the first window's begin to the last one's end, the weakest direction
   /// (world frame, as first seen) and the smallest information ratio met.

@@ -16,8 +16,10 @@ namespace clic::lidar {
 std::vector<Eigen::Vector3d> Deskew(const std::vector<LidarPoint>& points, const spline::CubicTrajectory& T_w_i,
                                     const Eigen::Isometry3d& T_i_l, int64_t t_ref_ns, size_t* clamped = nullptr);
 
-/// World-frame points, each transformed with the pose at its own time (clamped like Deskew).
+/// World-frame points, each transformed with the pose at its own time (clamped like Deskew);
+/// `origins` (optional) gets the LiDAR's origin at each point's time.
 std::vector<Eigen::Vector3d> ToWorld(const std::vector<LidarPoint>& points, const spline::CubicTrajectory& T_w_i,
-                                     const Eigen::Isometry3d& T_i_l, size_t* clamped = nullptr);
+                                     const Eigen::Isometry3d& T_i_l, size_t* clamped = nullptr,
+                                     std::vector<Eigen::Vector3d>* origins = nullptr);
 
 }  // namespace clic::lidar

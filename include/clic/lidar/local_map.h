@@ -5,11 +5,13 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 #include <cstdint>
+#include <functional>
 #include <optional>
 #include <unordered_map>
 #include <vector>
 
 #include "clic/common/option_table.h"
+#include "clic/lidar/free_space.h"
 
 namespace clic::lidar {
 
@@ -32,7 +34,9 @@ namespace clic::lidar {
   X(opt, double, max_neighbor_distance, 1.0, "m", x > 0, "... all within this of the query (at most a voxel) ...") \
   X(opt, double, plane_threshold, 0.1, "m", x > 0, "... and within this of the fitted plane ...")        \
   X(opt, double, min_plane_spread, 0.05, "", x >= 0 && x <= 1, "... and spread in 2-D: middle / largest eigenvalue of their scatter at least this ...") \
-  X(opt, double, max_plane_thickness, 0.03, "", x > 0 && x <= 1, "... and thin: smallest / middle eigenvalue at most this (1: off)")
+  X(opt, double, max_plane_thickness, 0.03, "", x > 0 && x <= 1, "... and thin: smallest / middle eigenvalue at most this (1: off) ...")  \
+  X(opt, int, check_neighbors, 5, "points", x >= 0 && x <= 11, "... and the next this many nearest map points (within max_neighbor_distance) within plane_threshold of it too, outside degenerate spans") \
+  X(opt, FreeSpaceOptions, dynamic, {}, "", true, "moving objects: points in space recent keyscans saw through stay out of the map and the factors")
 
 struct LocalMapOptions {
   CLIC_LOCAL_MAP_OPTIONS(CLIC_OPTION_MEMBER)
@@ -57,9 +61,12 @@ class LocalMap {
                   int sensor = 0);
   /// Drops voxels farther than the radius from p_w.
   void Prune(const Eigen::Vector3d& p_w);
+  /// Drops the points within `radius` of `center` for which `drop` is true; returns how many.
+  size_t RemoveWhere(const Eigen::Vector3d& center, double radius, const std::function<bool(const Eigen::Vector3d&)>& drop);
 
-  /// The plane through the k nearest map points of p_w, if they are close and planar.
-  std::optional<Plane> FindPlane(const Eigen::Vector3d& p_w) const;
+  /// The plane through the k nearest map points of p_w, if they are close and planar (and, with
+  /// check_neighbors, the next check_neighbors nearest lie on it too).
+  std::optional<Plane> FindPlane(const Eigen::Vector3d& p_w, bool check_neighbors = true) const;
 
   size_t NumPoints() const { return num_points_; }
   size_t NumVoxels() const { return voxels_.size(); }

@@ -20,6 +20,8 @@ struct Mover {
   Primitive At(double t, const Terrain& ground) const;
   /// Index the path once (after the path is set).
   void Prepare();
+  /// True if p is in the space the body sweeps (within `margin` of it at some time).
+  bool Sweeps(const Eigen::Vector3d& p, const Terrain& ground, double margin) const;
 
  private:
   std::vector<double> arc_;  ///< cumulative length at each path point
@@ -60,7 +62,7 @@ class Scene {
   double Albedo(const SurfaceHit& hit, double footprint) const;
   const Material& MaterialOf(const SurfaceHit& hit) const;
   /// Distance from p to the nearest static surface (|signed distance|, the ground's measured
-  /// vertically; moving objects not included); for tests.
+  /// vertically, 0 inside vegetation; moving objects not included); for tests.
   double DistanceToSurface(const Eigen::Vector3d& p) const;
 
   size_t NumPrimitives() const { return prims_.size(); }

@@ -234,6 +234,8 @@ void Estimator::UpdateMap(int64_t final_ns) {
     };
   }
   mapper_.Update(final_ns, *trajectory_, grid_.t0_ns, health_.AssociationOk(), to_loops);
+  timing_.dynamic_held_back = mapper_.HeldBack();
+  timing_.dynamic_removed = mapper_.Removed();
 }
 
 std::optional<Estimator::State> Estimator::LatestState() const {

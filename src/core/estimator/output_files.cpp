@@ -119,6 +119,8 @@ bool WriteTiming(const std::string& path, const Timing& timing, double wall_s, d
   out << "  \"faults\": {\"imu_gaps\": " << timing.imu_gaps << ", \"lidar_silent_windows\": " << timing.lidar_silent_windows
       << ", \"camera_silent_windows\": " << timing.camera_silent_windows
       << ", \"clock_skew_drops\": " << timing.clock_skew_drops << "},\n";
+  out << "  \"dynamic\": {\"held_back\": " << timing.dynamic_held_back << ", \"removed\": " << timing.dynamic_removed
+      << ", \"window_points\": " << timing.dynamic_window_points << "},\n";
   WriteDegeneracy(out, timing);
   out << "  \"resets\": [";
   for (size_t i = 0; i < timing.resets.size(); ++i) {

@@ -7,7 +7,7 @@
 namespace clic::estimator {
 
 ScanMapper::ScanMapper(const lidar::LocalMapOptions& options, const std::vector<Eigen::Isometry3d>& T_imu_lidar)
-    : o_(options), map_(std::make_unique<lidar::LocalMap>(options)) {
+    : o_(options), map_(std::make_unique<lidar::LocalMap>(options)), free_(options.dynamic) {
   // The extrinsic as the factors see it (a quaternion of its rotation and its translation).
   for (const Eigen::Isometry3d& T : T_imu_lidar) {
     T_i_l_.push_back(Eigen::Translation3d(T.translation()) * Eigen::Quaterniond(T.linear()));
@@ -29,21 +29,56 @@ void ScanMapper::Update(int64_t final_ns, const spline::CubicTrajectory& traject
     const auto end_pose = trajectory.PoseAt(std::max(scan.end_ns, t0_ns));
     if (end_pose) {
       const Eigen::Isometry3d T_w_i = Eigen::Translation3d(end_pose->p_w_b) * end_pose->q_w_b;
-      last_scan_w_ = lidar::ToWorld(scan.points, trajectory, T_i_l_[static_cast<size_t>(scan.lidar)]);
+      std::vector<Eigen::Vector3d> origins;
+      last_scan_w_ = lidar::ToWorld(scan.points, trajectory, T_i_l_[static_cast<size_t>(scan.lidar)], nullptr,
+                                    free_.Enabled() ? &origins : nullptr);
       last_scan_end_ns_ = scan.end_ns;
       if (add_keyscans && map_->IsKeyscan(scan.end_ns, T_w_i, scan.lidar)) {
-        map_->AddKeyscan(scan.end_ns, T_w_i, last_scan_w_, scan.lidar);
-        if (on_keyscan) on_keyscan(scan.end_ns, T_w_i, last_scan_w_);
+        std::vector<Eigen::Vector3d> kept = last_scan_w_;
+        if (free_.Enabled()) {
+          kept = free_.KeepOccupied(last_scan_w_);  // what arrived since the views
+          held_back_ += static_cast<int64_t>(last_scan_w_.size() - kept.size());
+          free_.Add(scan.end_ns, origins, last_scan_w_);
+          if (free_.NewestIsSpaced()) {  // every view_interval: what left the local map
+            const lidar::RangeView& view = free_.Newest();
+            removed_ += static_cast<int64_t>(map_->RemoveWhere(view.Origin(), o_.dynamic.max_range, [&](const Eigen::Vector3d& p) {
+              return view.SawThrough(p, o_.dynamic);
+            }));
+          }
+        }
+        map_->AddKeyscan(scan.end_ns, T_w_i, kept, scan.lidar);
+        if (on_keyscan) on_keyscan(scan.end_ns, T_w_i, kept);
         map_->Prune(T_w_i.translation());
-        if (new_keyscans_.size() < 64) new_keyscans_.push_back({scan.end_ns, T_w_i, last_scan_w_});  // bounded if nobody takes them
+        pending_.push_back({scan.end_ns, T_w_i, std::move(kept)});
+        // Judged by the views after it: what left its place since.
+        while (!pending_.empty() && (!free_.Enabled() || free_.Judged(pending_.front().t_ns))) {
+          NewKeyscan k = std::move(pending_.front());
+          pending_.pop_front();
+          k.points_w = free_.KeepOccupied(k.points_w, k.t_ns);
+          Emit(std::move(k));
+        }
       }
     }
     waiting_.pop_front();
   }
 }
 
+void ScanMapper::Emit(NewKeyscan k) {
+  if (new_keyscans_.size() < 64) new_keyscans_.push_back(std::move(k));  // bounded if nobody takes them
+}
+
+void ScanMapper::FlushKeyscans() {
+  while (!pending_.empty()) {
+    NewKeyscan k = std::move(pending_.front());
+    pending_.pop_front();
+    k.points_w = free_.KeepOccupied(k.points_w, k.t_ns);
+    Emit(std::move(k));
+  }
+}
+
 lidar::LocalMap& ScanMapper::ResetMap() {
   map_ = std::make_unique<lidar::LocalMap>(o_);
+  free_.Clear();  // its views are where the trajectory was before the rebuild
   return *map_;
 }
 

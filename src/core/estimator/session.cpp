@@ -162,6 +162,7 @@ void Session::StartOver(const std::string& cause, const std::string& what, int64
   // The poses final before the divergence (or every pose, when time went back) are kept.
   run_.writer->Write(est.TakeFinalPoses());
   if (time_jump) run_.writer->Write(est.TakeRemainingPoses());
+  est.FlushKeyscans();
   AddKeyscans(&run_);
   CorrectMap(&run_);  // (the next estimator's corrections are its own keyscans')
   Timing::Reset reset{t_ns, cause, what, false};
@@ -409,6 +410,9 @@ Timing Session::MergedTimings() const {
     t.lidar_silent_windows += e.lidar_silent_windows;
     t.camera_silent_windows += e.camera_silent_windows;
     t.clock_skew_drops += e.clock_skew_drops;
+    t.dynamic_held_back += e.dynamic_held_back;
+    t.dynamic_removed += e.dynamic_removed;
+    t.dynamic_window_points += e.dynamic_window_points;
     t.first_run_windows += e.first_run_windows;
     t.degenerate_windows += e.degenerate_windows;
     t.min_translation_ratio = std::min(t.min_translation_ratio, e.min_translation_ratio);
@@ -465,6 +469,7 @@ void Session::Finish(double processing_s) {
     if (!corrected.Ok()) log_.Error("cannot write ", PathIn(o_.out_dir, "trajectory_loop.tum"));
     if (!WriteLoops(PathIn(o_.out_dir, "loops.csv"), est.Timings())) log_.Error("cannot write ", PathIn(o_.out_dir, "loops.csv"));
   }
+  est.FlushKeyscans();
   AddKeyscans(&run_);
   const Timing timing = MergedTimings();
   WriteTiming(PathIn(o_.out_dir, "timing.json"), timing, processing_s, DataSeconds());

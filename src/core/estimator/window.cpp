@@ -122,6 +122,7 @@ void Estimator::Solve(int64_t w) {
   }
   timing_.windows++;
   timing_.lidar_factors += win.num_associated;
+  timing_.dynamic_window_points += win.num_in_free_space;
   timing_.imu_factors += static_cast<int64_t>(win.imu.size());
 }
 
@@ -406,6 +407,7 @@ void Estimator::Associate(Window* win) const {
   win->lidar.clear();
   win->lidar_owned.clear();
   win->num_associated = 0;
+  win->num_in_free_space = 0;
   const lidar::LocalMap& map = mapper_.Map();
   if (map.Empty()) return;
   const double inv_dt = InvKnotDt();
@@ -417,6 +419,10 @@ void Estimator::Associate(Window* win) const {
   };
   std::vector<Match> matches;
   lidar::PlaneInformation information;
+  // Outside degenerate spans the next neighbours check each plane (map.check_neighbors: leaves
+  // fit chance planes); inside them the few structures along the axis are small faces whose next
+  // neighbours lie on the faces beside them (in the LVI tunnel the check doubled CLIO's drift).
+  const bool check_neighbors = !degeneracy_.InSpan();
   for (const auto& [lidar, pt] : win->points) {
     const auto sp = traj.Locate(pt.t_ns);
     if (!sp) continue;
@@ -424,8 +430,12 @@ void Estimator::Associate(Window* win) const {
     const Eigen::Vector3d p = traj.PositionSegment(*sp).Position();
     const Eigen::Vector3d p_l = pt.p.cast<double>();
     const Eigen::Vector3d p_w = p + q * (extrinsics_[lidar].q * p_l + extrinsics_[lidar].t);
-    const auto plane = map.FindPlane(p_w);
+    const auto plane = map.FindPlane(p_w, check_neighbors);
     if (!plane) continue;
+    if (mapper_.InFreeSpace(p_w)) {  // a moving object's point: not the map's surface
+      ++win->num_in_free_space;
+      continue;
+    }
     matches.push_back({{lidar, sp->segment}, {p_l, plane->normal, plane->d, sp->u}, p_w});
     information.Add(p_w - p, plane->normal);
   }

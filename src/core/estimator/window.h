@@ -59,6 +59,7 @@ struct Window {
   bool solver_failed = false;  ///< a solve ended in FAILURE or with an unusable solution
   std::string solver_message;  ///< Ceres' account of it
   int64_t num_associated = 0;  ///< points with a plane in the last association
+  int64_t num_in_free_space = 0;  ///< of the others: in the newest views' free space (moving objects)
   lidar::Localizability localizability;  ///< what those points' planes say about the pose
   /// Whether the time offsets are states in this window: after their delay (EstimatesTimeOffset)
   /// and with motion enough to tell them (TimeOffsetInformation).

@@ -5,8 +5,9 @@
 namespace clic::lidar {
 
 std::vector<Eigen::Vector3d> ToWorld(const std::vector<LidarPoint>& points, const spline::CubicTrajectory& T_w_i,
-                                     const Eigen::Isometry3d& T_i_l, size_t* clamped) {
+                                     const Eigen::Isometry3d& T_i_l, size_t* clamped, std::vector<Eigen::Vector3d>* origins) {
   std::vector<Eigen::Vector3d> out;
+  if (origins) origins->clear();
   if (!T_w_i.Valid()) return out;
   out.reserve(points.size());
   size_t n_clamped = 0;
@@ -15,6 +16,7 @@ std::vector<Eigen::Vector3d> ToWorld(const std::vector<LidarPoint>& points, cons
     n_clamped += t != p.t_ns;
     const spline::Pose pose = *T_w_i.PoseAt(t);
     out.push_back(pose.p_w_b + pose.q_w_b * (T_i_l * p.p.cast<double>()));
+    if (origins) origins->push_back(pose.p_w_b + pose.q_w_b * T_i_l.translation());
   }
   if (clamped) *clamped = n_clamped;
   return out;

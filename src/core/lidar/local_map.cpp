@@ -65,9 +65,32 @@ void LocalMap::Prune(const Eigen::Vector3d& p_w) {
   }
 }
 
-std::optional<Plane> LocalMap::FindPlane(const Eigen::Vector3d& p_w) const {
+size_t LocalMap::RemoveWhere(const Eigen::Vector3d& center, double radius,
+                             const std::function<bool(const Eigen::Vector3d&)>& drop) {
+  const double reach = radius + std::sqrt(3.0) * o_.voxel;  // a voxel's first point to its farthest
+  size_t removed = 0;
+  for (auto it = voxels_.begin(); it != voxels_.end();) {
+    std::vector<Eigen::Vector3f>& pts = it->second;
+    if (!pts.empty() && (pts.front().cast<double>() - center).squaredNorm() <= reach * reach) {
+      const size_t before = pts.size();
+      pts.erase(std::remove_if(pts.begin(), pts.end(), [&](const Eigen::Vector3f& p) { return drop(p.cast<double>()); }),
+                pts.end());
+      removed += before - pts.size();
+    }
+    if (pts.empty()) {
+      it = voxels_.erase(it);
+    } else {
+      ++it;
+    }
+  }
+  num_points_ -= removed;
+  return removed;
+}
+
+std::optional<Plane> LocalMap::FindPlane(const Eigen::Vector3d& p_w, bool check_neighbors) const {
   const int k = std::min(o_.knn, kMaxKnn);
-  // The k nearest points among the 27 voxels around the query (insertion into a sorted array).
+  const int n = std::min(k + (check_neighbors ? o_.check_neighbors : 0), kMaxKnn);  // the k fit, the rest check it
+  // The n nearest points among the voxels around the query (insertion into a sorted array).
   std::pair<float, Eigen::Vector3f> best[kMaxKnn + 1];
   int found = 0;
   const Eigen::Vector3f q = p_w.cast<float>();
@@ -84,8 +107,8 @@ std::optional<Plane> LocalMap::FindPlane(const Eigen::Vector3d& p_w) const {
         if (it == voxels_.end()) continue;
         for (const Eigen::Vector3f& p : it->second) {
           const float d = (p - q).squaredNorm();
-          if (found == k && d >= best[k - 1].first) continue;
-          int i = found < k ? found++ : k - 1;
+          if (found == n && d >= best[n - 1].first) continue;
+          int i = found < n ? found++ : n - 1;
           while (i > 0 && best[i - 1].first > d) {
             best[i] = best[i - 1];
             --i;
@@ -113,6 +136,11 @@ std::optional<Plane> LocalMap::FindPlane(const Eigen::Vector3d& p_w) const {
   plane.normal = es.eigenvectors().col(0).normalized();  // smallest eigenvalue
   plane.d = -plane.normal.dot(c);
   for (int i = 0; i < k; ++i) {
+    if (std::abs(plane.normal.dot(best[i].second.cast<double>()) + plane.d) > o_.plane_threshold) return std::nullopt;
+  }
+  // The next nearest points lie on it too: a chance fit among scattered points (leaves) does not
+  // extend beyond its five.
+  for (int i = k; i < found && best[i].first <= max_sq; ++i) {
     if (std::abs(plane.normal.dot(best[i].second.cast<double>()) + plane.d) > o_.plane_threshold) return std::nullopt;
   }
   return plane;

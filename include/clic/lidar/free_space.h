@@ -1,0 +1,95 @@
+#pragma once
+/// Free space seen by recent keyscans, to keep moving objects out of the map and the factors.
+///
+/// A keyscan's view remembers, for each direction from its sensor's origin, how far its rays
+/// went. A point lies in space a view saw through when the view's rays passing within a few
+/// centimetres of it all returned from well beyond it: nothing was there when the view was taken
+/// (one ray stopping at it means it was seen there: the points near an object's outline as the
+/// view sees it stay). A point of a new scan in such space is something that arrived (a car, a person); a map
+/// point in the free space of a new view is something that left. Static surfaces are not, except
+/// within the margin's rounding: the margin grows with the range and, for points below the sensor,
+/// with how grazing the ray's path over the ground is (how far a ray passing a few centimetres
+/// off a ground point goes on before it meets the ground).
+#include <Eigen/Core>
+#include <cstdint>
+#include <deque>
+#include <limits>
+#include <memory>
+#include <vector>
+
+#include "clic/common/option_table.h"
+
+namespace clic::lidar {
+
+#define CLIC_FREE_SPACE_OPTIONS(X)                                                                          \
+  X(opt, int, views, 8, "views", x >= 0 && x <= 64, "this many keyscans' views, view_interval apart, and the newest judge each point (0: moving objects are not removed)") \
+  X(opt, double, view_interval, 0.5, "s", x >= 0, "time between the kept views (a car passing slowly needs seconds to leave its place)") \
+  X(opt, double, max_range, 40.0, "m", x > 0, "points farther than this from a view's origin are not judged by it") \
+  X(opt, double, margin, 0.3, "m", x >= 0, "a point is in a view's free space if every ray of it passing near returned from this much beyond it ...") \
+  X(opt, double, margin_per_m, 0.02, "m/m", x >= 0, "... plus this per metre of range (and, below or above the sensor, what a ray grazing the ground or a ceiling adds) ...")            \
+  X(opt, double, max_offset, 0.1, "m", x > 0, "... where near is within this (plus 0.3 % of the range); with no ray near, the view does not judge it")
+
+struct FreeSpaceOptions {
+  CLIC_FREE_SPACE_OPTIONS(CLIC_OPTION_MEMBER)
+  CLIC_OPTION_VISITOR(CLIC_FREE_SPACE_OPTIONS)
+};
+
+/// What one keyscan saw: each return with the sensor's origin when it was taken (the sensor
+/// moves during a sweep), binned by its direction from the sweep's middle origin (world-aligned
+/// azimuth and elevation, half a degree each).
+class RangeView {
+ public:
+  /// origins[i]: the sensor's origin when points_w[i] was measured.
+  RangeView(const std::vector<Eigen::Vector3d>& origins, const std::vector<Eigen::Vector3d>& points_w);
+  /// True if p lay in space this view saw through (the class comment).
+  bool SawThrough(const Eigen::Vector3d& p, const FreeSpaceOptions& o) const;
+  const Eigen::Vector3d& Origin() const { return origin_; }
+
+ private:
+  struct Ray {
+    Eigen::Vector3f from;  ///< its origin, relative to origin_
+    Eigen::Vector3f dir;   ///< unit
+    float range;
+  };
+  static int Bin(const Eigen::Vector3d& dir);
+  Eigen::Vector3d origin_;
+  std::vector<uint32_t> start_;  ///< rays_[start_[b] .. start_[b + 1]) fall in bin b
+  std::vector<Ray> rays_;
+};
+
+/// The views of the newest keyscan and of `views` earlier ones, view_interval apart.
+class FreeSpace {
+ public:
+  static constexpr int64_t kAll = std::numeric_limits<int64_t>::min();
+  explicit FreeSpace(const FreeSpaceOptions& o = {}) : o_(o) {}
+  bool Enabled() const { return o_.views > 0; }
+  /// Adds the view of a keyscan ending at t_ns (origins as for RangeView).
+  void Add(int64_t t_ns, const std::vector<Eigen::Vector3d>& origins, const std::vector<Eigen::Vector3d>& points_w);
+  /// True if one of the views taken after after_ns saw through p; `newest` > 0 looks at that many
+  /// of them only, the newest first (a point that just arrived is in the newest views' free space).
+  bool Free(const Eigen::Vector3d& p, int64_t after_ns = kAll, int newest = 0) const;
+  /// The points not in the free space of those views.
+  std::vector<Eigen::Vector3d> KeepOccupied(const std::vector<Eigen::Vector3d>& points_w, int64_t after_ns = kAll,
+                                            int newest = 0) const;
+  /// True if the newest view is also a spaced one (view_interval after the one before).
+  bool NewestIsSpaced() const { return newest_ && !spaced_.empty() && spaced_.back().view == newest_; }
+  /// True once `views` spaced views were taken after t_ns: a keyscan of then has been judged by
+  /// all the later views it will be.
+  bool Judged(int64_t t_ns) const;
+  /// The newest view (Add must have been called).
+  const RangeView& Newest() const { return *newest_; }
+  const FreeSpaceOptions& Options() const { return o_; }
+  void Clear();
+
+ private:
+  struct Timed {
+    int64_t t_ns;
+    std::shared_ptr<const RangeView> view;
+  };
+  FreeSpaceOptions o_;
+  std::deque<Timed> spaced_;  ///< at most `views`, view_interval apart
+  std::shared_ptr<const RangeView> newest_;
+  int64_t newest_ns_ = 0;
+};
+
+}  // namespace clic::lidar

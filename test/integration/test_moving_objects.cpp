@@ -1,0 +1,115 @@
+// Moving objects (map.dynamic), in memory (simulator -> core): a campus drive with cars and
+// pedestrians beside the route; what the keyscans hand to the saved map, and the local map, with
+// and without the free-space check. Points are judged against the simulated world: on a static
+// surface, or where a mover went.
+#include <gtest/gtest.h>
+
+#include <string>
+#include <vector>
+
+#include "clic/common/config.h"
+#include "clic/estimator/estimator.h"
+#include "clic/estimator/options_io.h"
+#include "clic/sim/simulator.h"
+#include "support/sim_feeder.h"
+
+namespace clic {
+namespace {
+
+struct Outcome {
+  double saved_share = 0.0;  ///< of the points handed to the saved map (judged keyscans), where movers went
+  double local_share = 0.0;  ///< of the final local map's
+  size_t saved_points = 0;
+  double ape = 0.0;
+  estimator::Timing timing;
+};
+
+Outcome Drive(bool remove_dynamic) {
+  sim::SimulatorOptions o;
+  o.layout = "lvi";
+  o.scene = sim::ScenePreset::kCampus;
+  o.motion.kind = sim::MotionKind::kVehicle;
+  o.motion.duration_s = 16.0;
+  o.camera = false;
+  o.seed = 4;
+  o.imperfections.cars = 4;
+  o.imperfections.people = 6;
+  sim::Simulator sim;
+  std::string error;
+  EXPECT_TRUE(sim.Init(o, &error)) << error;
+  Config cfg = Config::FromFile(std::string(CLIC_SOURCE_DIR) + "/config/lvi/clio.yaml");
+  if (!remove_dynamic) cfg.ApplyOverrides({"map.dynamic.views=0"});
+  estimator::Estimator est(estimator::LoadEstimatorOptions(cfg), Logger(nullptr, LogLevel::kWarn));
+  test::Feeder feeder(&est, o.start_stamp_ns);
+  std::vector<Eigen::Vector3d> saved;
+  struct Taker : sim::SimSink {  // the feeder, taking the keyscans for the saved map as they come
+    test::Feeder* f;
+    estimator::Estimator* e;
+    std::vector<Eigen::Vector3d>* out;
+    void Take() {
+      for (const auto& k : e->TakeNewKeyscans()) out->insert(out->end(), k.points_w.begin(), k.points_w.end());
+    }
+    void Imu(const sim::ImuSample& s, int64_t a, int64_t b) override { f->Imu(s, a, b); }
+    void Lidar(const sim::LidarScan& s, int64_t a, int64_t b) override { f->Lidar(s, a, b); Take(); }
+    void Image(const sim::ImageFrame&, int64_t, int64_t) override {}
+    void Prism(const Eigen::Vector3d&, int64_t, int64_t) override {}
+  } taker;
+  taker.f = &feeder;
+  taker.e = &est;
+  taker.out = &saved;
+  sim.Run(&taker);
+  taker.Take();  // the keyscans judged by every later view (FlushKeyscans would hand over the
+                 // last few seconds' too, judged by the views there are)
+  for (const auto& p : est.TakeRemainingPoses()) feeder.poses.push_back(p);
+  Outcome r;
+  r.timing = est.Timings();
+  EXPECT_GT(feeder.poses.size(), 100u);
+  // The estimator's world in the simulator's, from the first pose.
+  const auto g0 = sim.GroundTruth().PoseAt(feeder.poses.front().t_ns - o.start_stamp_ns);
+  const Eigen::Quaterniond q = g0->q_w_b * feeder.poses.front().q_w_b.conjugate();
+  const Eigen::Vector3d t = g0->p_w_b - q * feeder.poses.front().p_w_b;
+  const sim::Scene& scene = sim.GetScene();
+  const auto share = [&](const std::vector<Eigen::Vector3d>& points) {
+    size_t moving = 0;
+    for (const Eigen::Vector3d& p_est : points) {
+      const Eigen::Vector3d p = q * p_est + t;
+      if (scene.DistanceToSurface(p) <= 0.15) continue;
+      for (const sim::Mover& m : scene.Movers()) {
+        if (m.Sweeps(p, scene.GetTerrain(), 0.25)) {
+          ++moving;
+          break;
+        }
+      }
+    }
+    return static_cast<double>(moving) / std::max<size_t>(1, points.size());
+  };
+  r.saved_points = saved.size();
+  r.saved_share = share(saved);
+  std::vector<Eigen::Vector3d> local;
+  for (const Eigen::Vector3f& p : est.Map().Points()) local.push_back(p.cast<double>());
+  r.local_share = share(local);
+  r.ape = test::Ape(feeder.poses, sim.GroundTruth(), o.start_stamp_ns);
+  return r;
+}
+
+TEST(MovingObjects, CarsAndPedestriansStayOutOfTheMaps) {
+  const Outcome off = Drive(false), on = Drive(true);
+  RecordProperty("saved_share_off", ::testing::PrintToString(off.saved_share));
+  RecordProperty("saved_share_on", ::testing::PrintToString(on.saved_share));
+  RecordProperty("local_share_off", ::testing::PrintToString(off.local_share));
+  RecordProperty("local_share_on", ::testing::PrintToString(on.local_share));
+  RecordProperty("ape_off", ::testing::PrintToString(off.ape));
+  RecordProperty("ape_on", ::testing::PrintToString(on.ape));
+  // Without the check the movers' trails are in both maps; with it under 1 % of the saved map.
+  EXPECT_GT(off.saved_share, 0.02);
+  EXPECT_LT(on.saved_share, 0.01);
+  EXPECT_LT(on.local_share, 0.5 * off.local_share);
+  // Static structure stays: the saved map loses little beyond the movers' points.
+  EXPECT_GT(static_cast<double>(on.saved_points), (1.0 - off.saved_share - 0.03) * static_cast<double>(off.saved_points));
+  EXPECT_GT(on.timing.dynamic_held_back + on.timing.dynamic_removed, 0);
+  EXPECT_EQ(off.timing.dynamic_held_back + off.timing.dynamic_removed + off.timing.dynamic_window_points, 0);
+  EXPECT_LT(on.ape, 1.2 * off.ape + 0.002);
+}
+
+}  // namespace
+}  // namespace clic

@@ -1,0 +1,130 @@
+// Free space of keyscan views (moving objects) and plane fits in vegetation, on simulated scans
+// whose returns the simulator labels (static, vegetation, moving).
+#include "clic/lidar/free_space.h"
+
+#include <gtest/gtest.h>
+
+#include "clic/common/time.h"
+#include "clic/lidar/local_map.h"
+#include "clic/sim/simulator.h"
+
+namespace clic::lidar {
+namespace {
+
+/// A scan in the world (the truth's pose at each point's time), with the LiDAR's origin then.
+struct WorldScan {
+  std::vector<Eigen::Vector3d> points, origins;
+  std::vector<sim::HitLabel> labels;
+};
+
+WorldScan Cast(const sim::Simulator& s, double t_s) {
+  const sim::LidarSpec& spec = s.Layout().lidars[0];
+  const sim::LidarScan scan = sim::CastLidarScan(s.GetScene(), s.GroundTruth(), spec, 0, std::llround(t_s * 10), SecToNs(t_s),
+                                                 7, true, 2);
+  WorldScan w;
+  for (const sim::LidarPoint& pt : scan.points) {
+    if (!pt.valid) continue;
+    const spline::Pose pose = *s.GroundTruth().PoseAt(pt.t_ns);
+    const Eigen::Isometry3d T_w_l = Eigen::Translation3d(pose.p_w_b) * pose.q_w_b * spec.T_imu_lidar;
+    w.points.push_back(T_w_l * pt.p.cast<double>());
+    w.origins.push_back(T_w_l.translation());
+    w.labels.push_back(pt.label);
+  }
+  return w;
+}
+
+sim::Simulator Campus(double cars, double people, double vegetation) {
+  sim::SimulatorOptions o;
+  o.layout = "lvi";
+  o.scene = sim::ScenePreset::kCampus;
+  o.motion.kind = sim::MotionKind::kVehicle;
+  o.motion.duration_s = 14.0;
+  o.camera = false;
+  o.seed = 3;
+  o.imperfections.cars = cars;
+  o.imperfections.people = people;
+  o.imperfections.vegetation_density = vegetation;
+  sim::Simulator s;
+  std::string error;
+  EXPECT_TRUE(s.Init(o, &error)) << error;
+  return s;
+}
+
+/// Share of a scan's moving and static returns in the free space of views taken at `view_times`.
+std::pair<double, double> FreeShares(const sim::Simulator& s, double scan_t, const std::vector<double>& view_times) {
+  FreeSpaceOptions o;
+  o.views = static_cast<int>(view_times.size());
+  o.view_interval = 0.0;
+  FreeSpace space(o);
+  for (double t : view_times) {
+    const WorldScan v = Cast(s, t);
+    space.Add(SecToNs(t), v.origins, v.points);
+  }
+  const WorldScan w = Cast(s, scan_t);
+  int moving = 0, moving_free = 0, fixed = 0, fixed_free = 0;
+  for (size_t i = 0; i < w.points.size(); ++i) {
+    const bool free = space.Free(w.points[i]);
+    if (w.labels[i] == sim::HitLabel::kMoving) {
+      ++moving;
+      moving_free += free;
+    } else if (w.labels[i] == sim::HitLabel::kStatic) {
+      ++fixed;
+      fixed_free += free;
+    }
+  }
+  EXPECT_GT(moving, 500);
+  return {static_cast<double>(moving_free) / moving, static_cast<double>(fixed_free) / fixed};
+}
+
+TEST(FreeSpace, WhatLeftOrArrivedIsInTheViewsFreeSpaceAndStaticSurfacesAreNot) {
+  const sim::Simulator s = Campus(4, 6, 0.0);
+  // Departures: the returns at 6 s against eight views from 6.5 to 10 s.
+  const auto [left, fixed_later] = FreeShares(s, 6.0, {6.5, 7.0, 7.5, 8.0, 8.5, 9.0, 9.5, 10.0});
+  // Arrivals: the returns at 10 s against eight views from 6 to 9.5 s.
+  const auto [arrived, fixed_earlier] = FreeShares(s, 10.0, {6.0, 6.5, 7.0, 7.5, 8.0, 8.5, 9.0, 9.5});
+  RecordProperty("left", ::testing::PrintToString(left));
+  RecordProperty("arrived", ::testing::PrintToString(arrived));
+  RecordProperty("static", ::testing::PrintToString(std::max(fixed_later, fixed_earlier)));
+  // Measured (seed 3, VLP-16 with 3 cm range noise): left 0.74, arrived 0.83; static 0.005 and
+  // 0.009, most of them on thin poles and solid crowns. Judged by the nearest ray alone (not every
+  // ray near the point) the static share was 0.032-0.036: the rays just outside an object's outline
+  // as a later view sees it go on.
+  EXPECT_GT(left, 0.6);
+  EXPECT_GT(arrived, 0.6);
+  EXPECT_LT(fixed_later, 0.02);
+  EXPECT_LT(fixed_earlier, 0.02);
+}
+
+TEST(LocalMap, RefusesPlanesInAVegetationCrownButFitsTheSolidOne) {
+  // The same campus with leaves and with solid crowns: a map of five scans, then the next scan's
+  // crown returns look for a plane.
+  double accepted[2];
+  for (int leaves = 0; leaves < 2; ++leaves) {
+    const sim::Simulator s = Campus(0, 0, leaves ? 2.0 : 0.0);
+    LocalMap map;
+    for (double t : {5.0, 5.5, 6.0, 6.5, 7.0}) map.AddKeyscan(SecToNs(t), Eigen::Isometry3d::Identity(), Cast(s, t).points);
+    const WorldScan w = Cast(s, 7.5);
+    int crown = 0, fitted = 0;
+    for (size_t i = 0; i < w.points.size(); ++i) {
+      // Crowns: spheres, leaves or not (with leaves every crown return is labelled vegetation).
+      bool in_crown = false;
+      for (const sim::Primitive& p : s.GetScene().Primitives()) {
+        if (p.shape == sim::Shape::kSphere && p.SignedDistance(w.points[i]) < 0.1) in_crown = true;
+      }
+      if (!in_crown) continue;
+      ++crown;
+      fitted += map.FindPlane(w.points[i]).has_value();
+    }
+    ASSERT_GT(crown, 300);
+    accepted[leaves] = static_cast<double>(fitted) / crown;
+  }
+  RecordProperty("solid", ::testing::PrintToString(accepted[0]));
+  RecordProperty("leaves", ::testing::PrintToString(accepted[1]));
+  // Measured: 0.49 of the solid crowns' returns fit a plane, 0.026 of the leaves' (0.22 without
+  // map.check_neighbors: five scattered points are thin by chance).
+  EXPECT_GT(accepted[0], 0.35);
+  EXPECT_LT(accepted[1], 0.1);
+}
+
+}  // namespace
+}  // namespace clic::lidar
