@@ -297,21 +297,73 @@ bool Terrain::Intersect(const Ray& ray, double t_min, double t_max, SurfaceHit* 
     t1 = std::min(t1, b);
   }
   if (t0 >= t1) return false;
-  const auto g = [&](double t) { return o.z() + t * d.z() - Height((o + t * d).head<2>()); };
-  const double bound = std::abs(d.z()) + max_slope_ * d.head<2>().norm();  // >= |g'(t)|
-  double t = t0, gt = g(t);
-  if (gt < 0.0) return false;  // starting under the ground: it is seen from above only
-  constexpr double kNear = 1e-6;
-  for (int i = 0; i < 100000 && gt > kNear; ++i) {
-    t += gt / bound;
-    if (t >= t1) return false;
-    gt = g(t);
+  // Along the ray each wave is sin(alpha + beta t): g(t) = o_z + t d_z - sum a sin(alpha + beta t).
+  double alpha[16], beta[16], amp[16];
+  const int n = static_cast<int>(std::min<size_t>(waves_.size(), 16));
+  double bound = std::abs(d.z());  // >= |g'(t)|
+  for (int i = 0; i < n; ++i) {
+    alpha[i] = waves_[i].k.dot(o.head<2>()) + waves_[i].phase;
+    beta[i] = waves_[i].k.dot(d.head<2>());
+    amp[i] = waves_[i].amplitude;
+    bound += std::abs(amp[i] * beta[i]);
   }
-  for (int i = 0; i < 4; ++i) {  // Newton from just above the root
-    const Eigen::Vector2d xy = (o + t * d).head<2>();
-    const double slope = d.z() - Gradient(xy).dot(d.head<2>());
-    if (std::abs(slope) < 1e-12) break;
-    t -= g(t) / slope;
+  const auto g = [&](double t, double* slope) {
+    double v = o.z() + t * d.z(), s = d.z();
+    for (int i = 0; i < n; ++i) {
+      const double a = alpha[i] + beta[i] * t;
+      v -= amp[i] * std::sin(a);
+      s -= amp[i] * beta[i] * std::cos(a);
+    }
+    *slope = s;
+    return v;
+  };
+  double slope;
+  double t = t0, gt = g(t, &slope);
+  if (gt < 0.0) return false;  // starting under the ground: it is seen from above only
+  // Steps of g / bound cannot pass a crossing. Where the ray descends towards the ground, the
+  // Newton step is taken instead when longer, up to kMaxJump: a crossing skipped then would be a
+  // dip in and out within a metre, at most curvature * 0.125 m deep (a few millimetres here);
+  // a step that lands under the ground brackets the crossing for bisection.
+  constexpr double kNear = 1e-9, kMaxJump = 1.0;
+  double lo = t;
+  bool bracketed = false;
+  double hi = t1;
+  for (int i = 0; i < 100000 && gt > kNear; ++i) {
+    double step = gt / bound;
+    if (slope < 0.0) step = std::max(step, std::min(kMaxJump, gt / -slope));
+    const double next = t + step;
+    if (next >= t1) {
+      // The last stretch: a crossing before t1 only if g(t1) < 0.
+      double s1;
+      if (g(t1, &s1) >= 0.0 || step <= gt / bound) return false;
+      hi = t1;
+      bracketed = true;
+      break;
+    }
+    double s_next;
+    const double g_next = g(next, &s_next);
+    if (g_next < 0.0) {
+      hi = next;
+      bracketed = true;
+      break;
+    }
+    lo = t = next;
+    gt = g_next;
+    slope = s_next;
+  }
+  if (bracketed) {  // g(lo) > 0 > g(hi): safeguarded Newton
+    t = lo;
+    for (int i = 0; i < 100; ++i) {
+      double s;
+      const double v = g(t, &s);
+      if (std::abs(v) < kNear) break;
+      if (v > 0.0) lo = t; else hi = t;
+      double next = s != 0.0 ? t - v / s : 0.5 * (lo + hi);
+      if (!(next > lo && next < hi)) next = 0.5 * (lo + hi);
+      t = next;
+    }
+  } else if (gt > kNear) {
+    return false;
   }
   if (t <= t_min || t >= t_max) return false;
   const Eigen::Vector3d p = o + t * d;
