@@ -58,7 +58,7 @@ std::pair<double, double> FreeShares(const sim::Simulator& s, double scan_t, con
   FreeSpace space(o);
   for (double t : view_times) {
     const WorldScan v = Cast(s, t);
-    space.Add(SecToNs(t), v.origins, v.points);
+    space.Add(0, SecToNs(t), v.origins, v.points);
   }
   const WorldScan w = Cast(s, scan_t);
   int moving = 0, moving_free = 0, fixed = 0, fixed_free = 0;

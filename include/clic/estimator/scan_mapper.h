@@ -51,7 +51,7 @@ class ScanMapper {
   std::vector<NewKeyscan> TakeNewKeyscans();
   /// The keyscans still waiting for later views, judged by the views there are (at the end).
   void FlushKeyscans();
-  /// True if p lies in space one of the two newest views saw through (a moving object's point).
+  /// True if p lies in space the newest view of a LiDAR saw through (a moving object's point).
   bool InFreeSpace(const Eigen::Vector3d& p_w) const { return free_.Free(p_w, lidar::FreeSpace::kAll, kNewestViews); }
   /// Points kept out of the local map as they arrived in free space / taken out of it as free
   /// space was seen where they were.
@@ -72,9 +72,10 @@ class ScanMapper {
   std::unique_ptr<lidar::LocalMap> map_;
   std::deque<Waiting> waiting_;
   void Emit(NewKeyscan k);
+
   /// The windows' points are judged by the newest views only: a point that just arrived is in
   /// their free space, and checking every view for every point of every window costs too much.
-  static constexpr int kNewestViews = 2;
+  static constexpr int kNewestViews = 1;
   lidar::FreeSpace free_;
   std::deque<NewKeyscan> pending_;  ///< entered the local map; waiting for later views
   std::vector<NewKeyscan> new_keyscans_;

@@ -57,39 +57,43 @@ class RangeView {
   std::vector<Ray> rays_;
 };
 
-/// The views of the newest keyscan and of `views` earlier ones, view_interval apart.
+/// For each LiDAR, the views of its newest keyscan and of `views` earlier ones, view_interval
+/// apart (each LiDAR its own: a vertical one's views say little where a horizontal one looks).
 class FreeSpace {
  public:
   static constexpr int64_t kAll = std::numeric_limits<int64_t>::min();
   explicit FreeSpace(const FreeSpaceOptions& o = {}) : o_(o) {}
   bool Enabled() const { return o_.views > 0; }
-  /// Adds the view of a keyscan ending at t_ns (origins as for RangeView).
-  void Add(int64_t t_ns, const std::vector<Eigen::Vector3d>& origins, const std::vector<Eigen::Vector3d>& points_w);
+  /// Adds the view of LiDAR `sensor`'s keyscan ending at t_ns (origins as for RangeView); true if
+  /// it is kept as a spaced view (view_interval after that LiDAR's previous one).
+  bool Add(int sensor, int64_t t_ns, const std::vector<Eigen::Vector3d>& origins, const std::vector<Eigen::Vector3d>& points_w);
   /// True if one of the views taken after after_ns saw through p; `newest` > 0 looks at that many
-  /// of them only, the newest first (a point that just arrived is in the newest views' free space).
+  /// of each LiDAR's only, the newest first (a point that just arrived is in their free space).
   bool Free(const Eigen::Vector3d& p, int64_t after_ns = kAll, int newest = 0) const;
   /// The points not in the free space of those views.
   std::vector<Eigen::Vector3d> KeepOccupied(const std::vector<Eigen::Vector3d>& points_w, int64_t after_ns = kAll,
                                             int newest = 0) const;
-  /// True if the newest view is also a spaced one (view_interval after the one before).
-  bool NewestIsSpaced() const { return newest_ && !spaced_.empty() && spaced_.back().view == newest_; }
-  /// True once `views` spaced views were taken after t_ns: a keyscan of then has been judged by
-  /// all the later views it will be.
+  /// True once the newest view is `views` x view_interval (+ 0.5 s) after t_ns: a keyscan of then
+  /// has met all the later views it will.
   bool Judged(int64_t t_ns) const;
-  /// The newest view (Add must have been called).
-  const RangeView& Newest() const { return *newest_; }
+  /// LiDAR `sensor`'s newest view (Add must have been called for it).
+  const RangeView& Newest(int sensor) const { return *sensors_[static_cast<size_t>(sensor)].newest; }
   const FreeSpaceOptions& Options() const { return o_; }
-  void Clear();
+  void Clear() { sensors_.clear(); }
 
  private:
   struct Timed {
     int64_t t_ns;
     std::shared_ptr<const RangeView> view;
   };
+  struct Sensor {
+    std::deque<Timed> spaced;  ///< at most `views`, view_interval apart
+    std::shared_ptr<const RangeView> newest;
+    int64_t newest_ns = 0;
+  };
   FreeSpaceOptions o_;
-  std::deque<Timed> spaced_;  ///< at most `views`, view_interval apart
-  std::shared_ptr<const RangeView> newest_;
-  int64_t newest_ns_ = 0;
+  std::vector<Sensor> sensors_;
+  int64_t newest_ns_ = kAll;
 };
 
 }  // namespace clic::lidar

@@ -36,11 +36,11 @@ void ScanMapper::Update(int64_t final_ns, const spline::CubicTrajectory& traject
       if (add_keyscans && map_->IsKeyscan(scan.end_ns, T_w_i, scan.lidar)) {
         std::vector<Eigen::Vector3d> kept = last_scan_w_;
         if (free_.Enabled()) {
-          kept = free_.KeepOccupied(last_scan_w_);  // what arrived since the views
+          kept = free_.KeepOccupied(last_scan_w_);  // arrivals: in the free space of the views so far
           held_back_ += static_cast<int64_t>(last_scan_w_.size() - kept.size());
-          free_.Add(scan.end_ns, origins, last_scan_w_);
-          if (free_.NewestIsSpaced()) {  // every view_interval: what left the local map
-            const lidar::RangeView& view = free_.Newest();
+          // Departures: every view_interval the new view takes out of the local map what it sees through.
+          if (free_.Add(scan.lidar, scan.end_ns, origins, last_scan_w_)) {
+            const lidar::RangeView& view = free_.Newest(scan.lidar);
             removed_ += static_cast<int64_t>(map_->RemoveWhere(view.Origin(), o_.dynamic.max_range, [&](const Eigen::Vector3d& p) {
               return view.SawThrough(p, o_.dynamic);
             }));

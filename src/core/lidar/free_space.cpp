@@ -98,32 +98,38 @@ bool RangeView::SawThrough(const Eigen::Vector3d& p, const FreeSpaceOptions& o) 
   return through > 0;
 }
 
-void FreeSpace::Add(int64_t t_ns, const std::vector<Eigen::Vector3d>& origins, const std::vector<Eigen::Vector3d>& points_w) {
-  if (!Enabled()) return;
-  newest_ = std::make_shared<const RangeView>(origins, points_w);
-  newest_ns_ = t_ns;
-  if (spaced_.empty() || static_cast<double>(t_ns - spaced_.back().t_ns) * 1e-9 >= o_.view_interval) {
-    spaced_.push_back({t_ns, newest_});
-    while (static_cast<int>(spaced_.size()) > o_.views) spaced_.pop_front();
-  }
+bool FreeSpace::Add(int sensor, int64_t t_ns, const std::vector<Eigen::Vector3d>& origins,
+                    const std::vector<Eigen::Vector3d>& points_w) {
+  if (!Enabled() || sensor < 0) return false;
+  if (static_cast<size_t>(sensor) >= sensors_.size()) sensors_.resize(static_cast<size_t>(sensor) + 1);
+  Sensor& s = sensors_[static_cast<size_t>(sensor)];
+  s.newest = std::make_shared<const RangeView>(origins, points_w);
+  s.newest_ns = t_ns;
+  newest_ns_ = std::max(newest_ns_, t_ns);
+  if (!s.spaced.empty() && static_cast<double>(t_ns - s.spaced.back().t_ns) * 1e-9 < o_.view_interval) return false;
+  s.spaced.push_back({t_ns, s.newest});
+  while (static_cast<int>(s.spaced.size()) > o_.views) s.spaced.pop_front();
+  return true;
 }
 
 bool FreeSpace::Free(const Eigen::Vector3d& p, int64_t after_ns, int newest) const {
-  if (!newest_) return false;
-  int left = newest > 0 ? newest : std::numeric_limits<int>::max();
-  if (!NewestIsSpaced() && newest_ns_ > after_ns) {
-    if (newest_->SawThrough(p, o_)) return true;
-    --left;
-  }
-  for (auto it = spaced_.rbegin(); it != spaced_.rend() && left > 0 && it->t_ns > after_ns; ++it, --left) {
-    if (it->view->SawThrough(p, o_)) return true;
+  for (const Sensor& s : sensors_) {
+    if (!s.newest) continue;
+    int left = newest > 0 ? newest : std::numeric_limits<int>::max();
+    if (s.spaced.back().view != s.newest && s.newest_ns > after_ns) {
+      if (s.newest->SawThrough(p, o_)) return true;
+      --left;
+    }
+    for (auto it = s.spaced.rbegin(); it != s.spaced.rend() && left > 0 && it->t_ns > after_ns; ++it, --left) {
+      if (it->view->SawThrough(p, o_)) return true;
+    }
   }
   return false;
 }
 
 std::vector<Eigen::Vector3d> FreeSpace::KeepOccupied(const std::vector<Eigen::Vector3d>& points_w, int64_t after_ns,
                                                      int newest) const {
-  if (!newest_) return points_w;
+  if (sensors_.empty()) return points_w;
   std::vector<Eigen::Vector3d> kept;
   kept.reserve(points_w.size());
   for (const Eigen::Vector3d& p : points_w) {
@@ -133,12 +139,7 @@ std::vector<Eigen::Vector3d> FreeSpace::KeepOccupied(const std::vector<Eigen::Ve
 }
 
 bool FreeSpace::Judged(int64_t t_ns) const {
-  return static_cast<int>(spaced_.size()) >= o_.views && spaced_.front().t_ns > t_ns;
-}
-
-void FreeSpace::Clear() {
-  spaced_.clear();
-  newest_.reset();
+  return newest_ns_ != kAll && static_cast<double>(newest_ns_ - t_ns) * 1e-9 >= o_.views * o_.view_interval + 0.5;
 }
 
 }  // namespace clic::lidar
