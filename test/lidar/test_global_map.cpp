@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <array>
 #include <cmath>
 #include <filesystem>
 #include <random>
@@ -116,6 +118,43 @@ TEST(GlobalMap, RebuiltAtCorrectedPosesTheKeyscansLandOnTheWorld) {
   ASSERT_TRUE(ReadPcd(path, &back));
   EXPECT_EQ(back.size(), map.Size());
   std::filesystem::remove(path);
+}
+
+TEST(GlobalMap, ALongRunSpillsFarPointsToDiskAndSavesThemAll) {
+  const std::string dir = ::testing::TempDir() + "/spill_" + std::to_string(::getpid());
+  std::filesystem::create_directories(dir);
+  const std::string spill = dir + "/spill.bin", pcd = dir + "/map.pcd";
+  std::vector<Eigen::Vector3d> all;
+  {
+    GlobalMap map(0.2, 10000000);
+    map.SpillTo(spill, 100.0);
+    // 200 keyscans along a 2 km straight road, a 10 x 10 m patch of points (1 m apart) at each.
+    for (int k = 0; k < 200; ++k) {
+      const Eigen::Vector3d at(10.0 * k, 0.0, 0.0);
+      std::vector<Eigen::Vector3d> patch;
+      for (int i = 0; i < 10; ++i) {
+        for (int j = 0; j < 10; ++j) patch.push_back(at + Eigen::Vector3d(i, j - 5.0, 0.05));
+      }
+      all.insert(all.end(), patch.begin(), patch.end());
+      map.AddKeyscan(k, Eigen::Isometry3d(Eigen::Translation3d(at)), patch);
+    }
+    EXPECT_EQ(map.Size(), all.size());
+    EXPECT_GT(map.Spilled(), all.size() / 2);                // most of the road is on disk ...
+    EXPECT_LT(map.Points().size(), 60u * 100u);              // ... memory holds the last 50 keyscans and 100 m
+    ASSERT_TRUE(std::filesystem::exists(spill));
+    ASSERT_TRUE(map.Save(pcd));
+  }
+  EXPECT_FALSE(std::filesystem::exists(spill));  // gone with the map
+  std::vector<Eigen::Vector3f> saved;
+  ASSERT_TRUE(ReadPcd(pcd, &saved));
+  ASSERT_EQ(saved.size(), all.size());
+  std::vector<std::array<float, 3>> a, b;
+  for (const auto& p : all) a.push_back({static_cast<float>(p.x()), static_cast<float>(p.y()), static_cast<float>(p.z())});
+  for (const auto& p : saved) b.push_back({p.x(), p.y(), p.z()});
+  std::sort(a.begin(), a.end());
+  std::sort(b.begin(), b.end());
+  EXPECT_EQ(a, b);
+  std::filesystem::remove_all(dir);
 }
 
 }  // namespace

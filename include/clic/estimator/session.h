@@ -220,6 +220,7 @@ class Session {
   std::vector<Timing::Reset> resets_;
   std::vector<Timing> ended_;    ///< the timings of the runs that ended in a reset
   int segment_ = 1;
+  mutable int maps_made_ = 0;  ///< names each map's spill file
   double data_s_before_ = 0.0;   ///< data seconds of the segments before this one
 };
 

@@ -5,6 +5,8 @@
 /// keyscans' corrected poses.
 #include <Eigen/Geometry>
 #include <cstdint>
+#include <fstream>
+#include <memory>
 #include <string>
 #include <unordered_map>
 #include <utility>
@@ -25,9 +27,18 @@ class GlobalMap {
   /// Moves the kept keyscans to these poses (time, T_w_i; sorted by time; a keyscan whose time is
   /// not there keeps its pose) and rebuilds the grid from them. Returns how many moved.
   size_t Correct(const std::vector<std::pair<int64_t, Eigen::Isometry3d>>& poses);
-  size_t Size() const { return points_.size(); }
+  /// Keeps the memory bounded on long runs: every 50 keyscans, the points farther than `radius`
+  /// from the newest one go to the file at `path` (deleted with the map) and leave memory. A place
+  /// revisited after that may hold two points in a voxel. Not with keep_keyscans (Correct rebuilds
+  /// the map from them).
+  void SpillTo(const std::string& path, double radius);
+  /// Writes every point, the spilled ones first, as a binary PCD; false if it cannot.
+  bool Save(const std::string& path) const;
+  size_t Size() const { return points_.size() + spilled_; }
+  size_t Spilled() const { return spilled_; }
   size_t KeptKeyscans() const { return keyscans_.size(); }
   bool Full() const { return full_; }
+  /// The points in memory (all of them unless spilled).
   const std::vector<Eigen::Vector3f>& Points() const { return points_; }
 
  private:
@@ -43,6 +54,16 @@ class GlobalMap {
   };
   bool keep_;
   std::vector<Kept> keyscans_;
+  void Spill(const Eigen::Vector3d& center);
+  struct SpillFile {
+    std::string path;
+    std::ofstream out;
+    ~SpillFile();
+  };
+  std::unique_ptr<SpillFile> spill_;
+  double spill_radius_ = 0.0;
+  size_t spilled_ = 0;
+  int keyscans_since_spill_ = 0;
 };
 
 /// Writes x y z float32 points as a binary PCD (v0.7); returns false if the file cannot be written.

@@ -39,6 +39,7 @@ Session::Session(const EstimatorOptions& options, const SessionOptions& session,
            lidar::GlobalMap(session.map_voxel, static_cast<size_t>(session.max_map_points), options.loop.enable)},
       keeping_(options.opt_time_offset && options.time_offset_rerun) {
   if (!run_.writer->Ok()) throw std::runtime_error("cannot write " + PathIn(o_.out_dir, "trajectory.tum"));
+  run_.map = NewMap();
   std::ofstream(PathIn(o_.out_dir, "config_used.yaml")) << config_yaml_;
   if (keeping_) run_.estimator->RecordTrackedFrames(true);
 }
@@ -277,7 +278,11 @@ int Session::Solve(Run* run, std::vector<spline::TimedPose>* final_poses) {
 }
 
 lidar::GlobalMap Session::NewMap() const {
-  return lidar::GlobalMap(o_.map_voxel, static_cast<size_t>(o_.max_map_points), options_.loop.enable);
+  lidar::GlobalMap map(o_.map_voxel, static_cast<size_t>(o_.max_map_points), options_.loop.enable);
+  // A long run's map waits on disk beyond 60 m: the memory stays
+  // what a minute's run needs.
+  if (!o_.out_dir.empty()) map.SpillTo(PathIn(o_.out_dir, (".map_spill_" + std::to_string(maps_made_++) + ".bin").c_str()), 60.0);
+  return map;
 }
 
 void Session::AddKeyscans(Run* run) {
@@ -450,7 +455,7 @@ double Session::DataSeconds() const {
 
 bool Session::SaveMap(const std::string& path) {
   CorrectMap(&run_);
-  return lidar::WritePcd(path, run_.map.Points());
+  return run_.map.Save(path);
 }
 
 void Session::Finish(double processing_s) {
