@@ -107,6 +107,24 @@ TEST(LoopDetector, IcpRecoversAKnownPoseErrorAndAccepts) {
   EXPECT_LT(dr, 0.003);
 }
 
+TEST(LoopDetector, AppliesNoCorrectionWithinTheIcpsNoise) {
+  // The odometry 1 cm and 1 mrad off: the ICP aligns the keyscan, but what it would correct is no
+  // more than its own noise (the scene's points have 1 cm of it); with the gate off it is applied.
+  const Eigen::Isometry3d truth = PoseAt(0.3, 0.02);
+  const Eigen::Isometry3d estimated = Eigen::Translation3d(0.01, 0.0, 0.0) * truth * Eigen::AngleAxisd(0.001, Eigen::Vector3d::UnitZ());
+  const std::vector<Keyscan> ks = Drive(truth, estimated, 0);
+  LoopOptions o;
+  o.min_index_gap = 5;
+  const IcpResult r = VerifyLoop(ks, 60, 30, o);
+  std::printf("1 cm off: correction %.4f m, %.5f rad: %s\n", r.correction_m, r.correction_rad,
+              r.accepted ? "applied" : r.reason);
+  EXPECT_FALSE(r.accepted);
+  EXPECT_TRUE(r.within_noise) << r.reason;
+  o.min_correction_m = 0.0;
+  o.min_correction_rad = 0.0;
+  EXPECT_TRUE(VerifyLoop(ks, 60, 30, o).accepted);
+}
+
 TEST(LoopDetector, IcpRefusesAKeyscanOfOtherStructure) {
   // The same place by position, but walls, boxes and their spacing elsewhere: no loop.
   const Eigen::Isometry3d truth = PoseAt(0.3, 0.0);

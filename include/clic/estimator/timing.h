@@ -44,7 +44,8 @@ struct Timing {
   /// run started again with the settled offsets, and the windows the first run had solved.
   std::optional<double> restart_data_s;
   int first_run_windows = 0;
-  /// loop.enable: every accepted loop, and how many candidates were verified and refused.
+  /// loop.enable: every accepted loop, and how many candidates were verified, refused, and found
+  /// to need no correction (loop.min_correction_m).
   struct Loop {
     int64_t t_ns = 0;                      ///< end of the window after which it was applied
     int64_t current_ns = 0, match_ns = 0;  ///< the two keyscans' times
@@ -56,7 +57,7 @@ struct Timing {
     int windows_meanwhile = 0;    ///< windows the odometry solved meanwhile
   };
   std::vector<Loop> loops;
-  int64_t loop_candidates = 0, loop_refusals = 0;
+  int64_t loop_candidates = 0, loop_refusals = 0, loop_within_noise = 0;
   /// Faults met (each reported once in the log; counted here): IMU gaps beyond
   /// health.max_imu_gap_s, windows a LiDAR or the camera was silent in, scans and images dropped
   /// for a clock far off the IMU's.

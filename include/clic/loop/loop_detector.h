@@ -26,7 +26,9 @@ namespace clic::loop {
 /// this (a match of the ground alone constrains neither x, y nor yaw). loop_sigma_tilt_rad: the
 /// IMU's gravity knows the horizontal axes better than a registration of scans taken from
 /// elsewhere, whose tilt a miscalibrated LiDAR biases (measured: 5 mrad, a 0.15 m swing of a 300 m
-/// loop). The ICP's plane fit (knn, max_neighbor_distance, plane_threshold) is the local map's.
+/// loop). min_correction_m/_rad: where the odometry has not drifted, the ICP's corrections are its
+/// own noise (1.3-2 cm rms measured on a two-lap drive with exact beams) and applying them makes the
+/// trajectory worse; a loop is applied once the drift it measures is beyond that. The ICP's plane fit (knn, max_neighbor_distance, plane_threshold) is the local map's.
 #define CLIC_LOOP_OPTIONS(X)                                                                           \
   X(opt, bool, enable, false, "", true, "loop closure (off in the paper's configs)")                  \
   X(opt, double, search_radius, 10.0, "m", x > 0, "a candidate: the nearest past keyscan within this ...") \
@@ -43,6 +45,8 @@ namespace clic::loop {
   X(opt, double, max_correction_m, 1.0, "m", x >= 0, "... and a correction below this ...")            \
   X(opt, double, max_correction_rad, 0.1, "rad", x >= 0, "... and this ...")                          \
   X(opt, double, max_correction_per_m, 0.05, "", x >= 0, "... plus this fraction of the path since the candidate") \
+  X(opt, double, min_correction_m, 0.03, "m", x >= 0, "not applied: a correction below this and min_correction_rad (the ICP's own noise; 0: apply all)") \
+  X(opt, double, min_correction_rad, 0.003, "rad", x >= 0, "... and this")                              \
   X(opt, double, odometry_sigma_m, 0.01, "m/m", x > 0, "pose graph: odometry edges' sigma per metre travelled (and a floor) ...") \
   X(opt, double, odometry_sigma_rad, 0.001, "rad/m", x > 0, "... and in rotation")                    \
   X(opt, double, loop_sigma_m, 0.05, "m", x > 0, "the loop edge's sigma ...")                          \
@@ -84,6 +88,7 @@ struct IcpResult {
   double constraint = 0.0;     ///< the weaker of the two (LoopOptions::min_constraint)
   int iterations = 0;
   const char* reason = "";     ///< why it was refused
+  bool within_noise = false;   ///< refused only as its correction is within the ICP's noise
 };
 
 /// Aligns keyscans[current] to the submap around keyscans[match] (their estimated poses) starting

@@ -1,6 +1,6 @@
 """Loop-closure experiment (issue 9, paper Tables IV-VI "w/ loop"): ``scripts/bench_loop``.
 
-    loops.py --out DIR --laps GT OFF_DIR ON_DIR --streets GT ON_DIR
+    loops.py --out DIR --laps NAME GT OFF_DIR ON_DIR [--laps ...] --streets GT ON_DIR
 
 OFF_DIR / ON_DIR are clic_offline outputs of the same bag without and with loop.enable. Reports
 the APE (SE(3)-aligned RMSE) of trajectory.tum without loop closure, and with it of
@@ -29,7 +29,7 @@ def ape(path, gt):
 
 def loop_stats(run_dir):
     timing = json.loads((Path(run_dir) / "timing.json").read_text())
-    loops = timing.get("loops", {"closed": 0, "candidates": 0, "refused": 0})
+    loops = timing.get("loops", {"closed": 0, "candidates": 0, "refused": 0, "within_noise": 0})
     rows = []
     csv = Path(run_dir) / "loops.csv"
     if csv.exists():
@@ -51,36 +51,40 @@ def loop_stats(run_dir):
 def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     p.add_argument("--out", required=True)
-    p.add_argument("--laps", nargs=3, metavar=("GT", "OFF", "ON"), required=True)
+    p.add_argument("--laps", nargs=4, metavar=("NAME", "GT", "OFF", "ON"), action="append", required=True)
     p.add_argument("--streets", nargs=2, metavar=("GT", "ON"), required=True)
     args = p.parse_args(argv)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    gt, off, on = args.laps
-    res = {
-        "laps": {
-            "ape_off_m": ape(Path(off) / "trajectory.tum", gt),
-            "ape_on_odometry_m": ape(Path(on) / "trajectory.tum", gt),
-            "ape_on_corrected_m": ape(Path(on) / "trajectory_loop.tum", gt),
-            "loops": loop_stats(on),
-        },
-        "streets": {"ape_on_odometry_m": ape(Path(args.streets[1]) / "trajectory.tum", args.streets[0]),
-                    "loops": loop_stats(args.streets[1])},
-    }
-    L = res["laps"]
-    L["ratio_corrected"] = L["ape_on_corrected_m"] / L["ape_off_m"]
-    L["ratio_odometry"] = L["ape_on_odometry_m"] / L["ape_off_m"]
-    lo, so = L["loops"], res["streets"]["loops"]
+    res = {"laps": {}, "streets": {"ape_on_odometry_m": ape(Path(args.streets[1]) / "trajectory.tum", args.streets[0]),
+                                   "loops": loop_stats(args.streets[1])}}
+    for name, gt, off, on in args.laps:
+        L = {"ape_off_m": ape(Path(off) / "trajectory.tum", gt),
+             "ape_on_odometry_m": ape(Path(on) / "trajectory.tum", gt),
+             "ape_on_corrected_m": ape(Path(on) / "trajectory_loop.tum", gt),
+             "loops": loop_stats(on)}
+        L["ratio_corrected"] = L["ape_on_corrected_m"] / L["ape_off_m"]
+        L["ratio_odometry"] = L["ape_on_odometry_m"] / L["ape_off_m"]
+        res["laps"][name] = L
     lines = [
         "| sequence | loop closure | APE trajectory.tum (m) | APE trajectory_loop.tum (m) | loops closed / candidates |",
         "|---|---|---|---|---|",
-        f"| campus vehicle, 2 laps of 320 m | off | {L['ape_off_m']:.4f} | - | - |",
-        f"| campus vehicle, 2 laps of 320 m | on | {L['ape_on_odometry_m']:.4f} ({L['ratio_odometry']:.2f}x) | "
-        f"{L['ape_on_corrected_m']:.4f} ({L['ratio_corrected']:.2f}x) | {lo['closed']} / {lo['candidates']} |",
+    ]
+    for name, L in res["laps"].items():
+        lo = L["loops"]
+        lines += [
+            f"| {name} | off | {L['ape_off_m']:.4f} | - | - |",
+            f"| {name} | on | {L['ape_on_odometry_m']:.4f} ({L['ratio_odometry']:.2f}x) | "
+            f"{L['ape_on_corrected_m']:.4f} ({L['ratio_corrected']:.2f}x) | {lo['closed']} / {lo['candidates']} "
+            f"({lo.get('within_noise', 0)} within the ICP's noise, {lo['refused']} refused) |",
+        ]
+    so = res["streets"]["loops"]
+    lines += [
         f"| streets hairpin (never revisited) | on, radius 15 m | {res['streets']['ape_on_odometry_m']:.4f} | - | "
         f"{so['closed']} / {so['candidates']} ({so['refused']} refused) |",
         "",
     ]
+    lo = next(iter(res["laps"].values()))["loops"]
     if "icp_s_median" in lo:
         lines.append(
             f"Per correction (median / max): ICP {lo['icp_s_median']:.3f} / {lo['icp_s_max']:.3f} s, pose graph "

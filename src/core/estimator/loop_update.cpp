@@ -30,6 +30,12 @@ void Estimator::UpdateLoop(int64_t now_ns) {
     const auto wall_start = finished->wall_start;
     const int64_t windows = timing_.windows - finished->windows_at_start;
     const std::vector<loop::Keyscan>& keyscans = loops_.Keyscans();
+    if (!c.accepted && c.icp.within_noise) {
+      ++timing_.loop_within_noise;
+      log_.Debug("loop confirmed, nothing to correct: keyscan ", c.current, " against ", c.match, " (correction ",
+                 c.icp.correction_m, " m, ", c.icp.correction_rad, " rad)");
+      return;
+    }
     if (!c.accepted) {
       ++timing_.loop_refusals;
       log_.Info("loop candidate refused: keyscan ", c.current, " (", NsToSec(keyscans[c.current].t_ns - grid_.t0_ns),

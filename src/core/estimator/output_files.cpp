@@ -95,7 +95,7 @@ bool WriteTiming(const std::string& path, const Timing& timing, double wall_s, d
   out << "  \"still_windows\": " << timing.still_windows << ",\n";
   if (timing.loop_candidates > 0) {
     out << "  \"loops\": {\"closed\": " << timing.loops.size() << ", \"candidates\": " << timing.loop_candidates
-        << ", \"refused\": " << timing.loop_refusals << "},\n";
+        << ", \"refused\": " << timing.loop_refusals << ", \"within_noise\": " << timing.loop_within_noise << "},\n";
   }
   if (timing.restart_data_s) {
     // estimator.time_offset_rerun: the run started again at this data time; the stages include the

@@ -91,6 +91,8 @@ IcpPass PointToPlanePass(const std::vector<Eigen::Vector3f>& pts, const lidar::L
   return s;
 }
 
+constexpr const char* kWithinNoise = "nothing to correct: the correction is within the ICP's noise";
+
 /// Why the verified loop is refused (nullptr: accepted).
 const char* RefusedBecause(const IcpResult& r, double travelled, const LoopOptions& o) {
   if (r.inlier_ratio < o.min_inlier_ratio) return "too few points on the submap's planes";
@@ -98,6 +100,9 @@ const char* RefusedBecause(const IcpResult& r, double travelled, const LoopOptio
   if (!(r.rms < o.fitness_threshold)) return "fitness above the threshold";
   if (r.correction_m > o.max_correction_m + o.max_correction_per_m * travelled || r.correction_rad > o.max_correction_rad) {
     return "a correction larger than the drift can explain";
+  }
+  if (r.correction_m < o.min_correction_m && r.correction_rad < o.min_correction_rad) {
+    return kWithinNoise;
   }
   return nullptr;
 }
@@ -138,6 +143,7 @@ IcpResult VerifyLoop(const std::vector<Keyscan>& keyscans, int current, int matc
   r.correction_rad = Eigen::AngleAxisd(cur.T_w_i.linear().transpose() * R).angle();
   const char* refused = RefusedBecause(r, cur.path_m - keyscans[static_cast<size_t>(match)].path_m, o);
   if (refused) r.reason = refused;
+  r.within_noise = refused == kWithinNoise;
   r.accepted = refused == nullptr;
   return r;
 }
