@@ -71,7 +71,8 @@ class ScanMapper {
   std::vector<Eigen::Isometry3d> T_i_l_;
   std::unique_ptr<lidar::LocalMap> map_;
   std::deque<Waiting> waiting_;
-  void Emit(NewKeyscan k);
+  /// The pending keyscans judged by enough later views (all: every one) move to new_keyscans_.
+  void Release(bool all);
 
   /// The windows' points are judged by the newest views only: a point that just arrived is in
   /// their free space, and checking every view for every point of every window costs too much.

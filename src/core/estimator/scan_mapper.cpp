@@ -50,31 +50,25 @@ void ScanMapper::Update(int64_t final_ns, const spline::CubicTrajectory& traject
         if (on_keyscan) on_keyscan(scan.end_ns, T_w_i, kept);
         map_->Prune(T_w_i.translation());
         pending_.push_back({scan.end_ns, T_w_i, std::move(kept)});
-        // Judged by the views after it: what left its place since.
-        while (!pending_.empty() && (!free_.Enabled() || free_.Judged(pending_.front().t_ns))) {
-          NewKeyscan k = std::move(pending_.front());
-          pending_.pop_front();
-          k.points_w = free_.KeepOccupied(k.points_w, k.t_ns);
-          Emit(std::move(k));
-        }
+        Release(false);
       }
     }
     waiting_.pop_front();
   }
 }
 
-void ScanMapper::Emit(NewKeyscan k) {
-  if (new_keyscans_.size() < 64) new_keyscans_.push_back(std::move(k));  // bounded if nobody takes them
-}
-
-void ScanMapper::FlushKeyscans() {
-  while (!pending_.empty()) {
+void ScanMapper::Release(bool all) {
+  // Each pending keyscan is judged by the views after it (what left its place since), once there
+  // are enough of them or, with `all`, by what there is.
+  while (!pending_.empty() && (all || !free_.Enabled() || free_.Judged(pending_.front().t_ns))) {
     NewKeyscan k = std::move(pending_.front());
     pending_.pop_front();
     k.points_w = free_.KeepOccupied(k.points_w, k.t_ns);
-    Emit(std::move(k));
+    if (new_keyscans_.size() < 64) new_keyscans_.push_back(std::move(k));  // bounded if nobody takes them
   }
 }
+
+void ScanMapper::FlushKeyscans() { Release(true); }
 
 lidar::LocalMap& ScanMapper::ResetMap() {
   map_ = std::make_unique<lidar::LocalMap>(o_);
