@@ -117,6 +117,14 @@ target_include_directories(clic_core SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 target_compile_definitions(clic_core PUBLIC $<$<CONFIG:Debug>:EIGEN_INITIALIZE_MATRICES_BY_NAN>)
 set_target_properties(clic_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
 clic_warnings(clic_core)
+# Eigen and Ceres, precompiled once for the core and the simulator: 2-3 s of parsing each in every
+# one of their ~60 files otherwise. The headers are only declarations and templates: the code made
+# from each file is the same (a bag's trajectory is cmp-identical with and without).
+option(CLIC_CORE_PCH "Build clic_core and clic_sim with one precompiled header of Eigen and Ceres" ON)
+if(CLIC_CORE_PCH)
+  target_precompile_headers(clic_core PRIVATE <algorithm> <cmath> <memory> <string> <vector>
+                            <Eigen/Dense> <ceres/ceres.h>)
+endif()
 
 # clic_sim: the dataset simulator (ROS-free; the bag writer is in the ROS shell).
 add_library(clic_sim STATIC
@@ -135,6 +143,10 @@ find_package(Threads REQUIRED)
 target_link_libraries(clic_sim PRIVATE Threads::Threads)
 set_target_properties(clic_sim PROPERTIES POSITION_INDEPENDENT_CODE ON)
 clic_warnings(clic_sim)
+if(CLIC_CORE_PCH)  # its own: clic_core's is made with clic_core_EXPORTS defined
+  target_precompile_headers(clic_sim PRIVATE <algorithm> <cmath> <memory> <string> <vector>
+                            <Eigen/Dense> <ceres/ceres.h>)
+endif()
 
 # ROS-free tools (each main() short).
 add_executable(clic_spline_demo src/tools/spline_demo.cpp)

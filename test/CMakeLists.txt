@@ -12,11 +12,33 @@ add_custom_target(clic_unit_tests)
 # same IEEE arithmetic comes out of either level. Empty: the build type's flags.
 set(CLIC_TEST_OPT_FLAGS "-O1" CACHE STRING "Extra optimization flags of the gtest binaries' own sources in Release builds")
 
+# One precompiled header for every gtest binary: the headers most of them include (gtest, Eigen,
+# Ceres, the session, the simulator) are 60-70 % of a test file's compile time when parsed anew in
+# each of the ~60 files (test_clio.cpp: 20.8 s, of which its includes alone 13.4 s). Built once in
+# clic_test_pch with the tests' flags and definitions; GCC falls back to parsing the header text
+# wherever the flags differ, so a mismatch costs time, never correctness.
+# CLIC_TEST_PCH=OFF: each file parses its own includes (checks that every test includes what it uses).
+option(CLIC_TEST_PCH "Build the gtest binaries with one shared precompiled header" ON)
+if(CLIC_TEST_PCH)
+  add_library(clic_test_pch OBJECT support/pch.cpp)
+  target_include_directories(clic_test_pch PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  target_link_libraries(clic_test_pch PRIVATE clic_core clic_sim GTest::gmock GTest::gtest)
+  target_compile_definitions(clic_test_pch PRIVATE CLIC_ENABLE_ASSERTS CLIC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  target_precompile_headers(clic_test_pch PRIVATE
+    <algorithm> <cmath> <cstdio> <map> <memory> <random> <string> <vector>
+    <gtest/gtest.h> <Eigen/Dense> <ceres/ceres.h>
+    [["clic/estimator/options_io.h"]] [["clic/sim/simulator.h"]])
+  if(CLIC_TEST_OPT_FLAGS)
+    separate_arguments(_clic_test_opt UNIX_COMMAND "${CLIC_TEST_OPT_FLAGS}")
+    target_compile_options(clic_test_pch PRIVATE $<$<CONFIG:Release>:${_clic_test_opt}>)
+  endif()
+  clic_warnings(clic_test_pch)
+endif()
+
 # clic_add_gtest(name source...): a gtest binary on clic_core, asserts on, each case a CTest test,
 # labelled by the folder of its first source: integration/ (simulated sequences through the
-# estimator, seconds to a minute each; linked with clic_sim, CLIC_SOURCE_DIR defined for the
-# shipped configs) -> integration; ros/ (the ROS shell) -> ros; else unit
-# (no sequence, well under a second each). `scripts/test.sh --quick` runs the unit label.
+# estimator, seconds to a minute each; linked with clic_sim) -> integration; ros/ (the ROS shell)
+# -> ros; else unit (no sequence, well under a second each). `scripts/test.sh --quick` runs the unit label.
 function(clic_add_gtest name)
   list(GET ARGN 0 first_source)
   if(first_source MATCHES "^integration/")
@@ -29,10 +51,10 @@ function(clic_add_gtest name)
   add_executable(${name} ${ARGN})
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   target_link_libraries(${name} PRIVATE clic_core GTest::gmock GTest::gtest_main)
-  target_compile_definitions(${name} PRIVATE CLIC_ENABLE_ASSERTS)
+  # CLIC_SOURCE_DIR: where the shipped configs are (defined in every binary, as in the shared PCH).
+  target_compile_definitions(${name} PRIVATE CLIC_ENABLE_ASSERTS CLIC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   if(label STREQUAL "integration")  # a simulated sequence through a shipped config
     target_link_libraries(${name} PRIVATE clic_sim)
-    target_compile_definitions(${name} PRIVATE CLIC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   endif()
   if(CLIC_TEST_OPT_FLAGS)
     separate_arguments(_clic_test_opt UNIX_COMMAND "${CLIC_TEST_OPT_FLAGS}")
@@ -40,6 +62,9 @@ function(clic_add_gtest name)
   endif()
   set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CLIC_TEST_BIN_DIR})
   clic_warnings(${name})
+  if(CLIC_TEST_PCH)
+    target_precompile_headers(${name} REUSE_FROM clic_test_pch)
+  endif()
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 120 PROPERTIES LABELS ${label})
   if(label STREQUAL "unit")
     add_dependencies(clic_unit_tests ${name})
@@ -54,7 +79,6 @@ clic_add_gtest(test_imu_initializer estimator/test_imu_initializer.cpp)
 clic_add_gtest(test_imu_residual_noise estimator/test_imu_residual_noise.cpp)
 clic_add_gtest(test_bad_imu estimator/test_bad_imu.cpp)
 clic_add_gtest(test_degeneracy_monitor estimator/test_degeneracy_monitor.cpp)
-target_compile_definitions(test_bad_imu PRIVATE CLIC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 clic_add_gtest(test_message_cache common/test_message_cache.cpp)
 clic_add_gtest(test_feature_extractor lidar/test_feature_extractor.cpp)
 clic_add_gtest(test_local_map lidar/test_local_map.cpp)
@@ -121,8 +145,7 @@ if(CLIC_WITH_ROS)
   endforeach()
   clic_add_gtest(test_shipped_configs ros/test_shipped_configs.cpp)
   target_link_libraries(test_shipped_configs PRIVATE clic_ros)
-  target_compile_definitions(test_shipped_configs PRIVATE CLIC_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
-                             CLIC_OPTIONS_DOC="$<TARGET_FILE:clic_options_doc>")
+  target_compile_definitions(test_shipped_configs PRIVATE CLIC_OPTIONS_DOC="$<TARGET_FILE:clic_options_doc>")
   add_dependencies(test_shipped_configs clic_options_doc)
   clic_add_gtest(test_image_conversion ros/test_image_conversion.cpp)
   target_link_libraries(test_image_conversion PRIVATE clic_ros opencv_imgcodecs)

@@ -11,7 +11,6 @@
 #include <map>
 #include <optional>
 #include <string>
-#include <variant>
 #include <vector>
 
 #include "clic/common/config.h"
@@ -21,48 +20,15 @@
 #include "clic/visual/feature_tracker.h"
 #include "support/scene_truth.h"
 #include "support/sim_feeder.h"
+#include "support/sim_recording.h"
 
 namespace clic {
 namespace {
 
-/// Keeps the simulator's output in recording order, to feed two estimators the same data.
-class Recorder : public sim::SimSink {
- public:
-  struct ImageEvent {
-    sim::ImageFrame frame;
-    int64_t stamp_ns;
-  };
-  void Imu(const sim::ImuSample& s, int64_t stamp_ns, int64_t record_ns) override {
-    events.emplace_back(std::in_place_index<0>, s, stamp_ns, record_ns);
-  }
-  void Lidar(const sim::LidarScan& scan, int64_t stamp_ns, int64_t record_ns) override {
-    events.emplace_back(std::in_place_index<1>, scan, stamp_ns, record_ns);
-  }
-  void Image(const sim::ImageFrame& f, int64_t stamp_ns, int64_t record_ns) override {
-    events.emplace_back(std::in_place_index<2>, f, stamp_ns, record_ns);
-  }
-  void Prism(const Eigen::Vector3d&, int64_t, int64_t) override {}
-  struct Event {
-    template <size_t I, class T>
-    Event(std::in_place_index_t<I>, const T& x, int64_t stamp, int64_t record)
-        : data(std::in_place_index<I>, x), stamp_ns(stamp), record_ns(record) {}
-    std::variant<sim::ImuSample, sim::LidarScan, sim::ImageFrame> data;
-    int64_t stamp_ns, record_ns;
-  };
-  void Replay(sim::SimSink* sink) const {
-    for (const Event& e : events) {
-      if (const auto* s = std::get_if<0>(&e.data)) sink->Imu(*s, e.stamp_ns, e.record_ns);
-      else if (const auto* l = std::get_if<1>(&e.data)) sink->Lidar(*l, e.stamp_ns, e.record_ns);
-      else sink->Image(std::get<2>(e.data), e.stamp_ns, e.record_ns);
-    }
-  }
-  std::vector<Event> events;
-};
-
 struct Sequence {
   sim::SimulatorOptions options;
   sim::Simulator sim;
-  Recorder recorded;
+  test::SimRecording recorded;
 };
 
 std::unique_ptr<Sequence> OpenField(double duration_s, uint32_t seed) {
@@ -151,16 +117,17 @@ double YawDrift(const std::vector<spline::TimedPose>& est, const spline::CubicTr
 TEST(ClicIntegration, CameraHoldsTheOpenFieldWhereTheLidarDegenerates) {
   // Three seeds: a change to the first seconds' tracks (which corners, which frames) moves one
   // seed's APE by as much as the effects asserted here; their means are what the claims are about.
-  // Measured over seeds 1-5 (20 s each, in memory), CLIC / without the LiDAR depth / landmarks
-  // leaving with their keyframe / CLIO, in m: 0.040 / 0.048 / 0.032 / 0.152, 0.019 / 0.090 / 0.019 /
-  // 3.01, 0.025 / 0.068 / 0.043 / 0.861, 0.029 / 0.089 / 0.060 / 2.04, 0.015 / 0.064 / 0.024 / 1.02.
-  // (With the tracker's zero-bias gyro prediction before the IMU initialization: CLIC 0.025, 0.024,
-  // 0.019, 0.049, 0.022; without the depth 0.090, 0.132, 0.017, 0.138, 0.042.)
+  // 14 s each (20 s until the test command's budget asked for less: the same claims held on both).
+  // Measured on seeds 1-3 (in memory), CLIC / without the LiDAR depth / landmarks leaving with their
+  // keyframe / CLIO, in m: 0.023 / 0.106 / 0.022 / 0.107, 0.015 / 0.036 / 0.021 / 1.137,
+  // 0.039 / 0.136 / 0.051 / 0.188 (at 20 s: 0.040 / 0.048 / 0.032 / 0.152, 0.019 / 0.090 / 0.019 /
+  // 3.01, 0.025 / 0.068 / 0.043 / 0.861).
+  const double duration_s = 14.0;
   double clio_sum = 0, clic_sum = 0, paper_sum = 0, short_sum = 0;
   const std::vector<uint32_t> seeds = {1, 2, 3};
   for (const uint32_t seed : seeds) {
     SCOPED_TRACE("seed " + std::to_string(seed));
-    const auto seq = OpenField(20.0, seed);
+    const auto seq = OpenField(duration_s, seed);
     const double clio = RunEstimator(*seq, "lvi/clio.yaml", false);
     estimator::Timing timing, timing_paper, timing_short;
     std::vector<spline::TimedPose> poses, poses_short;
@@ -174,9 +141,9 @@ TEST(ClicIntegration, CameraHoldsTheOpenFieldWhereTheLidarDegenerates) {
     const int64_t base = seq->options.start_stamp_ns;
     const double yaw = YawDrift(poses, seq->sim.GroundTruth(), base);
     const double yaw_short = YawDrift(poses_short, seq->sim.GroundTruth(), base);
-    std::printf("open field 20 s, seed %u: CLIO %.3f m, CLIC %.3f m (without the LiDAR depth %.3f m); landmarks %lld, "
+    std::printf("open field %.0f s, seed %u: CLIO %.3f m, CLIC %.3f m (without the LiDAR depth %.3f m); landmarks %lld, "
                 "%lld with the LiDAR depth\n",
-                seed, clio, clic, clic_paper, static_cast<long long>(timing.landmarks_triangulated),
+                duration_s, seed, clio, clic, clic_paper, static_cast<long long>(timing.landmarks_triangulated),
                 static_cast<long long>(timing.landmarks_lidar_depth));
     std::printf("far landmarks kept past their keyframe: %lld (%lld observations), yaw drift %.2f mrad, APE %.3f m; "
                 "without: %.2f mrad, %.3f m\n",
@@ -186,7 +153,7 @@ TEST(ClicIntegration, CameraHoldsTheOpenFieldWhereTheLidarDegenerates) {
     clic_sum += clic;
     paper_sum += clic_paper;
     short_sum += clic_short;
-    // The bound is the figure, which CLIO exceeds (on the mean: seed 1's CLIO is 0.152 m).
+    // The bound is the figure, which CLIO exceeds on the mean (seed 1's CLIO is 0.107 m).
     EXPECT_LT(clic, 0.15);
     EXPECT_GT(timing.landmarks_persistent, 0);
     EXPECT_EQ(timing_short.landmarks_persistent, 0);
@@ -194,7 +161,7 @@ TEST(ClicIntegration, CameraHoldsTheOpenFieldWhereTheLidarDegenerates) {
     EXPECT_GT(timing.landmarks_lidar_depth, timing.landmarks_triangulated / 3);
     EXPECT_LT(timing.landmarks_lidar_depth, timing.landmarks_triangulated);
     EXPECT_EQ(timing_paper.landmarks_lidar_depth, 0);
-    // The far landmarks kept as states while tracked (seed 1: 84 kept, 5602 later observations) are
+    // The far landmarks kept as states while tracked (seed 1: 52 kept, 3724 later observations) are
     // observed; what they did for the yaw is no longer a test of them (seed 1: -1.39 against 0.03
     // mrad; most of the yaw drift they were meant to hold was the tracker's gyro prediction running
     // half an IMU sample late, since fixed).
@@ -208,10 +175,10 @@ TEST(ClicIntegration, CameraHoldsTheOpenFieldWhereTheLidarDegenerates) {
               "with their keyframe %.3f m\n",
               seeds.size(), clio_sum / n, clic_sum / n, paper_sum / n, short_sum / n);
   EXPECT_GT(clio_sum / n, 0.15);
-  // The LiDAR depth fixes the scale of the ground features: measured 2.5x lower on the mean of the
-  // three seeds, asked for 2x.
+  // The LiDAR depth fixes the scale of the ground features: measured 3.6x lower on the mean of the
+  // three seeds (2.5x at 20 s), asked for 2x.
   EXPECT_LT(clic_sum, 0.5 * paper_sum);
-  // Keeping the far landmarks costs nothing in the APE (measured 0.028 against 0.031 m).
+  // Keeping the far landmarks costs nothing in the APE (measured 0.026 against 0.031 m).
   EXPECT_LT(clic_sum, 1.1 * short_sum);
 }
 

@@ -5,6 +5,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <memory>
 #include <string>
 #include <tuple>
 #include <vector>
@@ -14,6 +15,7 @@
 #include "clic/estimator/options_io.h"
 #include "clic/sim/simulator.h"
 #include "support/sim_feeder.h"
+#include "support/sim_recording.h"
 
 namespace clic {
 namespace {
@@ -29,23 +31,45 @@ struct Outcome {
   double ape = 0.0;
 };
 
-Outcome RunSequence(const std::string& config, const std::string& layout, sim::ScenePreset scene, sim::MotionKind motion,
-                double duration_s, uint32_t seed, const std::vector<std::string>& overrides = {}) {
-  sim::SimulatorOptions o;
+/// A simulated sequence (no camera), kept for the next run on the same one: most tests run the
+/// estimator twice on each, with and without a feature, and a simulation costs 6-8 s.
+struct Sequence {
+  sim::SimulatorOptions options;
+  sim::Simulator sim;
+  test::SimRecording recorded;
+};
+
+const Sequence& Simulated(const std::string& layout, sim::ScenePreset scene, sim::MotionKind motion, double duration_s,
+                          uint32_t seed) {
+  static std::unique_ptr<Sequence> last;
+  if (last && last->options.layout == layout && last->options.scene == scene && last->options.motion.kind == motion &&
+      last->options.motion.duration_s == duration_s && last->options.seed == seed) {
+    return *last;
+  }
+  last = std::make_unique<Sequence>();
+  sim::SimulatorOptions& o = last->options;
   o.layout = layout;
   o.scene = scene;
   o.motion.kind = motion;
   o.motion.duration_s = duration_s;
   o.camera = false;
   o.seed = seed;
-  sim::Simulator sim;
   std::string error;
-  EXPECT_TRUE(sim.Init(o, &error)) << error;
+  EXPECT_TRUE(last->sim.Init(o, &error)) << error;
+  last->sim.Run(&last->recorded);
+  return *last;
+}
+
+Outcome RunSequence(const std::string& config, const std::string& layout, sim::ScenePreset scene, sim::MotionKind motion,
+                    double duration_s, uint32_t seed, const std::vector<std::string>& overrides = {}) {
+  const Sequence& seq = Simulated(layout, scene, motion, duration_s, seed);
+  const sim::SimulatorOptions& o = seq.options;
+  const sim::Simulator& sim = seq.sim;
   Config cfg = Config::FromFile(std::string(CLIC_SOURCE_DIR) + "/config/" + config);
   cfg.ApplyOverrides(overrides);
   estimator::Estimator est(estimator::LoadEstimatorOptions(cfg), Logger(nullptr, LogLevel::kWarn));
   test::Feeder feeder(&est, o.start_stamp_ns);
-  sim.Run(&feeder);
+  seq.recorded.Replay(&feeder);
   for (const auto& p : est.TakeRemainingPoses()) feeder.poses.push_back(p);
   Outcome r;
   r.timing = est.Timings();
@@ -93,8 +117,9 @@ TEST(Degeneracy, ATunnelIsReportedAlongItsAxisFromItsFirstSecond) {
 TEST(Degeneracy, RemappingKeepsTheWallsFromPullingAlongTheTunnel) {
   // estimator.degenerate_remap: in the windows degenerate along one direction the walls' and the
   // floor's planes, fitted a little off parallel to the axis, no longer pull along it. Measured
-  // here (in memory, 20 s, 84 m, end drift with the first pose aligned), off / on: seed 1 0.752 /
-  // 0.980 m, seed 2 0.198 / 0.160 m, seed 3 2.820 / 0.854 m (sums 3.77 / 1.99 m); through the
+  // here (in memory, 20 s, 84 m, end drift with the first pose aligned), off / on: seed 1 1.132 /
+  // 0.136 m, seed 2 0.284 / 0.186 m, seed 3 2.224 / 0.795 m (sums 3.64 / 1.12 m) at 928b42e; earlier
+  // 0.752 / 0.980, 0.198 / 0.160, 2.820 / 0.854 m; through the
   // simulator's bags (clic_offline): 1.196 / 0.220, 0.175 / 0.187, 2.241 / 1.208 m. One seed's
   // drift moves with any change to the first windows; the worst case is what the remapping cuts.
   // The thickness check (map.max_plane_thickness) is off here: it also rejects the planes of the
@@ -142,8 +167,8 @@ TEST(Degeneracy, PlanesMixingTwoSurfacesNoLongerDragAlongTheCorridor) {
   // from both surfaces pass map.plane_threshold (0.1 m) yet fit a plane tilted out of both, a
   // third of them facing the axis; in a corridor they are most of what the LiDAR says along it.
   // Measured (in memory, 30 s, 41 m, end drift with the first pose aligned), off / on: seeds 1-3
-  // 0.776 / 0.153, 0.059 / 0.057, 0.760 / 0.092 m (sums 1.60 / 0.30 m); seeds 4 and 5 1.130 /
-  // 0.905 and 1.027 / 0.222 m (the five: 3.75 / 1.43 m).
+  // 0.765 / 0.103, 0.070 / 0.057, 0.738 / 0.147 m (sums 1.57 / 0.31 m) at 928b42e; earlier, seeds
+  // 4 and 5 1.130 / 0.905 and 1.027 / 0.222 m.
   double off_sum = 0.0, on_sum = 0.0;
   for (const uint32_t seed : {1u, 2u, 3u}) {
     SCOPED_TRACE("seed " + std::to_string(seed));

@@ -9,6 +9,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <memory>
 #include <sstream>
 
 #include "clic/common/config.h"
@@ -17,6 +18,7 @@
 #include "clic/estimator/session.h"
 #include "clic/sim/simulator.h"
 #include "support/sim_feeder.h"
+#include "support/sim_recording.h"
 #include "support/tum_file.h"
 
 namespace clic {
@@ -40,11 +42,17 @@ std::string Slurp(const std::string& path) {
   return s.str();
 }
 
-/// Simulates the Newer College layout (campus, hand-held, camera) with the IMU's stamps
-/// imu_offset and the camera's camera_offset off the true time, and runs a CLIC session on it.
-Result RunClic(double duration_s, double imu_offset, double camera_offset, const std::vector<std::string>& overrides,
-               const std::string& name, double rerun_slice_s = 0.0) {
-  sim::SimulatorOptions o;
+/// The Newer College layout (campus, hand-held, camera) with the IMU's stamps imu_offset and the
+/// camera's camera_offset off the true time, simulated once for the runs on it.
+struct Sequence {
+  sim::SimulatorOptions options;
+  sim::Simulator sim;
+  test::SimRecording recorded;
+};
+
+std::unique_ptr<Sequence> Simulate(double duration_s, double imu_offset, double camera_offset) {
+  auto s = std::make_unique<Sequence>();
+  sim::SimulatorOptions& o = s->options;
   o.layout = "ncd";
   o.scene = sim::ScenePreset::kCampus;
   o.motion.kind = sim::MotionKind::kHandheld;
@@ -52,9 +60,16 @@ Result RunClic(double duration_s, double imu_offset, double camera_offset, const
   o.seed = 2;
   o.imu_time_offset = imu_offset;
   o.camera_time_offset = camera_offset;
-  sim::Simulator sim;
   std::string error;
-  EXPECT_TRUE(sim.Init(o, &error)) << error;
+  EXPECT_TRUE(s->sim.Init(o, &error)) << error;
+  s->sim.Run(&s->recorded);
+  return s;
+}
+
+/// A CLIC session on the sequence.
+Result RunClic(const Sequence& seq, const std::vector<std::string>& overrides, const std::string& name,
+               double rerun_slice_s = 0.0) {
+  const sim::SimulatorOptions& o = seq.options;
   Config cfg = Config::FromFile(std::string(CLIC_SOURCE_DIR) + "/config/ncd/clic.yaml");
   cfg.ApplyOverrides(overrides);
   estimator::SessionOptions so;
@@ -67,7 +82,7 @@ Result RunClic(double duration_s, double imu_offset, double camera_offset, const
                                Logger(nullptr, LogLevel::kWarn));
     test::Feeder feeder(&session, o.start_stamp_ns);
     feeder.images = true;
-    sim.Run(&feeder);
+    seq.recorded.Replay(&feeder);
     r.restarted_before_finish = session.Restarts() > 0;
     r.updates = feeder.updates;
     session.Finish(1.0);
@@ -82,7 +97,7 @@ Result RunClic(double duration_s, double imu_offset, double camera_offset, const
   }
   r.timing_json = Slurp(so.out_dir + "/timing.json");
   std::filesystem::remove_all(so.out_dir);
-  r.ape = r.poses.empty() ? 1e9 : test::Ape(r.poses, sim.GroundTruth(), o.start_stamp_ns);
+  r.ape = r.poses.empty() ? 1e9 : test::Ape(r.poses, seq.sim.GroundTruth(), o.start_stamp_ns);
   return r;
 }
 
@@ -98,11 +113,11 @@ TEST(TimeOffsetCalibration, RecoversKnownImuAndCameraOffsetsAndStartsAgainWithTh
   // sample stamped t was measured at t + t_I), t_C = -12 ms.
   const double imu_offset = -0.015, camera_offset = 0.012;
   const double duration_s = 14.0;
-  const Result once = RunClic(duration_s, imu_offset, camera_offset,
-                              {"estimator.opt_time_offset=true", "estimator.time_offset_rerun=false"}, "once");
+  const auto seq = Simulate(duration_s, imu_offset, camera_offset);
+  const Result once = RunClic(*seq, {"estimator.opt_time_offset=true", "estimator.time_offset_rerun=false"}, "once");
   // The second run catches up in slices of 5 ms per message, as in the live node (offline it
   // catches up at once; the same code with no limit).
-  const Result rerun = RunClic(duration_s, imu_offset, camera_offset, {"estimator.opt_time_offset=true"}, "rerun", 0.005);
+  const Result rerun = RunClic(*seq, {"estimator.opt_time_offset=true"}, "rerun", 0.005);
   for (const Result* r : {&once, &rerun}) {
     ASSERT_FALSE(r->timing.time_offsets.empty());
     const auto& first = r->timing.time_offsets.front();

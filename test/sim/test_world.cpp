@@ -183,7 +183,9 @@ TEST(Simulator, VehiclesFollowTheUnevenGroundAndWalkersStayUpright) {
     }
     // The vehicle's IMU is off the platform point, so its x, y differ a little from where the
     // normal was taken: a few mrad.
-    if (kind == MotionKind::kVehicle) EXPECT_LT(worst_tilt, 0.01);
+    if (kind == MotionKind::kVehicle) {
+      EXPECT_LT(worst_tilt, 0.01);
+    }
     EXPECT_GT(max_lift, 0.02);
   }
 }
