@@ -113,12 +113,14 @@ TEST(MovingObjects, CarsAndPedestriansStayOutOfTheMaps) {
   RecordProperty("saved_points_on", ::testing::PrintToString(on.saved_points));
   // Without the check the movers' trails are in both maps. This drive is short (35 m) for its ten
   // movers, which go back and forth along it: 11 % of the saved map is where they went. The check
-  // keeps out about three quarters of that (measured 11.4 -> 3.1 %, the local map 8.3 -> 2.0 %; on
-  // the 60 s drive, map.pcd 3.9 -> 0.7 %). On that drive 60 % of what stays is above the sensor's
-  // height, where the rays past it went to the sky and returned nothing to judge it by.
+  // keeps out about two thirds of that (measured 11.4 -> 4.0 %, the local map 8.3 -> 2.6 %; on the
+  // 60 s drive, map.pcd 3.2 -> 0.85 %). On that drive 60 % of what stays is above the sensor's
+  // height, where the rays past it went to the sky and returned nothing to judge it by. (Before
+  // map.dynamic.elevation_error allowed for the lasers' elevation errors: 3.1 and 2.0 % here, and
+  // the ground of miscalibrated lasers was taken for free space.)
   EXPECT_GT(off.saved_share, 0.05);
-  EXPECT_LT(on.saved_share, 0.35 * off.saved_share);
-  EXPECT_LT(on.local_share, 0.35 * off.local_share);
+  EXPECT_LT(on.saved_share, 0.4 * off.saved_share);
+  EXPECT_LT(on.local_share, 0.4 * off.local_share);
   // Static structure stays: the saved map loses little beyond the movers' points.
   EXPECT_GT(static_cast<double>(on.saved_points), (1.0 - off.saved_share - 0.03) * static_cast<double>(off.saved_points));
   EXPECT_GT(on.timing.dynamic_held_back + on.timing.dynamic_removed, 0);

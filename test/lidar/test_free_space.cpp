@@ -4,6 +4,8 @@
 
 #include <gtest/gtest.h>
 
+#include <cstdio>
+
 #include "clic/common/time.h"
 #include "clic/lidar/local_map.h"
 #include "clic/sim/simulator.h"
@@ -33,7 +35,7 @@ WorldScan Cast(const sim::Simulator& s, double t_s) {
   return w;
 }
 
-sim::Simulator Campus(double cars, double people, double vegetation) {
+sim::Simulator Campus(double cars, double people, double vegetation, double beam_error_deg = 0.0) {
   sim::SimulatorOptions o;
   o.layout = "lvi";
   o.scene = sim::ScenePreset::kCampus;
@@ -44,6 +46,7 @@ sim::Simulator Campus(double cars, double people, double vegetation) {
   o.imperfections.cars = cars;
   o.imperfections.people = people;
   o.imperfections.vegetation_density = vegetation;
+  o.lidar_beam_error_deg = beam_error_deg;
   sim::Simulator s;
   std::string error;
   EXPECT_TRUE(s.Init(o, &error)) << error;
@@ -51,8 +54,8 @@ sim::Simulator Campus(double cars, double people, double vegetation) {
 }
 
 /// Share of a scan's moving and static returns in the free space of views taken at `view_times`.
-std::pair<double, double> FreeShares(const sim::Simulator& s, double scan_t, const std::vector<double>& view_times) {
-  FreeSpaceOptions o;
+std::pair<double, double> FreeShares(const sim::Simulator& s, double scan_t, const std::vector<double>& view_times,
+                                     FreeSpaceOptions o = {}) {
   o.views = static_cast<int>(view_times.size());
   o.view_interval = 0.0;
   FreeSpace space(o);
@@ -85,8 +88,9 @@ TEST(FreeSpace, WhatLeftOrArrivedIsInTheViewsFreeSpaceAndStaticSurfacesAreNot) {
   RecordProperty("left", ::testing::PrintToString(left));
   RecordProperty("arrived", ::testing::PrintToString(arrived));
   RecordProperty("static", ::testing::PrintToString(std::max(fixed_later, fixed_earlier)));
-  // Measured (seed 3, VLP-16 with 3 cm range noise): left 0.74, arrived 0.83; static 0.005 and
-  // 0.009, most of them on thin poles and solid crowns. Judged by the nearest ray alone (not every
+  // Measured (seed 3, VLP-16 with 3 cm range noise): left 0.64, arrived 0.71; static 0.006, most
+  // of them on thin poles and solid crowns (without map.dynamic.elevation_error's tolerance: left
+  // 0.74, arrived 0.83, static 0.005 and 0.009). Judged by the nearest ray alone (not every
   // ray near the point) the static share was 0.032-0.036: the rays just outside an object's outline
   // as a later view sees it go on.
   EXPECT_GT(left, 0.6);
@@ -124,6 +128,25 @@ TEST(LocalMap, RefusesPlanesInAVegetationCrownButFitsTheSolidOne) {
   // map.check_neighbors: five scattered points are thin by chance).
   EXPECT_GT(accepted[0], 0.35);
   EXPECT_LT(accepted[1], 0.1);
+}
+
+TEST(FreeSpace, TheGroundThatMiscalibratedLasersSeeApartStaysOccupied) {
+  // Each laser of the VLP-16 0.3 degrees off its nominal elevation (1 sigma): at 20 m two lasers
+  // see the ground ~15 cm apart, and a ray grazing over the ground one of them saw goes on metres
+  // past it. Departures as above, with and without the height tolerance that grows with the range.
+  const sim::Simulator s = Campus(4, 6, 0.0, 0.3);
+  const std::vector<double> views = {6.5, 7.0, 7.5, 8.0, 8.5, 9.0, 9.5, 10.0};
+  FreeSpaceOptions none;
+  none.elevation_error = 0.0;
+  const auto [left, fixed] = FreeShares(s, 6.0, views);
+  const auto [left_none, fixed_none] = FreeShares(s, 6.0, views, none);
+  std::printf("beams 0.3 deg off: moving %.3f free, static %.3f; without the tolerance %.3f, %.3f\n", left, fixed,
+              left_none, fixed_none);
+  RecordProperty("static", ::testing::PrintToString(fixed));
+  RecordProperty("static_without_tolerance", ::testing::PrintToString(fixed_none));
+  EXPECT_LT(fixed, 0.02);
+  EXPECT_GT(fixed_none, 2.0 * fixed);
+  EXPECT_GT(left, 0.5);
 }
 
 }  // namespace

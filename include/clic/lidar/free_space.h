@@ -9,7 +9,9 @@
 /// point in the free space of a new view is something that left. Static surfaces are not, except
 /// within the margin's rounding: the margin grows with the range and, for points below the sensor,
 /// with how grazing the ray's path over the ground is (how far a ray passing a few centimetres
-/// off a ground point goes on before it meets the ground).
+/// off a ground point goes on before it meets the ground). Those few centimetres grow with the
+/// range by elevation_error: lasers whose elevations are off by a few tenths of a degree see the
+/// ground tens of centimetres apart at 20 m, and at grazing angles that is metres along the ray.
 #include <Eigen/Core>
 #include <cstdint>
 #include <deque>
@@ -27,7 +29,8 @@ namespace clic::lidar {
   X(opt, double, max_range, 40.0, "m", x > 0, "points farther than this from a view's origin are not judged by it") \
   X(opt, double, margin, 0.3, "m", x >= 0, "a point is in a view's free space if every ray of it passing near returned from this much beyond it ...") \
   X(opt, double, margin_per_m, 0.02, "m/m", x >= 0, "... plus this per metre of range (and, below or above the sensor, what a ray grazing the ground or a ceiling adds) ...")            \
-  X(opt, double, max_offset, 0.1, "m", x > 0, "... where near is within this (plus 0.3 % of the range); with no ray near, the view does not judge it")
+  X(opt, double, max_offset, 0.1, "m", x > 0, "... where near is within this (plus 0.3 % of the range); with no ray near, the view does not judge it") \
+  X(opt, double, elevation_error, 0.02, "m/m", x >= 0 && x <= 0.2, "below or above the sensor, a point and a ray may disagree in height by this per metre of range (the beams' elevation errors: the ground one laser saw lies above another's) before the ray's going on past it says free (0: 3 cm at any range)")
 
 struct FreeSpaceOptions {
   CLIC_FREE_SPACE_OPTIONS(CLIC_OPTION_MEMBER)

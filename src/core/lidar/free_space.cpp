@@ -87,9 +87,11 @@ bool RangeView::SawThrough(const Eigen::Vector3d& p, const FreeSpaceOptions& o) 
         // A ray passing `offset` off a point that may be on the ground (below the sensor by
         // `rise`) meets the ground about offset * r / rise farther on; likewise a ceiling above. A
         // point near the sensor's height is on neither. The map and the view may also disagree on
-        // the ground's height by the drift (kRegistration), which at grazing angles is metres.
+        // the ground's height by the drift (kRegistration) and by the lasers' elevation errors
+        // (elevation_error per m), which at grazing angles is metres.
         const double rise = std::abs(static_cast<double>(w.z()));
-        const double grazing = rise < kMinDrop ? 0.0 : (offset + kRegistration) * along / rise;
+        const double height = offset + kRegistration + o.elevation_error * along;
+        const double grazing = rise < kMinDrop ? 0.0 : height * along / rise;
         if (ray.range <= along + o.margin + o.margin_per_m * along + grazing) return false;  // seen at p
         ++through;
       }
