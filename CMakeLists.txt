@@ -121,9 +121,9 @@ clic_warnings(clic_core)
 # one of their ~60 files otherwise. The headers are only declarations and templates: the code made
 # from each file is the same (a bag's trajectory is cmp-identical with and without).
 option(CLIC_CORE_PCH "Build clic_core and clic_sim with one precompiled header of Eigen and Ceres" ON)
+set(CLIC_CORE_PCH_HEADERS <algorithm> <cmath> <memory> <string> <vector> <Eigen/Dense> <ceres/ceres.h>)
 if(CLIC_CORE_PCH)
-  target_precompile_headers(clic_core PRIVATE <algorithm> <cmath> <memory> <string> <vector>
-                            <Eigen/Dense> <ceres/ceres.h>)
+  target_precompile_headers(clic_core PRIVATE ${CLIC_CORE_PCH_HEADERS})
 endif()
 
 # clic_sim: the dataset simulator (ROS-free; the bag writer is in the ROS shell).
@@ -144,8 +144,7 @@ target_link_libraries(clic_sim PRIVATE Threads::Threads)
 set_target_properties(clic_sim PROPERTIES POSITION_INDEPENDENT_CODE ON)
 clic_warnings(clic_sim)
 if(CLIC_CORE_PCH)  # its own: clic_core's is made with clic_core_EXPORTS defined
-  target_precompile_headers(clic_sim PRIVATE <algorithm> <cmath> <memory> <string> <vector>
-                            <Eigen/Dense> <ceres/ceres.h>)
+  target_precompile_headers(clic_sim PRIVATE ${CLIC_CORE_PCH_HEADERS})
 endif()
 
 # ROS-free tools (each main() short).

@@ -12,6 +12,18 @@ add_custom_target(clic_unit_tests)
 # same IEEE arithmetic comes out of either level. Empty: the build type's flags.
 set(CLIC_TEST_OPT_FLAGS "-O1" CACHE STRING "Extra optimization flags of the gtest binaries' own sources in Release builds")
 
+# clic_test_flags(target): what every gtest source compiles with (asserts on, where the shipped
+# configs are, CLIC_TEST_OPT_FLAGS, the warnings) -- the binaries and the PCH they share alike.
+function(clic_test_flags target)
+  target_include_directories(${target} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  target_compile_definitions(${target} PRIVATE CLIC_ENABLE_ASSERTS CLIC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  if(CLIC_TEST_OPT_FLAGS)
+    separate_arguments(_clic_test_opt UNIX_COMMAND "${CLIC_TEST_OPT_FLAGS}")
+    target_compile_options(${target} PRIVATE $<$<CONFIG:Release>:${_clic_test_opt}>)
+  endif()
+  clic_warnings(${target})
+endfunction()
+
 # One precompiled header for every gtest binary: the headers most of them include (gtest, Eigen,
 # Ceres, the session, the simulator) are 60-70 % of a test file's compile time when parsed anew in
 # each of the ~60 files (test_clio.cpp: 20.8 s, of which its includes alone 13.4 s). Built once in
@@ -21,18 +33,12 @@ set(CLIC_TEST_OPT_FLAGS "-O1" CACHE STRING "Extra optimization flags of the gtes
 option(CLIC_TEST_PCH "Build the gtest binaries with one shared precompiled header" ON)
 if(CLIC_TEST_PCH)
   add_library(clic_test_pch OBJECT support/pch.cpp)
-  target_include_directories(clic_test_pch PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  clic_test_flags(clic_test_pch)
   target_link_libraries(clic_test_pch PRIVATE clic_core clic_sim GTest::gmock GTest::gtest)
-  target_compile_definitions(clic_test_pch PRIVATE CLIC_ENABLE_ASSERTS CLIC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   target_precompile_headers(clic_test_pch PRIVATE
     <algorithm> <cmath> <cstdio> <map> <memory> <random> <string> <vector>
     <gtest/gtest.h> <Eigen/Dense> <ceres/ceres.h>
     [["clic/estimator/options_io.h"]] [["clic/sim/simulator.h"]])
-  if(CLIC_TEST_OPT_FLAGS)
-    separate_arguments(_clic_test_opt UNIX_COMMAND "${CLIC_TEST_OPT_FLAGS}")
-    target_compile_options(clic_test_pch PRIVATE $<$<CONFIG:Release>:${_clic_test_opt}>)
-  endif()
-  clic_warnings(clic_test_pch)
 endif()
 
 # clic_add_gtest(name source...): a gtest binary on clic_core, asserts on, each case a CTest test,
@@ -49,19 +55,12 @@ function(clic_add_gtest name)
     set(label unit)
   endif()
   add_executable(${name} ${ARGN})
-  target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  clic_test_flags(${name})
   target_link_libraries(${name} PRIVATE clic_core GTest::gmock GTest::gtest_main)
-  # CLIC_SOURCE_DIR: where the shipped configs are (defined in every binary, as in the shared PCH).
-  target_compile_definitions(${name} PRIVATE CLIC_ENABLE_ASSERTS CLIC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   if(label STREQUAL "integration")  # a simulated sequence through a shipped config
     target_link_libraries(${name} PRIVATE clic_sim)
   endif()
-  if(CLIC_TEST_OPT_FLAGS)
-    separate_arguments(_clic_test_opt UNIX_COMMAND "${CLIC_TEST_OPT_FLAGS}")
-    target_compile_options(${name} PRIVATE $<$<CONFIG:Release>:${_clic_test_opt}>)
-  endif()
   set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CLIC_TEST_BIN_DIR})
-  clic_warnings(${name})
   if(CLIC_TEST_PCH)
     target_precompile_headers(${name} REUSE_FROM clic_test_pch)
   endif()

@@ -25,24 +25,16 @@
 namespace clic {
 namespace {
 
-struct Sequence {
-  sim::SimulatorOptions options;
-  sim::Simulator sim;
-  test::SimRecording recorded;
-};
+using Sequence = test::RecordedSequence;
 
 std::unique_ptr<Sequence> OpenField(double duration_s, uint32_t seed) {
-  auto s = std::make_unique<Sequence>();
-  sim::SimulatorOptions& o = s->options;
+  sim::SimulatorOptions o;
   o.layout = "lvi";
   o.scene = sim::ScenePreset::kOpenField;
   o.motion.kind = sim::MotionKind::kHandheld;
   o.motion.duration_s = duration_s;
   o.seed = seed;
-  std::string error;
-  EXPECT_TRUE(s->sim.Init(o, &error)) << error;
-  s->sim.Run(&s->recorded);
-  return s;
+  return test::Record(o);
 }
 
 /// Passes the estimator ideal features: the tracker's own tracks (which corners, for how long) on

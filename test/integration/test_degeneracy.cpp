@@ -31,14 +31,10 @@ struct Outcome {
   double ape = 0.0;
 };
 
+using Sequence = test::RecordedSequence;
+
 /// A simulated sequence (no camera), kept for the next run on the same one: most tests run the
 /// estimator twice on each, with and without a feature, and a simulation costs 6-8 s.
-struct Sequence {
-  sim::SimulatorOptions options;
-  sim::Simulator sim;
-  test::SimRecording recorded;
-};
-
 const Sequence& Simulated(const std::string& layout, sim::ScenePreset scene, sim::MotionKind motion, double duration_s,
                           uint32_t seed) {
   static std::unique_ptr<Sequence> last;
@@ -46,17 +42,15 @@ const Sequence& Simulated(const std::string& layout, sim::ScenePreset scene, sim
       last->options.motion.duration_s == duration_s && last->options.seed == seed) {
     return *last;
   }
-  last = std::make_unique<Sequence>();
-  sim::SimulatorOptions& o = last->options;
+  sim::SimulatorOptions o;
   o.layout = layout;
   o.scene = scene;
   o.motion.kind = motion;
   o.motion.duration_s = duration_s;
   o.camera = false;
   o.seed = seed;
-  std::string error;
-  EXPECT_TRUE(last->sim.Init(o, &error)) << error;
-  last->sim.Run(&last->recorded);
+  last.reset();  // one sequence in memory at a time
+  last = test::Record(o);
   return *last;
 }
 

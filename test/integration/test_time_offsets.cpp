@@ -44,15 +44,10 @@ std::string Slurp(const std::string& path) {
 
 /// The Newer College layout (campus, hand-held, camera) with the IMU's stamps imu_offset and the
 /// camera's camera_offset off the true time, simulated once for the runs on it.
-struct Sequence {
-  sim::SimulatorOptions options;
-  sim::Simulator sim;
-  test::SimRecording recorded;
-};
+using Sequence = test::RecordedSequence;
 
 std::unique_ptr<Sequence> Simulate(double duration_s, double imu_offset, double camera_offset) {
-  auto s = std::make_unique<Sequence>();
-  sim::SimulatorOptions& o = s->options;
+  sim::SimulatorOptions o;
   o.layout = "ncd";
   o.scene = sim::ScenePreset::kCampus;
   o.motion.kind = sim::MotionKind::kHandheld;
@@ -60,10 +55,7 @@ std::unique_ptr<Sequence> Simulate(double duration_s, double imu_offset, double 
   o.seed = 2;
   o.imu_time_offset = imu_offset;
   o.camera_time_offset = camera_offset;
-  std::string error;
-  EXPECT_TRUE(s->sim.Init(o, &error)) << error;
-  s->sim.Run(&s->recorded);
-  return s;
+  return test::Record(o);
 }
 
 /// A CLIC session on the sequence.
@@ -127,8 +119,8 @@ TEST(TimeOffsetCalibration, RecoversKnownImuAndCameraOffsetsAndStartsAgainWithTh
     std::printf("%s: t_I %.3f ms (truth %.1f), t_C %.3f ms (truth %.1f), APE %.4f m, %zu poses\n",
                 r == &once ? "without restart" : "restarted", last.imu * 1e3, -imu_offset * 1e3, last.camera * 1e3,
                 -camera_offset * 1e3, r->ape, r->poses.size());
-    // Measured: without the restart t_I 15.133 ms, t_C -12.031 ms at the end (errors 0.13 and
-    // 0.03 ms); with it 15.026 and -12.232 ms; the bounds allow 1 ms. (scripts/bench_time_offsets runs the sweep of the
+    // Measured: without the restart t_I 15.112 ms, t_C -12.096 ms at the end (errors 0.11 and
+    // 0.10 ms); with it 15.018 and -12.220 ms; the bounds allow 1 ms. (scripts/bench_time_offsets runs the sweep of the
     // paper's Fig. 11 over 60 s.)
     EXPECT_NEAR(last.imu, -imu_offset, 1e-3);
     EXPECT_NEAR(last.camera, -camera_offset, 1e-3);
@@ -179,8 +171,8 @@ TEST(TimeOffsetCalibration, RecoversKnownImuAndCameraOffsetsAndStartsAgainWithTh
   ASSERT_FALSE(rerun.poses.empty());
   EXPECT_EQ(rerun.poses.front().t_ns, once.poses.front().t_ns);
   EXPECT_NEAR(static_cast<double>(rerun.poses.size()), static_cast<double>(once.poses.size()), 2.0);
-  // Its first seconds no longer carry the offsets' error. Measured: APE 0.0032 m without the
-  // restart, 0.0020 m with it (t_I 15.026, t_C -12.232 ms at the end). (Before the offsets were
+  // Its first seconds no longer carry the offsets' error. Measured: APE 0.0031 m without the
+  // restart, 0.0019 m with it (t_I 15.018, t_C -12.220 ms at the end). (Before the offsets were
   // estimated from the first motion on, 5 s after the initialization: 0.0149 against 0.0019 m.)
   EXPECT_LT(rerun.ape, 0.8 * once.ape);
   EXPECT_LT(once.ape, 0.05);

@@ -2,8 +2,11 @@
 // Test support: the simulator's output kept in memory, to feed several estimators the same data
 // without simulating it again (the simulation of a camera sequence costs as much as a run on it).
 #include <Eigen/Core>
+#include <gtest/gtest.h>
 
 #include <cstdint>
+#include <memory>
+#include <string>
 #include <utility>
 #include <variant>
 #include <vector>
@@ -45,5 +48,23 @@ class SimRecording : public sim::SimSink {
   };
   std::vector<Event> events_;
 };
+
+/// A sequence simulated once: its options, the simulator (its truth, layout and scene) and what it
+/// measured, to be replayed into each run on it.
+struct RecordedSequence {
+  sim::SimulatorOptions options;
+  sim::Simulator sim;
+  SimRecording recorded;
+};
+
+/// Simulates `o` into a recording (a failed Init is a test failure, and the recording is empty).
+inline std::unique_ptr<RecordedSequence> Record(const sim::SimulatorOptions& o) {
+  auto s = std::make_unique<RecordedSequence>();
+  s->options = o;
+  std::string error;
+  EXPECT_TRUE(s->sim.Init(o, &error)) << error;
+  s->sim.Run(&s->recorded);
+  return s;
+}
 
 }  // namespace clic::test

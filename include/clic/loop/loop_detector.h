@@ -28,7 +28,8 @@ namespace clic::loop {
 /// elsewhere, whose tilt a miscalibrated LiDAR biases (measured: 5 mrad, a 0.15 m swing of a 300 m
 /// loop). min_correction_m/_rad: where the odometry has not drifted, the ICP's corrections are its
 /// own noise (1.3-2 cm rms measured on a two-lap drive with exact beams) and applying them makes the
-/// trajectory worse; a loop is applied once the drift it measures is beyond that. The ICP's plane fit (knn, max_neighbor_distance, plane_threshold) is the local map's.
+/// trajectory worse; a loop is applied once the drift it measures is beyond that. The ICP's plane
+/// fit (knn, max_neighbor_distance, plane_threshold) is the local map's.
 #define CLIC_LOOP_OPTIONS(X)                                                                           \
   X(opt, bool, enable, false, "", true, "loop closure (off in the paper's configs)")                  \
   X(opt, double, search_radius, 10.0, "m", x > 0, "a candidate: the nearest past keyscan within this ...") \
