@@ -157,6 +157,7 @@ clic_warnings(clic_spline_demo)
 if(CLIC_WITH_ROS)
   add_library(clic_ros
     src/ros/clic_node.cpp
+    src/ros/heap_policy.cpp
     src/ros/image_conversion.cpp
     src/ros/offline_runner.cpp
     src/ros/pointcloud_conversion.cpp

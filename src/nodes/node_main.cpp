@@ -7,6 +7,7 @@
 
 #include "clic/common/config.h"
 #include "clic/ros/clic_node.h"
+#include "clic/ros/heap_policy.h"
 
 namespace {
 
@@ -17,6 +18,7 @@ void OnSignal(int) { g_stop = true; }
 }  // namespace
 
 int main(int argc, char** argv) {
+  clic::ros_shell::RetainFreedMemory();
   ros::init(argc, argv, "clic", ros::init_options::NoSigintHandler);
   std::signal(SIGINT, OnSignal);
   std::signal(SIGTERM, OnSignal);

@@ -5,6 +5,7 @@
 
 #include "clic/common/cli.h"
 #include "clic/ros/offline_runner.h"
+#include "clic/ros/heap_policy.h"
 
 namespace {
 
@@ -15,6 +16,7 @@ void OnSignal(int) { g_stop = true; }
 }  // namespace
 
 int main(int argc, char** argv) {
+  clic::ros_shell::RetainFreedMemory();
   clic::ArgParser p("clic_offline", "Runs the continuous-time LiDAR-inertial estimator on a bag.");
   p.Option("config", "config file (config/<dataset>/<setup>.yaml)", {}, true);
   p.Option("bag", "bag to read", {}, true);

@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <cstdio>
 
 #include "clic/common/time.h"
@@ -128,6 +129,45 @@ TEST(LocalMap, RefusesPlanesInAVegetationCrownButFitsTheSolidOne) {
   // map.check_neighbors: five scattered points are thin by chance).
   EXPECT_GT(accepted[0], 0.35);
   EXPECT_LT(accepted[1], 0.1);
+}
+
+/// A view of rays from the origin, each `range` long, towards the given azimuths at elevation el.
+RangeView Fan(const std::vector<double>& az_deg, double el_deg, double range) {
+  std::vector<Eigen::Vector3d> origins, points;
+  for (const double a : az_deg) {
+    const double az = a * M_PI / 180.0, el = el_deg * M_PI / 180.0;
+    origins.push_back(Eigen::Vector3d::Zero());
+    points.push_back(range * Eigen::Vector3d(std::cos(el) * std::cos(az), std::cos(el) * std::sin(az), std::sin(el)));
+  }
+  return RangeView(origins, points);
+}
+
+Eigen::Vector3d At(double az_deg, double el_deg, double range) {
+  const double az = az_deg * M_PI / 180.0, el = el_deg * M_PI / 180.0;
+  return range * Eigen::Vector3d(std::cos(el) * std::cos(az), std::cos(el) * std::sin(az), std::sin(el));
+}
+
+TEST(FreeSpace, AViewJudgesAPointByTheRaysBesideItAcrossTheBackAzimuthToo) {
+  // Bins are half a degree; a ray judges the points within max_offset of its path, from its own
+  // bin and the eight around it. Near 180 degrees of azimuth the bins beside wrap around.
+  const FreeSpaceOptions o;
+  const RangeView back = Fan({179.9}, 2.0, 30.0);
+  EXPECT_TRUE(back.SawThrough(At(-179.95, 2.0, 10.0), o));   // across the wrap, 1.7 cm off the ray
+  EXPECT_TRUE(back.SawThrough(At(179.9, 2.0, 10.0), o));     // on the ray, 20 m short of its return
+  EXPECT_FALSE(back.SawThrough(At(179.9, 2.0, 29.9), o));    // where it returned: seen there
+  EXPECT_FALSE(back.SawThrough(At(179.9, 2.0, 35.0), o));    // beyond it: hidden, not seen through
+  EXPECT_FALSE(back.SawThrough(At(-179.0, 2.0, 10.0), o));   // 17 cm off the ray: no ray near
+  EXPECT_FALSE(back.SawThrough(At(179.9, 3.0, 10.0), o));    // a degree higher: no ray near
+  const RangeView front = Fan({-179.9}, -2.0, 30.0);
+  EXPECT_TRUE(front.SawThrough(At(179.95, -2.0, 10.0), o));  // the other way across the wrap
+  // One ray stopping at the point is enough to keep it, whatever the others beside it did.
+  const RangeView both = Fan({10.0, 10.05, 10.1}, 0.0, 30.0);
+  EXPECT_TRUE(both.SawThrough(At(10.05, 0.0, 10.0), o));
+  std::vector<Eigen::Vector3d> origins(4, Eigen::Vector3d::Zero());
+  std::vector<Eigen::Vector3d> points = {At(10.0, 0.0, 30.0), At(10.05, 0.0, 10.0), At(10.1, 0.0, 30.0), At(9.6, 0.0, 30.0)};
+  EXPECT_FALSE(RangeView(origins, points).SawThrough(At(10.05, 0.0, 10.0), o));
+  // An empty view judges nothing.
+  EXPECT_FALSE(RangeView({}, {}).SawThrough(At(0.0, 0.0, 10.0), o));
 }
 
 TEST(FreeSpace, TheGroundThatMiscalibratedLasersSeeApartStaysOccupied) {

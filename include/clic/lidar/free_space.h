@@ -54,10 +54,12 @@ class RangeView {
     Eigen::Vector3f dir;   ///< unit
     float range;
   };
-  static int Bin(const Eigen::Vector3d& dir);
   Eigen::Vector3d origin_;
-  std::vector<uint32_t> start_;  ///< rays_[start_[b] .. start_[b + 1]) fall in bin b
+  int el0_ = 0;                     ///< the lowest elevation row with a ray
+  std::vector<uint32_t> row_start_;  ///< rays_[row_start_[e] .. row_start_[e + 1]) are in row el0_ + e ...
+  std::vector<uint16_t> az_;         ///< ... sorted by their azimuth bin, az_[i] that of rays_[i]
   std::vector<Ray> rays_;
+  std::vector<uint64_t> near_;  ///< bit (e + 1) * 720 + a: a ray in row el0_ + e within a bin of azimuth bin a
 };
 
 /// For each LiDAR, the views of its newest keyscan and of `views` earlier ones, view_interval

@@ -35,30 +35,51 @@ int AzBin(double az) { return static_cast<int>(std::floor((az + M_PI) / kBinRad)
 
 }  // namespace
 
-int RangeView::Bin(const Eigen::Vector3d& dir) {
-  const int el = ElBin(FastAsin(std::clamp(dir.z(), -1.0, 1.0)));
-  if (el < 0 || el >= kElBins) return -1;
-  return el * kAzBins + AzBin(FastAtan2(dir.y(), dir.x()));
-}
-
 RangeView::RangeView(const std::vector<Eigen::Vector3d>& origins, const std::vector<Eigen::Vector3d>& points_w)
     : origin_(origins.empty() ? Eigen::Vector3d::Zero() : origins[origins.size() / 2]) {
-  std::vector<std::pair<int, Ray>> binned;
+  // A keyscan's points are a few thousand, the grid's bins 172,800: the rays are kept sorted by
+  // bin, with the first of each elevation row, rather than a table of every bin.
+  struct Binned {
+    int el, az;
+    Ray ray;
+  };
+  std::vector<Binned> binned;
   binned.reserve(points_w.size());
   for (size_t i = 0; i < points_w.size() && i < origins.size(); ++i) {
     const Eigen::Vector3d v = points_w[i] - origins[i];
     const double r = v.norm();
     if (r < kMinRange) continue;
-    const Eigen::Vector3d from_middle = points_w[i] - origin_;
-    const int b = Bin(from_middle.normalized());
-    if (b >= 0) binned.push_back({b, Ray{(origins[i] - origin_).cast<float>(), (v / r).cast<float>(), static_cast<float>(r)}});
+    const Eigen::Vector3d dir = (points_w[i] - origin_).normalized();
+    const int el = ElBin(FastAsin(std::clamp(dir.z(), -1.0, 1.0)));
+    if (el < 0 || el >= kElBins) continue;
+    binned.push_back({el, AzBin(FastAtan2(dir.y(), dir.x())),
+                      Ray{(origins[i] - origin_).cast<float>(), (v / r).cast<float>(), static_cast<float>(r)}});
   }
-  start_.assign(static_cast<size_t>(kAzBins) * kElBins + 1, 0);
-  for (const auto& [b, ray] : binned) ++start_[static_cast<size_t>(b) + 1];
-  for (size_t i = 1; i < start_.size(); ++i) start_[i] += start_[i - 1];
-  rays_.resize(binned.size());
-  std::vector<uint32_t> next(start_.begin(), start_.end() - 1);
-  for (const auto& [b, ray] : binned) rays_[next[static_cast<size_t>(b)]++] = ray;
+  std::stable_sort(binned.begin(), binned.end(),
+                   [](const Binned& a, const Binned& b) { return a.el != b.el ? a.el < b.el : a.az < b.az; });
+  if (binned.empty()) return;
+  el0_ = binned.front().el;
+  row_start_.assign(static_cast<size_t>(binned.back().el - el0_ + 2), 0);
+  az_.reserve(binned.size());
+  rays_.reserve(binned.size());
+  for (const Binned& x : binned) {
+    ++row_start_[static_cast<size_t>(x.el - el0_) + 1];
+    az_.push_back(static_cast<uint16_t>(x.az));
+    rays_.push_back(x.ray);
+  }
+  for (size_t i = 1; i < row_start_.size(); ++i) row_start_[i] += row_start_[i - 1];
+  // Most points a view judges have no ray within a bin of theirs (its few thousand rays cover a
+  // twentieth of its rows' bins): a bit per bin, set where a ray is in it or beside it, answers
+  // those from a few kilobytes.
+  near_.assign((row_start_.size() + 1) * kAzBins / 64 + 1, 0);
+  for (const Binned& x : binned) {
+    for (int de = 0; de <= 2; ++de) {  // rows el0_ - 1 .. (the last + 1), from 0
+      for (int da = -1; da <= 1; ++da) {
+        const size_t bit = static_cast<size_t>(x.el - el0_ + de) * kAzBins + static_cast<size_t>((x.az + da + kAzBins) % kAzBins);
+        near_[bit / 64] |= uint64_t{1} << (bit % 64);
+      }
+    }
+  }
 }
 
 bool RangeView::SawThrough(const Eigen::Vector3d& p, const FreeSpaceOptions& o) const {
@@ -67,36 +88,60 @@ bool RangeView::SawThrough(const Eigen::Vector3d& p, const FreeSpaceOptions& o) 
   if (r_middle < kMinRange || r_middle > o.max_range + 1.0) return false;
   const Eigen::Vector3d dir = v / r_middle;
   const int el = ElBin(FastAsin(std::clamp(dir.z(), -1.0, 1.0)));
+  const int rows = static_cast<int>(row_start_.size()) - 1;
+  if (el < el0_ - 1 || el > el0_ + rows) return false;  // no ray's row beside p's
   const int az = AzBin(FastAtan2(dir.y(), dir.x()));
+  const size_t bit = static_cast<size_t>(el - el0_ + 1) * kAzBins + static_cast<size_t>(az);
+  if (!(near_[bit / 64] >> (bit % 64) & 1)) return false;  // no ray in p's bin or beside it
   const Eigen::Vector3f q = v.cast<float>();
   // Every ray passing near p (each from its own origin) must have returned from beyond it: one
   // that stopped at it means p was seen there. (With the nearest ray alone, the points near an
   // object's outline as a later view sees it -- a pole's side -- would be free: the rays just
-  // outside the outline go on.)
+  // outside the outline go on.) The answer does not depend on the order the rays are looked at.
   int through = 0;
-  for (int e = std::max(0, el - 1); e <= std::min(kElBins - 1, el + 1); ++e) {
-    for (int da = -1; da <= 1; ++da) {
-      const size_t b = static_cast<size_t>(e) * kAzBins + static_cast<size_t>((az + da + kAzBins) % kAzBins);
-      for (uint32_t i = start_[b]; i < start_[b + 1]; ++i) {
-        const Ray& ray = rays_[i];
-        const Eigen::Vector3f w = q - ray.from;
-        const double along = w.dot(ray.dir);
-        if (along < kMinRange || along > o.max_range) continue;
-        const double offset = std::sqrt(std::max(0.0, static_cast<double>(w.squaredNorm()) - along * along));
-        if (offset > o.max_offset + kOffsetPerM * along) continue;
-        // A ray passing `offset` off a point that may be on the ground (below the sensor by
-        // `rise`) meets the ground about offset * r / rise farther on; likewise a ceiling above. A
-        // point near the sensor's height is on neither. The map and the view may also disagree on
-        // the ground's height by the drift (kRegistration) and by the lasers' elevation errors
-        // (elevation_error per m), which at grazing angles is metres.
-        const double rise = std::abs(static_cast<double>(w.z()));
-        const double height = offset + kRegistration + o.elevation_error * along;
-        const double grazing = rise < kMinDrop ? 0.0 : height * along / rise;
-        if (ray.range <= along + o.margin + o.margin_per_m * along + grazing) return false;  // seen at p
-        ++through;
+  const auto seen_at = [&](const Ray& ray) {
+    const Eigen::Vector3f w = q - ray.from;
+    const double along = w.dot(ray.dir);
+    if (along < kMinRange || along > o.max_range) return false;
+    const double offset2 = std::max(0.0, static_cast<double>(w.squaredNorm()) - along * along);
+    const double near = o.max_offset + kOffsetPerM * along;
+    if (offset2 > near * near) return false;
+    const double offset = std::sqrt(offset2);
+    // A ray passing `offset` off a point that may be on the ground (below the sensor by
+    // `rise`) meets the ground about offset * r / rise farther on; likewise a ceiling above. A
+    // point near the sensor's height is on neither. The map and the view may also disagree on
+    // the ground's height by the drift (kRegistration) and by the lasers' elevation errors
+    // (elevation_error per m), which at grazing angles is metres.
+    const double rise = std::abs(static_cast<double>(w.z()));
+    const double height = offset + kRegistration + o.elevation_error * along;
+    const double grazing = rise < kMinDrop ? 0.0 : height * along / rise;
+    if (ray.range <= along + o.margin + o.margin_per_m * along + grazing) return true;
+    ++through;
+    return false;
+  };
+  // The rays of p's azimuth bin and the two beside it in one row (az_ is sorted within it), p's
+  // own first: the ray that saw p there is most often in it.
+  const auto seen_in = [&](int e) {
+    if (e < 0 || e >= rows) return false;
+    const auto first = az_.begin() + row_start_[static_cast<size_t>(e)], last = az_.begin() + row_start_[static_cast<size_t>(e) + 1];
+    const auto from = std::lower_bound(first, last, az - 1);
+    auto to = from;
+    while (to != last && *to <= az + 1) ++to;
+    for (int pass = 0; pass < 2; ++pass) {
+      for (auto it = from; it != to; ++it) {
+        if ((*it == az) == (pass == 0) && seen_at(rays_[static_cast<size_t>(it - az_.begin())])) return true;
       }
     }
-  }
+    // Beside bin 0 is bin 719, and the other way round.
+    const int wrapped = az == 0 ? kAzBins - 1 : az == kAzBins - 1 ? 0 : -1;
+    if (wrapped < 0) return false;
+    for (auto it = std::lower_bound(first, last, wrapped); it != last && *it == wrapped; ++it) {
+      if (seen_at(rays_[static_cast<size_t>(it - az_.begin())])) return true;
+    }
+    return false;
+  };
+  const int e = el - el0_;
+  if (seen_in(e) || seen_in(e - 1) || seen_in(e + 1)) return false;
   return through > 0;
 }
 
