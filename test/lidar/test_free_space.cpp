@@ -131,20 +131,17 @@ TEST(LocalMap, RefusesPlanesInAVegetationCrownButFitsTheSolidOne) {
   EXPECT_LT(accepted[1], 0.1);
 }
 
-/// A view of rays from the origin, each `range` long, towards the given azimuths at elevation el.
-RangeView Fan(const std::vector<double>& az_deg, double el_deg, double range) {
-  std::vector<Eigen::Vector3d> origins, points;
-  for (const double a : az_deg) {
-    const double az = a * M_PI / 180.0, el = el_deg * M_PI / 180.0;
-    origins.push_back(Eigen::Vector3d::Zero());
-    points.push_back(range * Eigen::Vector3d(std::cos(el) * std::cos(az), std::cos(el) * std::sin(az), std::sin(el)));
-  }
-  return RangeView(origins, points);
-}
-
+/// The point `range` from the origin at this azimuth and elevation (degrees).
 Eigen::Vector3d At(double az_deg, double el_deg, double range) {
   const double az = az_deg * M_PI / 180.0, el = el_deg * M_PI / 180.0;
   return range * Eigen::Vector3d(std::cos(el) * std::cos(az), std::cos(el) * std::sin(az), std::sin(el));
+}
+
+/// A view of rays from the origin, each `range` long, towards the given azimuths at elevation el.
+RangeView Fan(const std::vector<double>& az_deg, double el_deg, double range) {
+  std::vector<Eigen::Vector3d> points;
+  for (const double a : az_deg) points.push_back(At(a, el_deg, range));
+  return RangeView(std::vector<Eigen::Vector3d>(points.size(), Eigen::Vector3d::Zero()), points);
 }
 
 TEST(FreeSpace, AViewJudgesAPointByTheRaysBesideItAcrossTheBackAzimuthToo) {

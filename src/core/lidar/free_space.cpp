@@ -30,8 +30,13 @@ double FastAtan2(double y, double x) {
 /// asin for |z| <= sin(60 degrees) is atan2(z, sqrt(1 - z^2)).
 double FastAsin(double z) { return FastAtan2(z, std::sqrt(std::max(0.0, 1.0 - z * z))); }
 
-int ElBin(double el) { return static_cast<int>(std::floor((el - kMinElevation) / kBinRad)); }
-int AzBin(double az) { return static_cast<int>(std::floor((az + M_PI) / kBinRad)) % kAzBins; }
+/// The grid's elevation row (may be outside 0 .. kElBins - 1) and azimuth column of a unit direction.
+int ElBin(const Eigen::Vector3d& dir) {
+  return static_cast<int>(std::floor((FastAsin(std::clamp(dir.z(), -1.0, 1.0)) - kMinElevation) / kBinRad));
+}
+int AzBin(const Eigen::Vector3d& dir) {
+  return static_cast<int>(std::floor((FastAtan2(dir.y(), dir.x()) + M_PI) / kBinRad)) % kAzBins;
+}
 
 }  // namespace
 
@@ -50,9 +55,9 @@ RangeView::RangeView(const std::vector<Eigen::Vector3d>& origins, const std::vec
     const double r = v.norm();
     if (r < kMinRange) continue;
     const Eigen::Vector3d dir = (points_w[i] - origin_).normalized();
-    const int el = ElBin(FastAsin(std::clamp(dir.z(), -1.0, 1.0)));
+    const int el = ElBin(dir);
     if (el < 0 || el >= kElBins) continue;
-    binned.push_back({el, AzBin(FastAtan2(dir.y(), dir.x())),
+    binned.push_back({el, AzBin(dir),
                       Ray{(origins[i] - origin_).cast<float>(), (v / r).cast<float>(), static_cast<float>(r)}});
   }
   std::stable_sort(binned.begin(), binned.end(),
@@ -87,10 +92,10 @@ bool RangeView::SawThrough(const Eigen::Vector3d& p, const FreeSpaceOptions& o) 
   const double r_middle = v.norm();
   if (r_middle < kMinRange || r_middle > o.max_range + 1.0) return false;
   const Eigen::Vector3d dir = v / r_middle;
-  const int el = ElBin(FastAsin(std::clamp(dir.z(), -1.0, 1.0)));
+  const int el = ElBin(dir);
   const int rows = static_cast<int>(row_start_.size()) - 1;
   if (el < el0_ - 1 || el > el0_ + rows) return false;  // no ray's row beside p's
-  const int az = AzBin(FastAtan2(dir.y(), dir.x()));
+  const int az = AzBin(dir);
   const size_t bit = static_cast<size_t>(el - el0_ + 1) * kAzBins + static_cast<size_t>(az);
   if (!(near_[bit / 64] >> (bit % 64) & 1)) return false;  // no ray in p's bin or beside it
   const Eigen::Vector3f q = v.cast<float>();
@@ -119,29 +124,22 @@ bool RangeView::SawThrough(const Eigen::Vector3d& p, const FreeSpaceOptions& o) 
     ++through;
     return false;
   };
-  // The rays of p's azimuth bin and the two beside it in one row (az_ is sorted within it), p's
-  // own first: the ray that saw p there is most often in it.
-  const auto seen_in = [&](int e) {
+  // The rays of azimuth bins lo .. hi of row e (az_ is sorted within a row).
+  const auto seen_in = [&](int e, int lo, int hi) {
     if (e < 0 || e >= rows) return false;
-    const auto first = az_.begin() + row_start_[static_cast<size_t>(e)], last = az_.begin() + row_start_[static_cast<size_t>(e) + 1];
-    const auto from = std::lower_bound(first, last, az - 1);
-    auto to = from;
-    while (to != last && *to <= az + 1) ++to;
-    for (int pass = 0; pass < 2; ++pass) {
-      for (auto it = from; it != to; ++it) {
-        if ((*it == az) == (pass == 0) && seen_at(rays_[static_cast<size_t>(it - az_.begin())])) return true;
-      }
-    }
-    // Beside bin 0 is bin 719, and the other way round.
-    const int wrapped = az == 0 ? kAzBins - 1 : az == kAzBins - 1 ? 0 : -1;
-    if (wrapped < 0) return false;
-    for (auto it = std::lower_bound(first, last, wrapped); it != last && *it == wrapped; ++it) {
+    const auto first = az_.begin() + row_start_[static_cast<size_t>(e)];
+    const auto last = az_.begin() + row_start_[static_cast<size_t>(e) + 1];
+    for (auto it = std::lower_bound(first, last, lo); it != last && *it <= hi; ++it) {
       if (seen_at(rays_[static_cast<size_t>(it - az_.begin())])) return true;
     }
     return false;
   };
-  const int e = el - el0_;
-  if (seen_in(e) || seen_in(e - 1) || seen_in(e + 1)) return false;
+  // p's bin and the eight around it; beside column 0 is column 719, and the other way round.
+  const int wrapped = az == 0 ? kAzBins - 1 : az == kAzBins - 1 ? 0 : -1;
+  for (int e = el - el0_ - 1; e <= el - el0_ + 1; ++e) {
+    if (seen_in(e, std::max(0, az - 1), std::min(kAzBins - 1, az + 1))) return false;
+    if (wrapped >= 0 && seen_in(e, wrapped, wrapped)) return false;
+  }
   return through > 0;
 }
 
